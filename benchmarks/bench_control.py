@@ -25,6 +25,18 @@ def test_control_step(benchmark, record_ratio, label):
     record_ratio("control step", label, ratio)
 
 
+@pytest.mark.parametrize("label", list(CASES))
+def test_call_floor(benchmark, record_ratio, label):
+    """The calls any Python evaluation of the law must make (dynamics terms, tip Jacobian, Jdot v and position, one
+    LAPACK solve), and nothing else: what is left of the 3.5x budget for the rest of the law."""
+    case = _case(label)
+    base = median_time(case.baseline)
+    benchmark(case.floor)
+    ratio = benchmark.stats.stats.median / base
+    benchmark.extra_info.update({"computeAllTerms_s": base, "ratio": ratio})
+    record_ratio("call floor", label, ratio)
+
+
 @pytest.mark.parametrize("label", ["arai2dof", "planar3 (2 passive)", "ur5 (1 passive)"])
 def test_compiled_control_step(benchmark, record_ratio, label):
     pytest.importorskip("casadi")

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from .controllers import OperationalSpaceController, PIDGains
 from .coordinates import Cartesian
@@ -76,8 +77,22 @@ class StepCase:
         """The baseline: one bare ``pin.computeAllTerms``."""
         return pin.computeAllTerms(self.robot.model, self._data, self.q, self.v)
 
+    def floor(self):
+        """The calls that any evaluation of the law from Python has to make, and nothing else: the dynamics terms,
+        the tip's Jacobian, Jdot v and position, and one LAPACK solve of the n x n system.
+        """
+        m, d, fid = self.robot.model, self._data, self._fid
+        pin.computeAllTerms(m, d, self.q, self.v)
+        pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+        pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+        pin.updateFramePlacement(m, d, fid)
+        return _dgesv(self._A, self._rhs)
+
     def __post_init__(self):
         self._data = self.robot.model.createData()
+        self._fid = self.robot.frame_id(self.robot.tip)
+        self._A = np.eye(self.robot.nv) + 0.1
+        self._rhs = np.ones(self.robot.nv)
 
 
 def control_step_case(label: str, robot: Robot) -> StepCase:
@@ -114,19 +129,28 @@ def ratio_table(chains: range = range(2, 13)) -> list[dict]:
     for c in cases:
         base = median_time(c.baseline)
         step = median_time(c.step)
+        floor = median_time(c.floor)
         rows.append({"robot": c.label, "nv": c.robot.nv, "r": c.robot.n_active, "baseline_us": base * 1e6,
-                     "step_us": step * 1e6, "ratio": step / base})
+                     "step_us": step * 1e6, "ratio": step / base, "floor_ratio": floor / base})
     return rows
 
 
-def simulator_speed(duration_s: float = 2.0) -> dict:
-    """Real-time factor of the simulator on arai2dof (2 ms hold, RK4 at 0.5 ms), the Fig. 6(a) step."""
-    from .experiments.paper import run_experiment
+def simulator_speed(repeats: int = 5) -> dict:
+    """Real-time factor of ``simulate`` on arai2dof (2 ms hold, RK4 at 0.5 ms) for the Fig. 6(a) step: simulated
+    seconds per wall-clock second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded),
+    the best of ``repeats`` runs.
+    """
+    from .experiments.paper import setup_experiment
+    from .simulation import simulate
 
-    run_experiment("fig6a")  # warm-up
-    t0 = time.perf_counter()
-    _, log, _ = run_experiment("fig6a")
-    wall = time.perf_counter() - t0
+    s = setup_experiment("fig6a")
+    walls = []
+    for _ in range(repeats + 1):  # the first is a warm-up
+        t0 = time.perf_counter()
+        log = simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
+                       launch=s.launch)
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls[1:])
     return {"simulated_s": float(log.t[-1]), "wall_s": wall, "real_time_factor": float(log.t[-1]) / wall}
 
 
@@ -185,13 +209,13 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
     """The README's speed table."""
     compiled = compiled or {}
     lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio (target <= 3.5) | "
-             "compiled ratio |", "|---|---|---|---|---|---|---|"]
+             "call floor | compiled ratio |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         comp = f"{compiled[r['robot']]:.1f}" if r["robot"] in compiled else "-"
         lines.append(f"| {r['robot']} | {r['nv']} | {r['r']} | {r['baseline_us']:.2f} | {r['step_us']:.1f} | "
-                     f"{r['ratio']:.1f} | {comp} |")
-    lines += ["", f"Simulator (arai2dof, Fig. 6(a), 2 ms hold, RK4 at 0.5 ms): {sim['real_time_factor']:.1f} x real "
-              "time in Python (target >= 50)"
+                     f"{r['ratio']:.1f} | {r['floor_ratio']:.1f} | {comp} |")
+    lines += ["", f"Simulator (arai2dof, Fig. 6(a), 2 ms hold, RK4 at 0.5 ms, the `simulate` call): "
+              f"{sim['real_time_factor']:.1f} x real time in Python (target >= 50)"
               + (f", {compiled_sim:.0f} x real time compiled (the whole run in one C call)." if compiled_sim else "."),
               "",
               "200 x 200 singularity maps: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in maps.items())

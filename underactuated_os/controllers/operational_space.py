@@ -50,6 +50,7 @@ from ..coordinates.base import OperationalCoordinates
 from ..exceptions import CoordinateError, DynamicSingularityError, KinematicSingularityError
 from ..robot import Robot, Terms
 from ..singularity import coupling_measure, singularity_measures, typical_row_scale
+from ._lean import LeanLaw
 from .gains import PIDGains
 
 __all__ = [
@@ -192,6 +193,7 @@ class OperationalSpaceController:
         self.kinematic_threshold = float(kinematic_threshold)
         self._row_scale = typical_row_scale(coords, self.active_rows)
         self._integral = np.zeros(r)
+        self._lean = LeanLaw.build(self)
 
     @property
     def n_active(self) -> int:
@@ -243,6 +245,15 @@ class OperationalSpaceController:
         Raises:
             DynamicSingularityError: the measure is below ``singularity_threshold``.
         """
+        if self._lean is not None:
+            lean = self._lean(self, q, v, x_des, xd_des, xdd_des)
+            if lean is not None:
+                tau, qdd, xdd_cmd, p, e, measure, self._integral = lean
+                return ControlCommand(tau, qdd, xdd_cmd, p, e, measure)
+        return self._command(q, v, x_des, xd_des, xdd_des, t)
+
+    def _command(self, q, v, x_des, xd_des, xdd_des, t) -> ControlCommand:
+        """The general path of :meth:`command`: every input validated, any coordinates, the typed errors."""
         x_des, xd_des, xdd_des = self._reference(x_des, xd_des, xdd_des)
         state = self.coords.evaluate(q, v)  # validates q and v
         terms = self.robot._terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))

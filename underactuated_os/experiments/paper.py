@@ -33,7 +33,15 @@ from ..plotting import plot_response, plot_stick_diagram
 from ..robot import Payload, Robot, load_robot
 from ..simulation import Ramp, SimulationLog, Step, simulate
 
-__all__ = ["EXPERIMENTS", "POLE_RAD_S", "all_keys", "reproduce", "run_experiment"]
+__all__ = [
+    "EXPERIMENTS",
+    "POLE_RAD_S",
+    "ExperimentSetup",
+    "all_keys",
+    "reproduce",
+    "run_experiment",
+    "setup_experiment",
+]
 
 POLE_RAD_S = 10.0
 """Triple pole of the active components' error dynamics [rad/s] (not given in the paper)."""
@@ -112,10 +120,24 @@ def _metrics(log: SimulationLog, exp: Experiment, t_start: float, band_m: float,
     }
 
 
-def run_experiment(
-    key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot | None = None
-) -> tuple[dict, SimulationLog, Robot]:
-    """Run one experiment of :data:`EXPERIMENTS`; return (metrics, log, plant)."""
+@dataclass
+class ExperimentSetup:
+    """Everything one experiment's ``simulate`` call takes, and what its metrics need."""
+
+    experiment: Experiment
+    plant: Robot
+    controller: OperationalSpaceController
+    q0: np.ndarray
+    reference: Callable
+    launch: object | None
+    duration_s: float
+    control_dt_s: float
+    band_m: float
+    t_start_s: float
+
+
+def setup_experiment(key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot | None = None) -> ExperimentSetup:
+    """The plant, controller, initial state and reference of one experiment of :data:`EXPERIMENTS`."""
     exp = EXPERIMENTS[key]
     model = robot if robot is not None else load_robot("arai2dof")
     plant = load_robot("arai2dof", payload=Payload(PAYLOAD_KG, frame="tip")) if exp.payload else model
@@ -123,8 +145,7 @@ def run_experiment(
     ctrl = OperationalSpaceController(model, coords, [exp.active], PIDGains.triple_pole(pole_rad_s),
                                       dt=CONTROL_DT_S)
     q_start = inverse_kinematics(coords, START_XY_M, ELBOW_GUESS)
-    i_act = "xy".index(exp.active)
-    x0 = START_XY_M[i_act]
+    x0 = START_XY_M["xy".index(exp.active)]
     launch = None
     t_start = 0.0
     if exp.kind == "step":
@@ -142,10 +163,20 @@ def run_experiment(
         band = 0.5e-3
         q0 = launch.q_start
         t_start = LAUNCH_S
-    log = simulate(plant, ctrl, q0, None, exp.duration_s, CONTROL_DT_S, reference=reference, launch=launch)
+    return ExperimentSetup(exp, plant, ctrl, q0, reference, launch, exp.duration_s, CONTROL_DT_S, band, t_start)
+
+
+def run_experiment(
+    key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot | None = None
+) -> tuple[dict, SimulationLog, Robot]:
+    """Run one experiment of :data:`EXPERIMENTS`; return (metrics, log, plant)."""
+    s = setup_experiment(key, pole_rad_s=pole_rad_s, robot=robot)
+    exp = s.experiment
+    log = simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
+                   launch=s.launch)
     log.meta.update({"experiment": key, "title": exp.title, "pole_rad_s": pole_rad_s})
-    t_settle_from = 2 * RAMP_RISE_S if exp.kind == "ramp" else t_start
-    return _metrics(log, exp, t_start, band, t_settle_from), log, plant
+    t_settle_from = 2 * RAMP_RISE_S if exp.kind == "ramp" else s.t_start_s
+    return _metrics(log, exp, s.t_start_s, s.band_m, t_settle_from), log, s.plant
 
 
 def all_keys() -> list[str]:

@@ -137,6 +137,82 @@ def _rk4(robot: Robot, q, v, u, h: float, locked: bool):
     return step(q, (h / 6.0) * (v + 2 * v2 + 2 * v3 + v4)), v + (h / 6.0) * (k1v + 2 * k2v + 2 * k3v + k4v)
 
 
+class _FreeRK4:
+    r"""Classical RK4 of the free plant (every joint with nq = nv) in few calls: 4 ABA calls and 5 matrix-vector
+    products per step.
+
+    With :math:`S = [q; v; a_1; a_2; a_3; a_4; u]`, each stage's arguments (q_s, v_s, u - D v_s) are a fixed linear
+    combination of S, as is the result. The stage values are those of :func:`_rk4` (``q_3 = q + h/2 v_2`` with
+    ``v_2 = v + h/2 a_1`` is ``q + h/2 v + h^2/4 a_1``), the final ones
+    :math:`q^+ = q + h v + h^2/6 (a_1 + a_2 + a_3)` and :math:`v^+ = v + h/6 (a_1 + 2 a_2 + 2 a_3 + a_4)`.
+    """
+
+    def __init__(self, robot: Robot, h: float):
+        n = robot.nv
+        self.robot, self.model, self.n = robot, robot.model, n  # the plant, fixed for the run
+        self.damping = np.array(robot.damping, dtype=float)
+        eye, minus_d = np.eye(n), -np.diag(self.damping)
+        q_, v_, a1, a2, a3, a4, u_ = range(7)
+
+        def block(W, rows, slot, c):
+            W[rows, slot * n:(slot + 1) * n] += c
+
+        def stage(cq: dict, cv: dict) -> np.ndarray:
+            W = np.zeros((3 * n, 7 * n))
+            for slot, c in cq.items():
+                block(W, slice(0, n), slot, c * eye)
+            for slot, c in cv.items():
+                block(W, slice(n, 2 * n), slot, c * eye)
+                block(W, slice(2 * n, 3 * n), slot, c * minus_d)
+            block(W, slice(2 * n, 3 * n), u_, eye)
+            return W
+
+        hh = 0.5 * h
+        self.stages = [stage({q_: 1.0}, {v_: 1.0}),
+                       stage({q_: 1.0, v_: hh}, {v_: 1.0, a1: hh}),
+                       stage({q_: 1.0, v_: hh, a1: hh * hh}, {v_: 1.0, a2: hh}),
+                       stage({q_: 1.0, v_: h, a2: h * hh}, {v_: 1.0, a3: h})]
+        W = np.zeros((2 * n, 7 * n))
+        block(W, slice(0, n), q_, eye)
+        block(W, slice(0, n), v_, h * eye)
+        for slot in (a1, a2, a3):
+            block(W, slice(0, n), slot, h * h / 6.0 * eye)
+        block(W, slice(n, 2 * n), v_, eye)
+        for slot, c in ((a1, 1.0), (a2, 2.0), (a3, 2.0), (a4, 1.0)):
+            block(W, slice(n, 2 * n), slot, h / 6.0 * c * eye)
+        self.final = W
+        self.S = np.zeros(7 * n)
+        self.qv, self.u = self.S[:2 * n], self.S[6 * n:]
+        self.acc = [self.S[(2 + k) * n:(3 + k) * n] for k in range(4)]
+        self.Y = np.zeros(3 * n)
+        self.args = (self.Y[:n], self.Y[n:2 * n], self.Y[2 * n:])
+        self.out = np.zeros(2 * n)
+
+    def run(self, q, v, u, steps: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """``steps`` RK4 steps from (q, v) under the generalized force u: the new (q, v), or None if not finite."""
+        n, m, data, S, Y, out, qv = self.n, self.model, self.robot.data, self.S, self.Y, self.out, self.qv
+        qv[:n] = q
+        qv[n:] = v
+        self.u[:] = u
+        aba, dot = pin.aba, np.dot
+        yq, yv, yu = self.args
+        (W1, W2, W3, W4), (a1, a2, a3, a4), final = self.stages, self.acc, self.final
+        for _ in range(steps):
+            dot(W1, S, out=Y)
+            a1[:] = aba(m, data, yq, yv, yu)
+            dot(W2, S, out=Y)
+            a2[:] = aba(m, data, yq, yv, yu)
+            dot(W3, S, out=Y)
+            a3[:] = aba(m, data, yq, yv, yu)
+            dot(W4, S, out=Y)
+            a4[:] = aba(m, data, yq, yv, yu)
+            dot(final, S, out=out)
+            qv[:] = out
+        if not np.isfinite(out).all():
+            return None
+        return out[:n].copy(), out[n:].copy()
+
+
 def lock_impact(robot: Robot, q, v) -> np.ndarray:
     r"""Velocities just after the passive joints lock: :math:`v^+ = v - M^{-1}S^T(SM^{-1}S^T)^{-1}Sv`."""
     M = robot.terms(q, np.zeros(robot.nv)).M
@@ -274,6 +350,7 @@ def simulate(
     sensor_state = _SensorState(sensor, plant, control_dt)
     sup.reset()
     h = control_dt / substeps
+    free_rk4 = _FreeRK4(plant, h) if plant.nq == plant.nv else None
     eps = 1e-9 * control_dt
     count = 0
 
@@ -310,10 +387,16 @@ def simulate(
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
             u = plant.actuate(tau)
-            for _ in range(substeps):
-                q, v = _rk4(plant, q, v, u, h, engaged)
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-                raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
+            if free_rk4 is not None and not engaged:
+                state = free_rk4.run(q, v, u, substeps)
+                if state is None:
+                    raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
+                q, v = state
+            else:
+                for _ in range(substeps):
+                    q, v = _rk4(plant, q, v, u, h, engaged)
+                if not (np.isfinite(q).all() and np.isfinite(v).all()):
+                    raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
     except (DynamicSingularityError, SimulationError) as e:
         log.attach_to(e, float(i * control_dt), count)
         raise

@@ -1,0 +1,254 @@
+"""The few-call evaluation of the control law (controllers/_lean.py) and of RK4 (simulation/simulator.py) against
+the general paths they replace: same numbers to 1e-12, same typed errors, same fallbacks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import get_robot
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+import underactuated_os as uos
+from underactuated_os.simulation.simulator import _FreeRK4, _rk4
+
+
+def _chain(n, passive):
+    key = (n, tuple(passive))
+    if key not in _CHAINS:
+        _CHAINS[key] = uos.planar_chain(n, passive=list(passive))
+    return _CHAINS[key]
+
+
+_CHAINS: dict = {}
+
+
+def _setup(case):
+    """(robot, coordinates, active components) of the handled cases, from 1 to 3 passive joints."""
+    if case == "arai2dof_y":
+        r = get_robot("arai2dof")
+        return r, uos.Cartesian(r), ["y"]
+    if case == "arai2dof_x":
+        r = get_robot("arai2dof")
+        return r, uos.Cartesian(r), ["x"]
+    if case == "planar3_xy":
+        r = get_robot("planar3")
+        return r, uos.Cartesian(r), ["x", "y"]
+    if case == "planar3_two_passive":
+        r = get_robot("planar3_two_passive")
+        return r, uos.Stack(uos.Cartesian(r), uos.JointCoordinates(r, ["joint3"])), ["y"]
+    if case == "planar3_joint":  # joint components only: no frame queries
+        r = get_robot("planar3")
+        return r, uos.JointCoordinates(r, ["joint1", "joint2", "joint3"]), ["joint1", "joint2"]
+    if case == "ur5":
+        r = get_robot("ur5")
+        coords = uos.Stack(uos.Cartesian(r, axes="xyz"), uos.JointCoordinates(r, ["wrist_2_joint", "wrist_3_joint"]))
+        return r, coords, ["x", "y", "z", "wrist_2_joint", "wrist_3_joint"]
+    if case == "ur5_zx":  # axes out of order: fancy indices instead of slices
+        r = get_robot("ur5")
+        coords = uos.Stack(uos.Cartesian(r, axes="zxy"),
+                           uos.JointCoordinates(r, ["shoulder_lift_joint", "wrist_2_joint", "wrist_3_joint"]))
+        return r, coords, ["z", "x", "wrist_3_joint", "wrist_2_joint", "shoulder_lift_joint"]
+    if case == "chain5_three_passive":
+        r = _chain(5, ["joint2", "joint4", "joint5"])
+        return r, uos.Cartesian(r), ["x", "y"]
+    raise KeyError(case)
+
+
+CASES = ["arai2dof_y", "arai2dof_x", "planar3_xy", "planar3_two_passive", "planar3_joint", "ur5", "ur5_zx",
+         "chain5_three_passive"]
+
+angles = st.lists(st.floats(-np.pi, np.pi), min_size=6, max_size=6)
+speeds = st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6)
+refs = st.lists(st.floats(-1.0, 1.0), min_size=15, max_size=15)
+
+
+def _pair(case, **kw):
+    robot, coords, active = _setup(case)
+    mk = lambda: uos.OperationalSpaceController(robot, coords, active, uos.PIDGains(kp=[100.0 + i for i in  # noqa: E731
+                                                range(len(active))], kv=20.0, ki=50.0), dt=0.004, **kw)
+    return robot, mk(), mk()
+
+
+def _same(a, b, tol=1e-12):
+    for name in ("tau", "qdd", "xdd_cmd", "p", "error"):
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        np.testing.assert_allclose(x, y, rtol=tol, atol=tol * max(1.0, np.abs(y).max()), err_msg=name)
+    assert abs(a.measure - b.measure) <= 1e-10, (a.measure, b.measure)
+
+
+@pytest.mark.parametrize("case", CASES)
+@settings(max_examples=40, deadline=None)
+@given(qs=angles, vs=speeds, xs=refs)
+def test_lean_equals_general_path(case, qs, vs, xs):
+    """Three steps of the lean law and of the general one give the same command, measure and integral."""
+    robot, lean, general = _pair(case, singularity_threshold=1e-3)
+    assert lean._lean is not None
+    q = robot.configuration(np.array(qs[: robot.nv]))
+    v = np.array(vs[: robot.nv])
+    assume(min(general.measures(q)) > 2e-3)
+    r = robot.n_active
+    x0 = general.coords.value(q)[general.active_rows]
+    for k in range(3):
+        x_des = x0 + np.array(xs[k * r:(k + 1) * r]) * 0.05
+        xd, xdd = np.array(xs[5:5 + r]), np.array(xs[10:10 + r])
+        out = lean._lean(lean, q, v, x_des, xd, xdd)
+        assert out is not None  # the lean path decided
+        a = lean.command(q, v, x_des, xd, xdd)
+        b = general._command(q, v, x_des, xd, xdd, None)
+        _same(a, b)
+        np.testing.assert_allclose(lean.integral, general.integral, rtol=1e-12, atol=1e-15)
+        lean._integral = general.integral  # the probe call above does not advance the integral: realign
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_lean_measure_is_the_coupling_measure(case):
+    """The QR measures equal singularity_measures' SVD ones on random configurations (to 1e-10)."""
+    robot, lean, _ = _pair(case, singularity_threshold=0.0, kinematic_threshold=0.0)
+    rng = np.random.default_rng(3)
+    checked = 0
+    for _ in range(50):
+        q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
+        kin, dyn = lean.measures(q)
+        if kin < 1e-6 or dyn < 1e-9:
+            continue
+        x = lean.coords.value(q)[lean.active_rows]
+        cmd = lean.command(q, np.zeros(robot.nv), x)
+        assert abs(cmd.measure - dyn) <= 1e-10 * max(1.0, dyn)
+        checked += 1
+    assert checked > 30
+
+
+def test_kinematic_bound_is_a_lower_bound():
+    """|det R11| / ||R11||_F^(r-1) <= sigma_min(R11) on random (and nearly rank-deficient) matrices."""
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        r = int(rng.integers(2, 7))
+        B = rng.normal(size=(r, r + 2))
+        B[-1] = B[0] * (1 + 10.0 ** -rng.uniform(0, 8)) if rng.random() < 0.3 else B[-1]
+        s = np.linalg.svd(B, compute_uv=False)
+        bound = np.prod(s) / np.linalg.norm(B) ** (r - 1)
+        assert bound <= s[-1] * (1 + 1e-12)
+
+
+def test_lean_falls_back_to_the_general_path_near_a_kinematic_singularity():
+    """Where the cheap kinematic bound is below the threshold but the measure is not, the command is the
+    general path's (and where the measure is below it, the typed error)."""
+    robot, coords, active = _setup("planar3_xy")
+    ctrl = uos.OperationalSpaceController(robot, coords, active, kinematic_threshold=0.2, singularity_threshold=0.0)
+    rng = np.random.default_rng(1)
+    fell_back = raised = 0
+    for _ in range(300):
+        q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
+        kin, dyn = ctrl.measures(q)
+        if dyn < 1e-6:
+            continue
+        x = coords.value(q)[ctrl.active_rows]
+        probe = ctrl._lean(ctrl, q, np.zeros(3), x, None, None)
+        if kin < 0.2:
+            assert probe is None
+            with pytest.raises(uos.KinematicSingularityError):
+                ctrl.command(q, np.zeros(3), x)
+            raised += 1
+        elif probe is None:
+            ctrl.reset()
+            a = ctrl.command(q, np.zeros(3), x)
+            ctrl.reset()
+            _same(a, ctrl._command(q, np.zeros(3), x, None, None, None))
+            fell_back += 1
+    assert raised > 0 and fell_back > 0
+
+
+def test_lean_inputs_are_checked_like_the_general_path(arai):
+    ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
+    assert ctrl._lean is not None
+    q, v = np.array([-0.84, 1.68]), np.zeros(2)
+    with pytest.raises(ValueError, match="x_des must be finite"):
+        ctrl.command(q, v, np.array([np.nan]))
+    with pytest.raises(ValueError, match="xdd_des must be finite"):
+        ctrl.command(q, v, np.array([0.1]), None, np.array([np.inf]))
+    with pytest.raises(ValueError, match="v must be finite"):
+        ctrl.command(q, np.array([0.0, np.nan]), np.array([0.1]))
+    with pytest.raises(ValueError, match="q must be finite"):
+        ctrl.command(np.array([np.nan, 0.0]), v, np.array([0.1]))
+    with pytest.raises(ValueError, match="shape"):
+        ctrl.command(q, v, np.array([0.1, 0.2]))
+    with pytest.raises(ValueError, match="shape"):
+        ctrl.command(np.zeros(3), np.zeros(3), np.array([0.1]))
+    np.testing.assert_array_equal(ctrl.integral, [0.0])  # refused commands do not integrate
+    # lists and arrays give the same command (the list through the general path)
+    a = ctrl.command(q, v, np.array([0.1]))
+    ctrl.reset()
+    b = ctrl.command(list(q), list(v), [0.1])
+    _same(a, b, 1e-13)
+
+
+def test_lean_raises_at_a_dynamic_singularity(arai):
+    """At a configuration where the coupling measure vanishes (found by bisection on q1 at q2 = 1.2, y active),
+    the lean path refuses to decide and the command raises DynamicSingularityError with the state."""
+    from scipy.optimize import brentq
+
+    ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
+
+    def signed(q1):  # the passive row of M against the null motion of y
+        q = np.array([q1, 1.2])
+        J = ctrl.coords.jacobian(q)[1]
+        return float(arai.terms(q, np.zeros(2)).M_p[0] @ np.array([J[1], -J[0]]))
+
+    grid = np.linspace(-np.pi, np.pi, 721)
+    vals = np.array([signed(a) for a in grid])
+    k = int(np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0])
+    q = np.array([brentq(signed, grid[k], grid[k + 1], xtol=1e-15), 1.2])
+    y = ctrl.coords.value(q)[[1]]
+    assert ctrl._lean(ctrl, q, np.zeros(2), y, None, None) is None
+    with pytest.raises(uos.DynamicSingularityError) as e:
+        ctrl.command(q, np.zeros(2), y)
+    assert e.value.measure < 1e-9
+    np.testing.assert_array_equal(e.value.q, q)
+
+
+def test_lean_applies_where_expected():
+    """Handled: tip position and revolute/prismatic joint components, tip components first among the active
+    ones. Not handled (general path): polar, orientation, a joint active before a tip component."""
+    arai, p3 = get_robot("arai2dof"), get_robot("planar3")
+    assert uos.OperationalSpaceController(arai, uos.Polar(arai), ["r"])._lean is None
+    joint_first = uos.Stack(uos.JointCoordinates(p3, ["joint1"]), uos.Cartesian(p3))
+    assert uos.OperationalSpaceController(p3, joint_first, ["joint1", "x"])._lean is None
+    assert uos.OperationalSpaceController(p3, joint_first, ["x", "joint1"])._lean is not None
+    ur5 = get_robot("ur5")
+    pose = uos.Stack(uos.Cartesian(ur5, axes="xyz"), uos.Orientation(ur5))
+    assert uos.OperationalSpaceController(ur5, pose, ["x", "y", "z", "rx", "ry"])._lean is None
+
+
+def test_adaptive_controller_uses_the_updated_model():
+    """The payload estimator writes into robot.model in place: the lean path reads the same model."""
+    robot = uos.load_robot("arai2dof")
+    coords = uos.Cartesian(robot)
+    ctrl = uos.OperationalSpaceController(robot, coords, ["y"])
+    q, v = np.array([-0.84, 1.68]), np.array([0.3, -0.2])
+    x = coords.value(q)[[1]]
+    before = ctrl.command(q, v, x + 0.01).tau
+    ctrl.reset()
+    robot.model.inertias[2] = robot.model.inertias[2] + robot.model.inertias[2]  # heavier link 2
+    after = ctrl.command(q, v, x + 0.01)
+    ctrl.reset()
+    _same(after, ctrl._command(q, v, x + 0.01, None, None, None))
+    assert np.abs(after.tau - before).max() > 1e-3
+
+
+@pytest.mark.parametrize("case", ["arai2dof", "planar3", "planar3_two_passive", "ur5", "panda"])
+def test_free_rk4_equals_stagewise_rk4(case):
+    """The matrix form of RK4 gives the stage-by-stage integrator's state to 1e-13 (friction included)."""
+    robot = get_robot(case)
+    rng = np.random.default_rng(7)
+    f = _FreeRK4(robot, 5e-4)
+    for _ in range(10):
+        q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
+        v, u = rng.uniform(-2, 2, robot.nv), rng.uniform(-5, 5, robot.nv)
+        q1, v1 = f.run(q, v, u, 4)
+        q2, v2 = q, v
+        for _ in range(4):
+            q2, v2 = _rk4(robot, q2, v2, u, 5e-4, False)
+        np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-13 * max(1.0, np.abs(v2).max()))
+    assert f.run(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.nv), 1) is None

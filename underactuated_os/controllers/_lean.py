@@ -1,0 +1,238 @@
+r"""The control law of :class:`~.operational_space.OperationalSpaceController` with few calls per step.
+
+From Python every numpy or Pinocchio call costs some 0.1 to 1 us whatever the size of its (small) operands, so the
+time of a control step is set by the number of calls, not by the arithmetic. This evaluates exactly the
+controller's law (PID eq. (9), the square system, the singularity checks) for the common coordinates, tip position
+components (:class:`~underactuated_os.coordinates.Cartesian`) and joint positions
+(:class:`~underactuated_os.coordinates.JointCoordinates`), alone or stacked, with:
+
+* one ``pin.computeAllTerms`` (M symmetric, b and the zero-acceleration spatial accelerations, whose frame value
+  is :math:`\dot J \dot q`) and three frame queries, read through views that are held between steps;
+* preallocated system rows: the joint components' Jacobian rows are constant unit rows written once;
+* LAPACK's ``dgesv`` for the solve and ``dgeqrf`` for the measures (``np.linalg`` adds some 4 us of checks);
+* the singularity measures from the QR factorization :math:`\hat A^T = QR` of the system with its rows scaled,
+  :math:`\hat A = [D J_x; \hat M_p]`: since :math:`\hat A = R^T Q^T` and the last n - r columns of Q span the null
+  space of :math:`J_x`, the coupling measure :math:`\sigma_{\min}(\hat M_p N)` is :math:`\sigma_{\min}(R_{22})`
+  and the kinematic one :math:`\sigma_{\min}(D J_x) = \sigma_{\min}(R_{11})`. The latter is bounded from below by
+  :math:`|\det R_{11}| / \|R_{11}\|_F^{r-1}` (the product of the other singular values is at most
+  :math:`\sigma_{\max}^{r-1}`), and, when that is below the threshold, by the tighter
+  :math:`1 / \|R_{11}^{-1}\|_F` (within a factor :math:`\sqrt r` of it); below the threshold again, the general
+  path computes it exactly.
+
+Any input it does not handle (other coordinates, a list instead of an array, a wrong shape, a non-finite value,
+a measure below a threshold) goes to the controller's general path, which validates, raises the typed
+errors and returns the same numbers; the tests compare the two to 1e-12.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import lapack
+
+from ..coordinates.base import Stack
+from ..coordinates.cartesian import Cartesian
+from ..coordinates.joint import JointCoordinates
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_dgesv = lapack.dgesv
+_dgeqrf = lapack.dgeqrf
+_dtrtrs = lapack.dtrtrs
+
+
+def _index(idx) -> slice | np.ndarray:
+    """A slice when the indices are consecutive (a view, cheaper to read and write), else the index array."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
+def _parts(coords):
+    return list(coords.parts) if isinstance(coords, Stack) else [coords]
+
+
+class LeanLaw:
+    """The controller's law for position and joint components, evaluated with few calls (see the module doc).
+
+    Built by :meth:`build`, which returns None for the coordinates it does not handle. Calling it returns the
+    tuple ``(tau, qdd, xdd_cmd, p, error, measure, new_integral)`` or None when the general path must decide.
+    """
+
+    @classmethod
+    def build(cls, ctrl) -> LeanLaw | None:
+        """The lean law of an :class:`OperationalSpaceController`, or None when its coordinates are not handled."""
+        robot, coords = ctrl.robot, ctrl.coords
+        if ctrl._row_scale is None or robot.n_passive == 0:
+            return None
+        cart_axes: list[int] = []  # per component: axis or -1
+        joint_iq: list[int] = []  # per component: q index or -1
+        joint_iv: list[int] = []
+        fid = None
+        for part in _parts(coords):
+            if isinstance(part, Cartesian):
+                if fid is not None and part._fid != fid:
+                    return None
+                fid = part._fid
+                for a in part._rows:
+                    cart_axes.append(int(a))
+                    joint_iq.append(-1)
+                    joint_iv.append(-1)
+            elif isinstance(part, JointCoordinates):
+                for (iq, nq), iv in zip(part._q_slices, part._iv, strict=True):
+                    if nq != 1:  # a continuous joint's angle wraps: the general path handles it
+                        return None
+                    cart_axes.append(-1)
+                    joint_iq.append(int(iq))
+                    joint_iv.append(int(iv))
+            else:
+                return None
+        rows = [int(i) for i in ctrl.active_rows]
+        kinds = [cart_axes[i] >= 0 for i in rows]
+        if kinds != sorted(kinds, reverse=True):  # the active tip components must come before the joints
+            return None
+        return cls(ctrl, fid, cart_axes, joint_iq, joint_iv, rows)
+
+    def __init__(self, ctrl, fid, cart_axes, joint_iq, joint_iv, rows):
+        robot = ctrl.robot
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        n, r = robot.nv, ctrl.n_active
+        self.n, self.r = n, r
+        self.fid = fid
+        comp = np.arange(len(cart_axes))
+        is_cart = np.array(cart_axes) >= 0
+        self.p_cart, self.t_axes = _index(comp[is_cart]), _index(np.array(cart_axes)[is_cart])
+        self.p_joint, self.q_joint = _index(comp[~is_cart]), _index(np.array(joint_iq)[~is_cart])
+        self.has_cart, self.has_joint = bool(is_cart.any()), bool((~is_cart).any())
+        self.k = len(cart_axes)
+        self.x_rows = _index(rows)
+        rc = sum(cart_axes[i] >= 0 for i in rows)
+        self.rc = rc
+        self.J_axes = _index([cart_axes[i] for i in rows[:rc]])
+        self.A = np.zeros((n, n))
+        for row, i in enumerate(rows[rc:], start=rc):
+            self.A[row, joint_iv[i]] = 1.0
+        self.active = _index(robot.active_idx)
+        self.passive = _index(robot.passive_idx)
+        self.damped = bool(np.any(robot.damping != 0.0))
+        # row scales of the QR: the active rows by their typical norm, the passive ones per step by their norm
+        self.scale = np.ones((n, 1))
+        self.scale[:r, 0] = 1.0 / ctrl._row_scale
+        self.scale_p = self.scale[r:, 0]
+        self.Ahat = np.empty((n, n))
+        self.rhs = np.empty(n)
+        self.rhs_x = self.rhs[:r]
+        self.rhs_cart = self.rhs[:rc]
+        self.rhs_p = self.rhs[r:]
+        self.A_x = self.A[:r]
+        self.A_cart = self.A[:rc]
+        self.A_p = self.A[r:]
+        self.zeros = np.zeros(r)
+        self.zeros.setflags(write=False)
+        self.eye_r = np.eye(r)
+        # the PID of eq. (9) as one product: xdd = K z + xdd_d with z = [e; ed; integral + e dt]
+        self.K = np.zeros((r, 3 * r))
+        i = np.arange(r)
+        self.K[i, i], self.K[i, r + i], self.K[i, 2 * r + i] = ctrl._kp, ctrl._kv, ctrl._ki
+        self.z = np.zeros(3 * r)
+        self.z_e, self.z_ed, self.z_i = self.z[:r], self.z[r:2 * r], self.z[2 * r:]
+        self.q_shape, self.v_shape, self.x_shape = (robot.nq,), (n,), (r,)
+        self.M = self.data.M  # views into the data, refreshed by computeAllTerms
+        self.nle = self.data.nle
+        self.p_is_translation = not self.has_joint and isinstance(self.t_axes, slice)
+
+    def __call__(self, ctrl, q, v, x_des, xd_des, xdd_des):
+        nd, shape = np.ndarray, self.x_shape
+        if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.shape == self.q_shape
+                and v.shape == self.v_shape and x_des.shape == shape and self.robot.model is self.model):
+            return None
+        # non-finite inputs (and overflowing ones) go to the general path, which names them
+        finite = float(q @ q) + float(v @ v) + float(x_des @ x_des)
+        if xd_des is None:
+            xd_des = self.zeros
+        elif type(xd_des) is nd and xd_des.shape == shape:
+            finite += float(xd_des @ xd_des)
+        else:
+            return None
+        if xdd_des is not None:
+            if not (type(xdd_des) is nd and xdd_des.shape == shape):
+                return None
+            finite += float(xdd_des @ xdd_des)
+        if not math.isfinite(finite):
+            return None
+        m, d, A, r, M, z = self.model, self.data, self.A, self.r, self.M, self.z
+        active, passive = self.active, self.passive
+        pin.computeAllTerms(m, d, q, v)
+        b = self.nle + self.robot.damping * v if self.damped else self.nle.copy()
+        if self.has_cart:
+            fid = self.fid
+            J = pin.getFrameJacobian(m, d, fid, _LWA)
+            bias = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear
+            tip = pin.updateFramePlacement(m, d, fid).translation
+            self.A_cart[:] = J[self.J_axes]
+            if self.p_is_translation:
+                p = tip[self.t_axes]
+            else:
+                p = np.empty(self.k)
+                p[self.p_cart] = tip[self.t_axes]
+        else:
+            p = np.empty(self.k)
+        if self.has_joint:
+            p[self.p_joint] = q[self.q_joint]
+        A_p = self.A_p
+        A_p[:] = M[passive]
+        # PID, eq. (9), on the active components
+        z_e = self.z_e
+        np.subtract(x_des, p[self.x_rows], out=z_e)
+        np.subtract(xd_des, self.A_x @ v, out=self.z_ed)
+        z_i = self.z_i
+        np.multiply(z_e, ctrl.dt, out=z_i)
+        z_i += ctrl._integral
+        xdd = self.K @ z
+        if xdd_des is not None:
+            xdd += xdd_des
+        rhs = self.rhs
+        self.rhs_x[:] = xdd
+        if self.has_cart:
+            self.rhs_cart[:] -= bias[self.J_axes]
+        np.negative(b[passive], out=self.rhs_p)
+        # measures: QR of the scaled system (see the module doc)
+        n, sp = self.n, self.scale_p
+        if n - r == 1:
+            row = A_p[0]
+            sp[0] = 1.0 / math.sqrt(row @ row)
+        else:
+            np.einsum("ij,ij->i", A_p, A_p, out=sp)
+            np.sqrt(sp, out=sp)
+            np.reciprocal(sp, out=sp)
+        Ahat = np.multiply(A, self.scale, out=self.Ahat)
+        R = _dgeqrf(Ahat.T)[0]
+        diag = R.diagonal().tolist()
+        if n - r == 1:
+            measure = abs(diag[-1])
+        elif n - r == 2:  # the smaller singular value of [[a, c], [0, e]] in closed form
+            a, c, e = diag[-2], float(R[n - 2, n - 1]), diag[-1]
+            s = a * a + c * c + e * e
+            big = math.sqrt(0.5 * (s + math.sqrt(max(s * s - 4.0 * (a * e) ** 2, 0.0))))
+            measure = abs(a * e) / big if big > 0.0 else 0.0
+        else:
+            measure = float(np.linalg.svd(np.triu(R[r:, r:]), compute_uv=False)[-1])
+        if r == 1:
+            kinematic = abs(diag[0])
+        else:
+            Ax = Ahat[:r]
+            kinematic = abs(math.prod(diag[:r])) / float(np.vdot(Ax, Ax)) ** (0.5 * (r - 1))
+            if not kinematic >= ctrl.kinematic_threshold:  # the tighter bound 1 / ||R11^-1||_F
+                inv, info = _dtrtrs(R[:r, :r], self.eye_r)
+                kinematic = 1.0 / math.sqrt(float(np.vdot(inv, inv))) if info == 0 else 0.0
+        if not (measure >= ctrl.singularity_threshold and measure > 0.0 and kinematic >= ctrl.kinematic_threshold
+                and kinematic > 0.0):
+            return None
+        qdd = _dgesv(A, rhs)[2]
+        tau = M[active] @ qdd
+        tau += b[active]
+        return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
