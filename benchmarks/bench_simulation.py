@@ -19,6 +19,23 @@ def test_simulator_real_time_factor(benchmark, record_ratio):
     record_ratio("simulator", "arai2dof x real time", factor)
 
 
+def test_simulator_with_compiled_plant_real_time_factor(benchmark, record_ratio):
+    """The same call with ``plant_backend="compiled"``: the control loop in Python, the plant's period in C."""
+    import pytest
+
+    pytest.importorskip("casadi")
+    s = setup_experiment("fig6a")
+
+    def run():
+        return simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
+                        launch=s.launch, plant_backend="compiled")
+
+    log = benchmark.pedantic(run, rounds=5, warmup_rounds=1)
+    factor = float(log.t[-1]) / benchmark.stats.stats.median
+    benchmark.extra_info.update({"real_time_factor": factor, "target": 50.0})
+    record_ratio("simulator", "compiled plant x real time", factor)
+
+
 def test_compiled_simulator_real_time_factor(benchmark, record_ratio):
     import pytest
 

@@ -77,6 +77,31 @@ def _same(a, b, tol=1e-12):
     assert abs(a.measure - b.measure) <= 1e-10, (a.measure, b.measure)
 
 
+@pytest.mark.parametrize("case", ["arai2dof", "ur5", "panda"])
+def test_pinocchio_facts_the_lean_path_reads(case):
+    """After the Python computeAllTerms, data.M is symmetric (the binding fills the lower triangle) and data.a
+    holds the zero-acceleration accelerations (forwardKinematics(q, v, 0)); data.M and data.nle are views."""
+    import pinocchio as pin
+
+    robot = get_robot(case)
+    m = robot.model
+    d, ref = m.createData(), m.createData()
+    M_view, nle_view = d.M, d.nle
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
+        v = rng.uniform(-2, 2, robot.nv)
+        pin.computeAllTerms(m, d, q, v)
+        np.testing.assert_array_equal(M_view, M_view.T)
+        np.testing.assert_allclose(M_view, pin.crba(m, ref, q), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(nle_view, pin.nonLinearEffects(m, ref, q, v), rtol=0, atol=1e-10)
+        pin.forwardKinematics(m, ref, q, v, np.zeros(robot.nv))
+        fid = robot.frame_id(robot.tip)
+        a = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        b = pin.getFrameClassicalAcceleration(m, ref, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-10)
+
+
 @pytest.mark.parametrize("case", CASES)
 @settings(max_examples=40, deadline=None)
 @given(qs=angles, vs=speeds, xs=refs)

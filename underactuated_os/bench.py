@@ -135,20 +135,20 @@ def ratio_table(chains: range = range(2, 13)) -> list[dict]:
     return rows
 
 
-def simulator_speed(repeats: int = 5) -> dict:
+def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
     """Real-time factor of ``simulate`` on arai2dof (2 ms hold, RK4 at 0.5 ms) for the Fig. 6(a) step: simulated
     seconds per wall-clock second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded),
-    the best of ``repeats`` runs.
+    the best of ``repeats`` runs, with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
     """
     from .experiments.paper import setup_experiment
     from .simulation import simulate
 
     s = setup_experiment("fig6a")
     walls = []
-    for _ in range(repeats + 1):  # the first is a warm-up
+    for _ in range(repeats + 1):  # the first is a warm-up (and compiles the plant)
         t0 = time.perf_counter()
         log = simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
-                       launch=s.launch)
+                       launch=s.launch, plant_backend=plant_backend)
         walls.append(time.perf_counter() - t0)
     wall = min(walls[1:])
     return {"simulated_s": float(log.t[-1]), "wall_s": wall, "real_time_factor": float(log.t[-1]) / wall}
@@ -205,7 +205,7 @@ def compiled_simulator_speed() -> float:
 
 
 def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict[str, float] | None = None,
-             compiled_sim: float | None = None) -> str:
+             compiled_sim: float | None = None, compiled_plant_sim: dict | None = None) -> str:
     """The README's speed table."""
     compiled = compiled or {}
     lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio (target <= 3.5) | "
@@ -214,8 +214,10 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
         comp = f"{compiled[r['robot']]:.1f}" if r["robot"] in compiled else "-"
         lines.append(f"| {r['robot']} | {r['nv']} | {r['r']} | {r['baseline_us']:.2f} | {r['step_us']:.1f} | "
                      f"{r['ratio']:.1f} | {r['floor_ratio']:.1f} | {comp} |")
+    plant = (f", {compiled_plant_sim['real_time_factor']:.1f} x with the compiled plant (`plant_backend=\"compiled\"`"
+             ": the control loop, brakes and logs in Python)" if compiled_plant_sim else "")
     lines += ["", f"Simulator (arai2dof, Fig. 6(a), 2 ms hold, RK4 at 0.5 ms, the `simulate` call): "
-              f"{sim['real_time_factor']:.1f} x real time in Python (target >= 50)"
+              f"{sim['real_time_factor']:.1f} x real time in Python (target >= 50){plant}"
               + (f", {compiled_sim:.0f} x real time compiled (the whole run in one C call)." if compiled_sim else "."),
               "",
               "200 x 200 singularity maps: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in maps.items())

@@ -144,9 +144,10 @@ def _cmd_bench(args) -> int:
         maps = {n: bench.singularity_map_time(n) for n in ("arai2dof", "planar3", "vertical2")}
         try:
             compiled, compiled_sim = bench.compiled_rows(), bench.compiled_simulator_speed()
+            plant_sim = bench.simulator_speed(plant_backend="compiled")
         except ImportError:
-            compiled, compiled_sim = {}, None
-        text = bench.markdown(rows, sim, maps, compiled, compiled_sim)
+            compiled, compiled_sim, plant_sim = {}, None, None
+        text = bench.markdown(rows, sim, maps, compiled, compiled_sim, plant_sim)
         print(text)
         if args.readme:
             bench.update_readme(args.readme, text)

@@ -39,7 +39,7 @@ from .exceptions import UnderactuatedError
 from .robot import Robot
 from .simulation.log import SimulationLog
 
-__all__ = ["CompiledBackendError", "CompiledLoop", "compile_loop", "symbolic_terms"]
+__all__ = ["CompiledBackendError", "CompiledLoop", "CompiledPlant", "compile_loop", "compile_plant", "symbolic_terms"]
 
 
 class CompiledBackendError(UnderactuatedError, RuntimeError):
@@ -408,6 +408,129 @@ def _cache_dir() -> Path:
     return d
 
 
+def _plant_period(ca, plant: Robot, dt: float, substeps: int):
+    """CasADi function ``period(q, v, tau) -> (q+, v+)``: one control period of the plant under the zero-order-
+    hold torque tau of its active joints, ``substeps`` classical RK4 steps (as :func:`simulate`).
+    """
+    nv, r = plant.nv, plant.n_active
+    u = ca.SX.sym("u", r)
+    qp, vp = ca.SX.sym("qp", nv), ca.SX.sym("vp", nv)
+    ap = ca.SX.sym("ap", nv)
+    tau_p = _rnea(ca, plant, qp, vp, ap)
+    Mp = ca.jacobian(tau_p, ap)
+    bp = ca.substitute(tau_p, ap, ca.SX.zeros(nv))
+    u_full = ca.SX.zeros(nv)
+    for j, i in enumerate([int(i) for i in plant.active_idx]):
+        u_full[i] = u[j]
+    fd = ca.Function("fd", [qp, vp, u], [ca.solve(Mp, u_full - bp)])
+    h = dt / substeps
+    qs, vs = qp, vp
+    for _ in range(substeps):
+        k1 = fd(qs, vs, u)
+        v2 = vs + 0.5 * h * k1
+        k2 = fd(qs + 0.5 * h * vs, v2, u)
+        v3 = vs + 0.5 * h * k2
+        k3 = fd(qs + 0.5 * h * v2, v3, u)
+        v4 = vs + h * k3
+        k4 = fd(qs + h * v3, v4, u)
+        qs, vs = qs + (h / 6.0) * (vs + 2 * v2 + 2 * v3 + v4), vs + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("period", [qp, vp, u], [qs, vs])
+
+
+def _compiler() -> str:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise CompiledBackendError("no C compiler found (cc or gcc): install gcc to use the compiled backend")
+    return cc
+
+
+def _generate(ca, tmp: Path, *functions) -> str:
+    cg = ca.CodeGenerator("uos_gen.c", {"with_header": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(tmp) + os.sep)
+    return (tmp / "uos_gen.c").read_text()
+
+
+def _build_library(cc: str, source: str, name: str, tmp: Path) -> Path:
+    """Compile ``source`` to the shared library ``name``.so in the cache (once: the name carries its hash)."""
+    lib = _cache_dir() / f"{name}.so"
+    if not lib.exists():
+        src = tmp / f"{name}.c"
+        src.write_text(source)
+        part = lib.with_suffix(f".{os.getpid()}.tmp")
+        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(part), str(src), "-lm"],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
+        os.replace(part, lib)
+    return lib
+
+
+_PLANT_DRIVER = r"""
+int period(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+static casadi_int iw_p[@IWP@ + 1]; static casadi_real w_p[@WP@ + 1];
+int uos_period(const double* q, const double* v, const double* tau, double* q_out, double* v_out) {
+  const casadi_real* arg[3] = {q, v, tau};
+  casadi_real* res[2] = {q_out, v_out};
+  return period(arg, res, iw_p, w_p, 0);
+}
+"""
+
+
+class CompiledPlant:
+    """One control period of a plant (zero-order-hold torque, RK4 substeps) compiled to C; built by
+    :func:`compile_plant` and used by ``simulate(..., plant_backend="compiled")``.
+    """
+
+    def __init__(self, lib_path: Path, plant: Robot, control_dt: float, substeps: int):
+        self.lib = ctypes.CDLL(str(lib_path))
+        self.lib_path, self.plant, self.control_dt, self.substeps = lib_path, plant, control_dt, substeps
+        self.model = plant.model
+        P = ctypes.POINTER(ctypes.c_double)
+        self.lib.uos_period.argtypes = [P] * 5
+        self.lib.uos_period.restype = ctypes.c_int
+        nv, r = plant.nv, plant.n_active
+        self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
+        self._q_out, self._v_out = np.zeros(nv), np.zeros(nv)
+        self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
+        self._call = self.lib.uos_period
+
+    def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
+        """The state one control period later under the active torques tau (r,); None when it is not finite."""
+        self._q[:] = q
+        self._v[:] = v
+        self._tau[:] = tau
+        if self._call(*self._args) != 0:
+            raise CompiledBackendError("the compiled plant failed")
+        if not (np.isfinite(self._q_out).all() and np.isfinite(self._v_out).all()):
+            return None
+        return self._q_out.copy(), self._v_out.copy()
+
+
+def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> CompiledPlant:
+    """Generate, compile (once, cached by a hash of the code) and load one control period of ``plant``.
+
+    Raises:
+        CompiledBackendError: continuous joints, or no C compiler.
+        ImportError: CasADi is not installed.
+    """
+    ca = _casadi()
+    if plant.nq != plant.nv:
+        raise CompiledBackendError("the compiled backend does not handle continuous joints (nq > nv)")
+    period_f = _plant_period(ca, plant, float(control_dt), int(substeps))
+    cc = _compiler()
+    tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
+    try:
+        driver = _PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace("@WP@", str(int(period_f.sz_w())))
+        source = _generate(ca, tmp, period_f) + "\n" + driver
+        digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+        lib = _build_library(cc, source, f"uos_plant_{digest}", tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return CompiledPlant(lib, plant, float(control_dt), int(substeps))
+
+
 def compile_loop(controller, plant: Robot | None = None, control_dt: float | None = None,
                  substeps: int = 4) -> CompiledLoop:
     r"""Generate, compile and load the control law of ``controller`` and the dynamics of ``plant``.
@@ -460,39 +583,11 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
         measure = measure / ca.norm_2(A[i, :])
     ctrl_f = ca.Function("ctrl", [q, v, x_d, xd_d, xdd_d, integ], [tau, integ_new, value, measure, e])
 
-    # plant: ZOH torque over the period, classical RK4 substeps
-    u = ca.SX.sym("u", r)
-    qp, vp = ca.SX.sym("qp", nv), ca.SX.sym("vp", nv)
-    ap = ca.SX.sym("ap", nv)
-    tau_p = _rnea(ca, plant, qp, vp, ap)
-    Mp = ca.jacobian(tau_p, ap)
-    bp = ca.substitute(tau_p, ap, ca.SX.zeros(nv))
-    u_full = ca.SX.zeros(nv)
-    for j, i in enumerate([int(i) for i in plant.active_idx]):
-        u_full[i] = u[j]
-    fd = ca.Function("fd", [qp, vp, u], [ca.solve(Mp, u_full - bp)])
-    h = dt / substeps
-    qs, vs = qp, vp
-    for _ in range(substeps):
-        k1 = fd(qs, vs, u)
-        v2 = vs + 0.5 * h * k1
-        k2 = fd(qs + 0.5 * h * vs, v2, u)
-        v3 = vs + 0.5 * h * k2
-        k3 = fd(qs + 0.5 * h * v2, v3, u)
-        v4 = vs + h * k3
-        k4 = fd(qs + h * v3, v4, u)
-        qs, vs = qs + (h / 6.0) * (vs + 2 * v2 + 2 * v3 + v4), vs + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-    period_f = ca.Function("period", [qp, vp, u], [qs, vs])
+    period_f = _plant_period(ca, plant, dt, substeps)
 
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        raise CompiledBackendError("no C compiler found (cc or gcc): install gcc to use the compiled backend")
+    cc = _compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
-    cg = ca.CodeGenerator("uos_gen.c", {"with_header": False})
-    cg.add(ctrl_f)
-    cg.add(period_f)
-    cg.generate(str(tmp) + os.sep)
-    gen = (tmp / "uos_gen.c").read_text()
+    gen = _generate(ca, tmp, ctrl_f, period_f)
     sizes = {}
     for name, f in (("C", ctrl_f), ("P", period_f)):
         sizes["IW" + name] = int(f.sz_iw())
@@ -502,16 +597,7 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
         driver = driver.replace(f"@{key}@", str(val))
     source = gen + "\n" + driver
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-    lib = _cache_dir() / f"uos_{digest}.so"
-    if not lib.exists():
-        src = tmp / "uos_loop.c"
-        src.write_text(source)
-        part = lib.with_suffix(f".{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(part), str(src), "-lm"],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
-        os.replace(part, lib)
+    lib = _build_library(cc, source, f"uos_{digest}", tmp)
     extension = _build_extension(cc, source, digest, tmp)
     shutil.rmtree(tmp, ignore_errors=True)
     loop = CompiledLoop(lib, controller, plant, dt, substeps)

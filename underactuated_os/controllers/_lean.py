@@ -6,8 +6,10 @@ controller's law (PID eq. (9), the square system, the singularity checks) for th
 components (:class:`~underactuated_os.coordinates.Cartesian`) and joint positions
 (:class:`~underactuated_os.coordinates.JointCoordinates`), alone or stacked, with:
 
-* one ``pin.computeAllTerms`` (M symmetric, b and the zero-acceleration spatial accelerations, whose frame value
-  is :math:`\dot J \dot q`) and three frame queries, read through views that are held between steps;
+* one ``pin.computeAllTerms`` and three frame queries. The Python ``computeAllTerms`` leaves M symmetric (its
+  binding fills the lower triangle), b without friction in ``data.nle`` and the zero-acceleration accelerations
+  in ``data.a``, whose frame value is :math:`\dot J \dot q`; M and nle are read through views held between steps
+  (tests/test_lean.py checks these facts on the installed Pinocchio);
 * preallocated system rows: the joint components' Jacobian rows are constant unit rows written once;
 * LAPACK's ``dgesv`` for the solve and ``dgeqrf`` for the measures (``np.linalg`` adds some 4 us of checks);
 * the singularity measures from the QR factorization :math:`\hat A^T = QR` of the system with its rows scaled,

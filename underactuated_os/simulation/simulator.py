@@ -300,6 +300,7 @@ def simulate(
     stop_when: Callable | None = None,
     policy: str = "raise",
     switch_to: Sequence[str] | None = None,
+    plant_backend: str = "pinocchio",
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -320,6 +321,9 @@ def simulate(
         policy: what to do near a dynamic singularity: ``"raise"``, ``"brake"`` or ``"switch"`` (to the components
             ``switch_to``); see :class:`~underactuated_os.controllers.supervisor.TrackingSupervisor`.
         switch_to: the components the ``"switch"`` policy makes active.
+        plant_backend: ``"pinocchio"`` (RK4 on ``pin.aba``) or ``"compiled"``: the plant's free control period
+            generated to C by :func:`underactuated_os.compiled.compile_plant` (CasADi and a C compiler needed;
+            compiled once and cached), several times faster and equal to round-off; braked periods stay in Python.
 
     Returns:
         The :class:`SimulationLog`.
@@ -336,7 +340,7 @@ def simulate(
         brakes = Brakes(engaged=True, release_at=plan.t_release) if plan is not None else Brakes()
     N = n_steps + 1
     log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
-                                              "duration_s": duration})
+                                              "duration_s": duration, "plant_backend": plant_backend})
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
@@ -351,6 +355,13 @@ def simulate(
     sup.reset()
     h = control_dt / substeps
     free_rk4 = _FreeRK4(plant, h) if plant.nq == plant.nv else None
+    compiled_plant = None
+    if plant_backend == "compiled":
+        from ..compiled import compile_plant
+
+        compiled_plant = compile_plant(plant, control_dt, substeps)
+    elif plant_backend != "pinocchio":
+        raise ValueError(f"plant_backend must be 'pinocchio' or 'compiled', got {plant_backend!r}")
     eps = 1e-9 * control_dt
     count = 0
 
@@ -386,13 +397,16 @@ def simulate(
             if out.stop:
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
-            u = plant.actuate(tau)
-            if free_rk4 is not None and not engaged:
-                state = free_rk4.run(q, v, u, substeps)
+            if not engaged and (compiled_plant is not None or free_rk4 is not None):
+                if compiled_plant is not None:
+                    state = compiled_plant.period(q, v, tau)
+                else:
+                    state = free_rk4.run(q, v, plant.actuate(tau), substeps)
                 if state is None:
                     raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
                 q, v = state
             else:
+                u = plant.actuate(tau)
                 for _ in range(substeps):
                     q, v = _rk4(plant, q, v, u, h, engaged)
                 if not (np.isfinite(q).all() and np.isfinite(v).all()):
