@@ -138,7 +138,7 @@ def test_simulate_with_the_compiled_plant_equals_python(key):
     s = setup_experiment(key)
     logs = [uos.simulate(s.plant, s.controller, s.q0, None, 1.0, s.control_dt_s, reference=s.reference,
                          launch=s.launch, plant_backend=b) for b in ("pinocchio", "compiled")]
-    assert logs[1].meta["plant_backend"] == "compiled"
+    assert logs[0].meta["engine"] == "pinocchio" and logs[1].meta["engine"] == "pinocchio, compiled plant"
     assert [e["kind"] for e in logs[0].events] == [e["kind"] for e in logs[1].events]
     np.testing.assert_allclose(logs[1].q, logs[0].q, rtol=0, atol=1e-11)
     np.testing.assert_allclose(logs[1].tau, logs[0].tau, rtol=0, atol=1e-9)

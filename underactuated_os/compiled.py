@@ -17,9 +17,13 @@ Operational coordinates (Cartesian components of a frame and joint angles) and t
 classical RK4 substeps, as in :func:`~underactuated_os.simulation.simulate`. CasADi writes C; gcc compiles it with
 a small driver that loops over a whole run; ``ctypes`` calls it once per run (or once per control step).
 
-Scope: revolute and prismatic joints (no continuous joints), Cartesian and joint coordinates (and stacks of them),
-no brakes, sensors or singularity policies (the compiled loop reports the singularity measure but does not stop).
-Requires ``pip install casadi`` and a C compiler (``cc``/``gcc``).
+Two entry points: :func:`compile_loop` (law and plant: a whole run in one C call) and :func:`compile_plant` (the
+plant's control period only, which ``simulate(..., plant_backend="compiled")`` calls from the Python loop, so
+brakes, launches, sensors and singularity policies all still apply).
+
+Scope: revolute and prismatic joints (no continuous joints); for :func:`compile_loop`, Cartesian and joint
+coordinates (and stacks of them), no brakes, sensors or singularity policies (the compiled loop reports the
+singularity measure but does not stop). Requires ``pip install casadi`` and a C compiler (``cc``/``gcc``).
 """
 
 from __future__ import annotations

@@ -340,7 +340,9 @@ def simulate(
         brakes = Brakes(engaged=True, release_at=plan.t_release) if plan is not None else Brakes()
     N = n_steps + 1
     log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
-                                              "duration_s": duration, "plant_backend": plant_backend})
+                                              "duration_s": duration,
+                                              "engine": "pinocchio" if plant_backend == "pinocchio" else
+                                              "pinocchio, compiled plant"})
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
