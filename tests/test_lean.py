@@ -111,7 +111,7 @@ def test_lean_equals_general_path(case, qs, vs, xs):
     assert lean._lean is not None
     q = robot.configuration(np.array(qs[: robot.nv]))
     v = np.array(vs[: robot.nv])
-    assume(min(general.measures(q)) > 2e-3)
+    assume(min(general.measures(q)) > 3e-3)  # the lean kinematic bound is >= exact / sqrt(r) > 1e-3 for r <= 8
     r = robot.n_active
     x0 = general.coords.value(q)[general.active_rows]
     for k in range(3):
@@ -127,33 +127,34 @@ def test_lean_equals_general_path(case, qs, vs, xs):
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_lean_measure_is_the_coupling_measure(case):
-    """The QR measures equal singularity_measures' SVD ones on random configurations (to 1e-10)."""
+def test_lean_measures_against_singularity_measures(case):
+    """On random configurations: the lean coupling measure equals singularity_measures' SVD one (to 1e-10); its
+    kinematic value is exact for one motor, and for more a lower bound (determinant bound), or within sqrt(r) of
+    the exact value (the 1 / ||R11^-1||_F bound, forced by an infinite threshold)."""
     robot, lean, _ = _pair(case, singularity_threshold=0.0, kinematic_threshold=0.0)
+    law = lean._lean
     rng = np.random.default_rng(3)
+    r = robot.n_active
     checked = 0
     for _ in range(50):
         q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
         kin, dyn = lean.measures(q)
-        if kin < 1e-6 or dyn < 1e-9:
+        if kin < 1e-5 or dyn < 1e-5:
             continue
         x = lean.coords.value(q)[lean.active_rows]
-        cmd = lean.command(q, np.zeros(robot.nv), x)
-        assert abs(cmd.measure - dyn) <= 1e-10 * max(1.0, dyn)
+        out = law(lean, q, np.zeros(robot.nv), x, None, None)
+        assert out is not None
+        assert abs(out[5] - dyn) <= 1e-10 * max(1.0, dyn)
+        bound, measure = law.measures(0.0)  # the system of that call is still assembled
+        assert measure == out[5]
+        tight, _ = law.measures(np.inf)
+        if r == 1:
+            assert abs(bound - kin) <= 1e-10 * kin and tight == bound
+        else:
+            assert bound <= kin * (1 + 1e-9)
+            assert kin / np.sqrt(r) * (1 - 1e-9) <= tight <= kin * (1 + 1e-9)
         checked += 1
     assert checked > 30
-
-
-def test_kinematic_bound_is_a_lower_bound():
-    """|det R11| / ||R11||_F^(r-1) <= sigma_min(R11) on random (and nearly rank-deficient) matrices."""
-    rng = np.random.default_rng(0)
-    for _ in range(2000):
-        r = int(rng.integers(2, 7))
-        B = rng.normal(size=(r, r + 2))
-        B[-1] = B[0] * (1 + 10.0 ** -rng.uniform(0, 8)) if rng.random() < 0.3 else B[-1]
-        s = np.linalg.svd(B, compute_uv=False)
-        bound = np.prod(s) / np.linalg.norm(B) ** (r - 1)
-        assert bound <= s[-1] * (1 + 1e-12)
 
 
 def test_lean_falls_back_to_the_general_path_near_a_kinematic_singularity():
@@ -200,12 +201,116 @@ def test_lean_inputs_are_checked_like_the_general_path(arai):
         ctrl.command(q, v, np.array([0.1, 0.2]))
     with pytest.raises(ValueError, match="shape"):
         ctrl.command(np.zeros(3), np.zeros(3), np.array([0.1]))
+    with pytest.raises(ValueError, match="xd_des must be finite"):
+        ctrl.command(q, v, np.array([0.1]), np.array([np.nan]))
     np.testing.assert_array_equal(ctrl.integral, [0.0])  # refused commands do not integrate
+    assert ctrl._lean(ctrl, q, v, np.array([0.1]), None, None) is not None
     # lists and arrays give the same command (the list through the general path)
     a = ctrl.command(q, v, np.array([0.1]))
     ctrl.reset()
     b = ctrl.command(list(q), list(v), [0.1])
     _same(a, b, 1e-13)
+
+
+def test_lean_other_dtypes_and_kept_commands(arai):
+    """Big-endian, float32 and integer arrays take the general path (same numbers); a kept command does not
+    change when later commands are computed; a control period changed after construction is used."""
+    ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains(ki=50.0))
+    ref = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains(ki=50.0))
+    q, v = np.array([-0.84, 1.68]), np.array([0.3, -0.2])
+    for qq, vv in ((q.astype(">f8"), v), (q, v.astype(">f8")), (q.astype(np.float32), v), (q, np.array([0, 1]))):
+        assert ctrl._lean(ctrl, qq, vv, np.array([0.1]), None, None) is None
+        a = ctrl.command(qq, vv, np.array([0.1]))
+        b = ref._command(np.asarray(qq, float), np.asarray(vv, float), np.array([0.1]), None, None, None)
+        _same(a, b, 1e-13)
+        ctrl.reset()
+        ref.reset()
+    first = ctrl.command(q, v, np.array([0.1]))
+    kept = [np.array(f, copy=True) for f in first[:5]]
+    for k in range(5):
+        ctrl.command(q + 0.01 * k, v, np.array([0.2]), np.array([0.1]), np.array([1.0]))
+    for f, k in zip(first[:5], kept, strict=True):
+        np.testing.assert_array_equal(f, k)
+    ctrl.reset()
+    ref.reset()
+    ctrl.dt = ref.dt = 0.01
+    for _ in range(3):
+        _same(ctrl.command(q, v, np.array([0.1])), ref._command(q, v, np.array([0.1]), None, None, None))
+    np.testing.assert_allclose(ctrl.integral, ref.integral, rtol=1e-14)
+
+
+def test_lean_on_a_robot_with_continuous_joints(tmp_path):
+    """Continuous joints: the lean path handles tip components, checks that (cos, sin) pairs have unit norm
+    (else the general path raises) and leaves a continuous joint's wrapped angle to the general path."""
+    import xml.etree.ElementTree as ET
+
+    src = uos.load_robot("arai2dof")
+    root = ET.parse(src.urdf_path).getroot()
+    for j in root.iter("joint"):
+        if j.get("name") in ("joint1", "joint2"):
+            j.set("type", "continuous")
+    ET.ElementTree(root).write(tmp_path / "arai_cont.urdf")
+    (tmp_path / "arai_cont.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
+    r = uos.load_robot(tmp_path / "arai_cont.urdf")
+    assert r.nq == 4 and r.nv == 2
+    ctrl = uos.OperationalSpaceController(r, uos.Cartesian(r), ["y"])
+    q, v = r.configuration(np.array([-0.84, 1.68])), np.array([0.3, -0.2])
+    assert ctrl._lean(ctrl, q, v, np.array([0.1]), None, None) is not None
+    a = ctrl.command(q, v, np.array([0.1]))
+    ctrl.reset()
+    _same(a, ctrl._command(q, v, np.array([0.1]), None, None, None))
+    ctrl.reset()
+    with pytest.raises(ValueError, match="unit norm"):
+        ctrl.command(2.0 * q, v, np.array([0.1]))
+    joint = uos.Stack(uos.Cartesian(r), uos.JointCoordinates(r, ["joint2"]))
+    assert uos.OperationalSpaceController(r, joint, ["y"])._lean is None
+
+
+def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
+    """A prismatic joint, and thresholds of 0: where the measures are tiny the general path decides."""
+    import xml.etree.ElementTree as ET
+
+    src = uos.load_robot("planar3")
+    root = ET.parse(src.urdf_path).getroot()
+    for j in root.iter("joint"):
+        if j.get("name") == "joint3":
+            j.set("type", "prismatic")
+            j.find("axis").set("xyz", "1 0 0")
+            lim = j.find("limit")
+            if lim is None:
+                lim = ET.SubElement(j, "limit")
+            lim.attrib.update({"lower": "-0.2", "upper": "0.2", "effort": "10", "velocity": "1"})
+    ET.ElementTree(root).write(tmp_path / "p3.urdf")
+    (tmp_path / "p3.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
+    r = uos.load_robot(tmp_path / "p3.urdf", passive=["joint2"])  # the slide is active
+    coords = uos.Cartesian(r)
+    lean = uos.OperationalSpaceController(r, coords, ["x", "y"], singularity_threshold=0.0, kinematic_threshold=0.0)
+    rng = np.random.default_rng(2)
+    decided = 0
+    for _ in range(100):
+        q = np.array([*rng.uniform(-np.pi, np.pi, 2), rng.uniform(-0.2, 0.2)])
+        v = rng.uniform(-1, 1, 3)
+        x = coords.value(q)[lean.active_rows] + 0.01
+        out = lean._lean(lean, q, v, x, None, None)
+        if out is None:
+            continue
+        decided += 1
+        lean.reset()
+        a = lean.command(q, v, x)
+        lean.reset()
+        _same(a, lean._command(q, v, x, None, None, None))
+        lean.reset()
+    assert decided > 50
+    # planar3 with x and joint1 active at q3 = 1e-9: the kinematic measure is 4e-10, below what the general path
+    # resolves (it reports 0 and raises even at a threshold of 0); the lean path leaves the decision to it
+    p3 = get_robot("planar3")
+    c3 = uos.Stack(uos.Cartesian(p3, axes="x"), uos.JointCoordinates(p3, ["joint1"]))
+    ctrl = uos.OperationalSpaceController(p3, c3, ["x", "joint1"], singularity_threshold=0.0, kinematic_threshold=0.0)
+    q = np.array([0.7, -0.7, 1e-9])
+    x = c3.value(q)
+    assert ctrl._lean(ctrl, q, np.zeros(3), x, None, None) is None
+    with pytest.raises(uos.KinematicSingularityError):
+        ctrl.command(q, np.zeros(3), x)
 
 
 def test_lean_raises_at_a_dynamic_singularity(arai):
@@ -246,19 +351,35 @@ def test_lean_applies_where_expected():
 
 
 def test_adaptive_controller_uses_the_updated_model():
-    """The payload estimator writes into robot.model in place: the lean path reads the same model."""
+    """The payload estimator writes its estimate into robot.model in place: its lean commands equal the general
+    path's on the updated model over a closed-loop run with a payload on the plant."""
+    from underactuated_os.controllers.adaptive import PayloadEstimatingController
+
     robot = uos.load_robot("arai2dof")
+    plant = uos.load_robot("arai2dof", payload=uos.Payload(0.5))
     coords = uos.Cartesian(robot)
-    ctrl = uos.OperationalSpaceController(robot, coords, ["y"])
-    q, v = np.array([-0.84, 1.68]), np.array([0.3, -0.2])
-    x = coords.value(q)[[1]]
-    before = ctrl.command(q, v, x + 0.01).tau
-    ctrl.reset()
-    robot.model.inertias[2] = robot.model.inertias[2] + robot.model.inertias[2]  # heavier link 2
-    after = ctrl.command(q, v, x + 0.01)
-    ctrl.reset()
-    _same(after, ctrl._command(q, v, x + 0.01, None, None, None))
-    assert np.abs(after.tau - before).max() > 1e-3
+    ctrl = PayloadEstimatingController(robot, coords, ["y"], uos.PIDGains.triple_pole(10.0))
+    assert ctrl._lean is not None
+    q0 = uos.inverse_kinematics(coords, (0.4, 0.0), np.array([-0.84, 1.68]))
+    calls = {"lean": 0, "checked": 0}
+    original = ctrl._lean.__call__.__func__
+
+    class Probe(type(ctrl._lean)):
+        def __call__(self, c, q, v, x, xd, xdd):
+            out = original(self, c, q, v, x, xd, xdd)
+            if out is not None:
+                calls["lean"] += 1
+                saved = c._integral.copy()
+                ref = c._command(q, v, x, xd, xdd, None)
+                c._integral = saved
+                np.testing.assert_allclose(out[0], ref.tau, rtol=1e-12, atol=1e-12)
+                calls["checked"] += 1
+            return out
+
+    ctrl._lean.__class__ = Probe
+    log = uos.simulate(plant, ctrl, q0, None, 0.6, reference=uos.Step([0.05]))
+    assert calls["lean"] == calls["checked"] == len(log.t)
+    assert ctrl.mass > 0.1  # the estimate moved, so the model the lean path reads changed
 
 
 @pytest.mark.parametrize("case", ["arai2dof", "planar3", "planar3_two_passive", "ur5", "panda"])

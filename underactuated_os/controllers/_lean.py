@@ -21,9 +21,10 @@ components (:class:`~underactuated_os.coordinates.Cartesian`) and joint position
   :math:`1 / \|R_{11}^{-1}\|_F` (within a factor :math:`\sqrt r` of it); below the threshold again, the general
   path computes it exactly.
 
-Any input it does not handle (other coordinates, a list instead of an array, a wrong shape, a non-finite value,
-a measure below a threshold) goes to the controller's general path, which validates, raises the typed
-errors and returns the same numbers; the tests compare the two to 1e-12.
+Any input it does not handle (other coordinates, a list or a non-float64 array, a wrong shape, a non-finite
+value, an unnormalized continuous joint, a measure below a threshold or below ``MEASURE_FLOOR``) goes to the
+controller's general path, which validates, raises the typed errors and returns the same numbers; the tests
+compare the two to 1e-12.
 """
 
 from __future__ import annotations
@@ -39,6 +40,9 @@ from ..coordinates.cartesian import Cartesian
 from ..coordinates.joint import JointCoordinates
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
+_F64 = np.dtype(np.float64)  # native float64: other dtypes (big-endian, float32, ...) take the general path
+MEASURE_FLOOR = 1e-6
+"""Singularity measures below this go to the general path, whatever the controller's thresholds."""
 _dgesv = lapack.dgesv
 _dgeqrf = lapack.dgeqrf
 _dtrtrs = lapack.dtrtrs
@@ -120,7 +124,7 @@ class LeanLaw:
             self.A[row, joint_iv[i]] = 1.0
         self.active = _index(robot.active_idx)
         self.passive = _index(robot.passive_idx)
-        self.damped = bool(np.any(robot.damping != 0.0))
+        self.continuous = robot.nq != robot.nv  # (cos, sin) pairs in q: checked for unit norm
         # row scales of the QR: the active rows by their typical norm, the passive ones per step by their norm
         self.scale = np.ones((n, 1))
         self.scale[:r, 0] = 1.0 / ctrl._row_scale
@@ -148,28 +152,31 @@ class LeanLaw:
         self.p_is_translation = not self.has_joint and isinstance(self.t_axes, slice)
 
     def __call__(self, ctrl, q, v, x_des, xd_des, xdd_des):
-        nd, shape = np.ndarray, self.x_shape
-        if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.shape == self.q_shape
-                and v.shape == self.v_shape and x_des.shape == shape and self.robot.model is self.model):
+        nd, shape, f64 = np.ndarray, self.x_shape, _F64
+        if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
+                and x_des.dtype is f64 and q.shape == self.q_shape and v.shape == self.v_shape
+                and x_des.shape == shape and self.robot.model is self.model):
             return None
         # non-finite inputs (and overflowing ones) go to the general path, which names them
         finite = float(q @ q) + float(v @ v) + float(x_des @ x_des)
         if xd_des is None:
             xd_des = self.zeros
-        elif type(xd_des) is nd and xd_des.shape == shape:
+        elif type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == shape:
             finite += float(xd_des @ xd_des)
         else:
             return None
         if xdd_des is not None:
-            if not (type(xdd_des) is nd and xdd_des.shape == shape):
+            if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == shape):
                 return None
             finite += float(xdd_des @ xdd_des)
         if not math.isfinite(finite):
             return None
-        m, d, A, r, M, z = self.model, self.data, self.A, self.r, self.M, self.z
+        if self.continuous and not pin.isNormalized(self.model, q, 1e-9):
+            return None
+        m, d, A, M, z = self.model, self.data, self.A, self.M, self.z
         active, passive = self.active, self.passive
         pin.computeAllTerms(m, d, q, v)
-        b = self.nle + self.robot.damping * v if self.damped else self.nle.copy()
+        b = self.nle + self.robot.damping * v  # read each step: the damping may be reassigned
         if self.has_cart:
             fid = self.fid
             J = pin.getFrameJacobian(m, d, fid, _LWA)
@@ -202,8 +209,23 @@ class LeanLaw:
         if self.has_cart:
             self.rhs_cart[:] -= bias[self.J_axes]
         np.negative(b[passive], out=self.rhs_p)
-        # measures: QR of the scaled system (see the module doc)
-        n, sp = self.n, self.scale_p
+        kinematic, measure = self.measures(ctrl.kinematic_threshold)
+        # below MEASURE_FLOOR the general path decides (its eigenvalue-based kinematic measure resolves no
+        # further, and it returns exactly 0 there), whatever the thresholds
+        if not (measure >= ctrl.singularity_threshold and measure >= MEASURE_FLOOR
+                and kinematic >= ctrl.kinematic_threshold and kinematic >= MEASURE_FLOOR):
+            return None
+        qdd = _dgesv(A, rhs)[2]
+        tau = M[active] @ qdd
+        tau += b[active]
+        return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
+
+    def measures(self, kinematic_threshold: float) -> tuple[float, float]:
+        """(a lower bound of the kinematic measure, the coupling measure) of the system last assembled in ``A``,
+        from the QR factorization of its scaled rows (see the module doc). The bound is the exact value for one
+        motor, else the determinant bound, or the tighter one where that is below ``kinematic_threshold``.
+        """
+        A, A_p, n, r, sp = self.A, self.A_p, self.n, self.r, self.scale_p
         if n - r == 1:
             row = A_p[0]
             sp[0] = 1.0 / math.sqrt(row @ row)
@@ -224,17 +246,10 @@ class LeanLaw:
         else:
             measure = float(np.linalg.svd(np.triu(R[r:, r:]), compute_uv=False)[-1])
         if r == 1:
-            kinematic = abs(diag[0])
-        else:
-            Ax = Ahat[:r]
-            kinematic = abs(math.prod(diag[:r])) / float(np.vdot(Ax, Ax)) ** (0.5 * (r - 1))
-            if not kinematic >= ctrl.kinematic_threshold:  # the tighter bound 1 / ||R11^-1||_F
-                inv, info = _dtrtrs(R[:r, :r], self.eye_r)
-                kinematic = 1.0 / math.sqrt(float(np.vdot(inv, inv))) if info == 0 else 0.0
-        if not (measure >= ctrl.singularity_threshold and measure > 0.0 and kinematic >= ctrl.kinematic_threshold
-                and kinematic > 0.0):
-            return None
-        qdd = _dgesv(A, rhs)[2]
-        tau = M[active] @ qdd
-        tau += b[active]
-        return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
+            return abs(diag[0]), measure
+        Ax = Ahat[:r]
+        kinematic = abs(math.prod(diag[:r])) / float(np.vdot(Ax, Ax)) ** (0.5 * (r - 1))
+        if not kinematic >= kinematic_threshold:  # the tighter bound 1 / ||R11^-1||_F
+            inv, info = _dtrtrs(R[:r, :r], self.eye_r)
+            kinematic = 1.0 / math.sqrt(float(np.vdot(inv, inv))) if info == 0 else 0.0
+        return kinematic, measure
