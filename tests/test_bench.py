@@ -35,3 +35,15 @@ def test_markdown_and_readme_block(tmp_path):
     (tmp_path / "bad.md").write_text("no block")
     with pytest.raises(ValueError, match="bench:start"):
         bench.update_readme(tmp_path / "bad.md", text)
+
+
+@pytest.mark.parametrize("label", [*bench.BENCH_ROBOTS, "chain12"])
+def test_benchmarked_steps_take_the_lean_path(label):
+    """The benchmark must time the lean law, not a silent fall-back to the general path."""
+    if label == "chain12":
+        robot = uos.planar_chain(12, passive=["joint12"])
+    else:
+        src, passive = bench.BENCH_ROBOTS[label]
+        robot = uos.load_robot(src, passive=passive)
+    case = bench.control_step_case(label, robot)
+    assert case.controller._lean(case.controller, case.q, case.v, case.x_des, None, None) is not None

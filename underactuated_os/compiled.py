@@ -490,13 +490,13 @@ class CompiledPlant:
     def __init__(self, lib_path: Path, plant: Robot, control_dt: float, substeps: int):
         self.lib = ctypes.CDLL(str(lib_path))
         self.lib_path, self.plant, self.control_dt, self.substeps = lib_path, plant, control_dt, substeps
-        self.model = plant.model
         P = ctypes.POINTER(ctypes.c_double)
         self.lib.uos_period.argtypes = [P] * 5
         self.lib.uos_period.restype = ctypes.c_int
         nv, r = plant.nv, plant.n_active
-        self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
-        self._q_out, self._v_out = np.zeros(nv), np.zeros(nv)
+        self._in, self._out = np.zeros(2 * nv + r), np.zeros(2 * nv)
+        self._q, self._v, self._tau = self._in[:nv], self._in[nv:2 * nv], self._in[2 * nv:]
+        self._q_out, self._v_out = self._out[:nv], self._out[nv:]
         self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self._call = self.lib.uos_period
 
@@ -507,13 +507,29 @@ class CompiledPlant:
         self._tau[:] = tau
         if self._call(*self._args) != 0:
             raise CompiledBackendError("the compiled plant failed")
-        if not (np.isfinite(self._q_out).all() and np.isfinite(self._v_out).all()):
+        if not np.isfinite(self._out).all():
             return None
         return self._q_out.copy(), self._v_out.copy()
 
 
+_PLANTS: dict[tuple, CompiledPlant] = {}
+"""Compiled plants of this process, by the fingerprint of their dynamics (building the symbolic model again for
+every run costs more than the run on large arms)."""
+
+
+def _fingerprint(plant: Robot, control_dt: float, substeps: int) -> tuple:
+    m = plant.model
+    parts = [np.asarray(m.inertias[i].toDynamicParameters()) for i in range(m.njoints)]
+    parts += [np.asarray(m.jointPlacements[i].homogeneous).ravel() for i in range(m.njoints)]
+    parts += [np.asarray(m.armature), np.asarray(plant.damping), np.asarray(m.gravity.linear)]
+    kinds = tuple(m.joints[i].shortname() for i in range(m.njoints))
+    return (kinds, np.concatenate(parts).tobytes(), tuple(int(i) for i in plant.active_idx), float(control_dt),
+            int(substeps))
+
+
 def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> CompiledPlant:
-    """Generate, compile (once, cached by a hash of the code) and load one control period of ``plant``.
+    """Generate, compile (once, cached on disk by a hash of the code) and load one control period of ``plant``;
+    a plant with the same dynamics is reused within the process.
 
     Raises:
         CompiledBackendError: continuous joints, or no C compiler.
@@ -522,6 +538,11 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
     ca = _casadi()
     if plant.nq != plant.nv:
         raise CompiledBackendError("the compiled backend does not handle continuous joints (nq > nv)")
+    key = _fingerprint(plant, control_dt, substeps)
+    if key in _PLANTS:
+        cached = _PLANTS[key]
+        return cached if cached.plant is plant else CompiledPlant(cached.lib_path, plant, float(control_dt),
+                                                                  int(substeps))
     period_f = _plant_period(ca, plant, float(control_dt), int(substeps))
     cc = _compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
@@ -532,7 +553,8 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
         lib = _build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return CompiledPlant(lib, plant, float(control_dt), int(substeps))
+    _PLANTS[key] = out = CompiledPlant(lib, plant, float(control_dt), int(substeps))
+    return out
 
 
 def compile_loop(controller, plant: Robot | None = None, control_dt: float | None = None,

@@ -209,7 +209,7 @@ class LeanLaw:
         if self.has_cart:
             self.rhs_cart[:] -= bias[self.J_axes]
         np.negative(b[passive], out=self.rhs_p)
-        kinematic, measure = self.measures(ctrl.kinematic_threshold)
+        kinematic, measure = self.measures(max(ctrl.kinematic_threshold, MEASURE_FLOOR))
         # below MEASURE_FLOOR the general path decides (its eigenvalue-based kinematic measure resolves no
         # further, and it returns exactly 0 there), whatever the thresholds
         if not (measure >= ctrl.singularity_threshold and measure >= MEASURE_FLOOR
