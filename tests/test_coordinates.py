@@ -142,3 +142,36 @@ def test_continuous_joint_error_wraps():
     r = uos.load_robot("kinova", passive=["j2s6s200_joint_6"])
     j = uos.JointCoordinates(r, ["j2s6s200_joint_1"])
     np.testing.assert_allclose(j.error(np.array([-3.13]), np.array([3.13])), [2 * np.pi - 6.26], atol=1e-12)
+
+
+def test_inverse_kinematics_keeps_prismatic_joints_within_limits(tmp_path):
+    """planar3 with joint3 a slide of +-0.2 m along link 3: reachable targets are met within the limits, a target
+    that needs more slide is refused naming the joint at its limit, and a guess outside the limits is refused."""
+    import xml.etree.ElementTree as ET
+
+    src = uos.load_robot("planar3")
+    root = ET.parse(src.urdf_path).getroot()
+    for j in root.iter("joint"):
+        if j.get("name") == "joint3":
+            j.set("type", "prismatic")
+            j.find("axis").set("xyz", "1 0 0")
+            lim = j.find("limit")
+            if lim is None:
+                lim = ET.SubElement(j, "limit")
+            lim.attrib.update({"lower": "-0.2", "upper": "0.2", "effort": "10", "velocity": "1"})
+    ET.ElementTree(root).write(tmp_path / "p3s.urdf")
+    (tmp_path / "p3s.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
+    r = uos.load_robot(tmp_path / "p3s.urdf", passive=["joint2"])
+    c = uos.Cartesian(r)
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q_true = np.array([*rng.uniform(-1.5, 1.5, 2), rng.uniform(-0.19, 0.19)])
+        guess = np.array([q_true[0] + 0.3, q_true[1], 0.0])  # joint2 (passive, braked) stays where it is
+        q = uos.inverse_kinematics(c, c.value(q_true), guess, joints=["joint1", "joint3"])
+        assert -0.2 <= q[2] <= 0.2
+        np.testing.assert_allclose(c.value(q), c.value(q_true), atol=1e-10)
+    far = c.value(np.array([0.0, 0.0, 0.2])) * 1.5  # along the stretched arm, beyond the slide
+    with pytest.raises(uos.KinematicSingularityError, match="joint3"):
+        uos.inverse_kinematics(c, far, np.zeros(3))
+    with pytest.raises(uos.CoordinateError, match="outside their limits"):
+        uos.inverse_kinematics(c, far, np.array([0.0, 0.0, 0.5]))

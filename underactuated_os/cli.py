@@ -17,7 +17,9 @@ __all__ = ["main"]
 def _add_robot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", nargs="?", default="arai2dof",
                    help="bundled arm, URDF path or example-robot-data name (default: arai2dof)")
-    p.add_argument("--passive", nargs="+", metavar="JOINT", help="passive joints (overrides the sidecar spec)")
+    p.add_argument("--passive", nargs="+", metavar="JOINT",
+                   help="passive joints (overrides the sidecar spec; a joint made passive keeps its rotor inertia "
+                   "and friction from the spec, as a failed motor does)")
     p.add_argument("--tip", help="end-effector frame (overrides the sidecar spec)")
     p.add_argument("--payload-kg", type=float, default=None, help="point mass attached at the tip [kg]")
 

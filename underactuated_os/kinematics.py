@@ -49,6 +49,7 @@ def inverse_kinematics(
 
     Raises:
         KinematicSingularityError: no convergence (the target is out of reach for these joints, or singular).
+        CoordinateError: ``q_guess`` puts a prismatic joint outside its limits (the solution stays within them).
     """
     robot = coords.robot
     rows = coords.index(components) if components is not None else np.arange(coords.size)
@@ -59,6 +60,16 @@ def inverse_kinematics(
         raise CoordinateError(f"target must have shape ({len(rows)},), got {target.shape}")
     q = robot.check_q(np.array(q_guess, dtype=float))
     zero = np.zeros(robot.nv)
+    # prismatic joints stay within their finite limits (projected steps); revolute limits are not imposed
+    m = robot.model
+    slides = [m.joints[i].idx_q for i in range(1, m.njoints)
+              if m.joints[i].shortname().startswith(("JointModelP", "JointModelPrismatic"))
+              and np.isfinite(m.lowerPositionLimit[m.joints[i].idx_q])
+              and np.isfinite(m.upperPositionLimit[m.joints[i].idx_q])]
+    lo, hi = m.lowerPositionLimit[slides], m.upperPositionLimit[slides]
+    if slides and (np.any(q[slides] < lo) or np.any(q[slides] > hi)):
+        raise CoordinateError(f"q_guess puts prismatic joints outside their limits: {q[slides]} not in "
+                              f"[{lo}, {hi}] [m]")
     for _ in range(max_iter):
         s = coords.evaluate(q, zero)
         desired = s.value.copy()
@@ -77,10 +88,17 @@ def inverse_kinematics(
         if norm > 0.5:
             step *= 0.5 / norm
         q = pin.integrate(robot.model, q, step)
+        if slides:
+            q[slides] = np.clip(q[slides], lo, hi)
+    at_limit = [robot.model.names[i] for i in range(1, m.njoints) if m.joints[i].idx_q in slides
+                and q[m.joints[i].idx_q] in (m.lowerPositionLimit[m.joints[i].idx_q],
+                                             m.upperPositionLimit[m.joints[i].idx_q])]
     raise KinematicSingularityError(
-        f"inverse kinematics did not converge to {dict(zip([coords.names[i] for i in rows], target, strict=True))} "
+        f"inverse kinematics did not converge to "
+        f"{ {coords.names[i]: round(float(x), 6) for i, x in zip(rows, target, strict=True)} } "
         f"moving joints {[robot.joint_names[c] for c in cols]} (residual {np.max(np.abs(e)):.3e}): the target may "
         "be out of reach of these joints, or the arm singular there"
+        + (f"; prismatic joints {at_limit} ended at their limits" if at_limit else "")
     )
 
 
