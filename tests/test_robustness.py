@@ -320,3 +320,55 @@ def test_copy_robot_owns_its_model(arai):
     c = copy_robot(arai)
     c.model.inertias[2] = pin.Inertia(5.0, np.zeros(3), np.eye(3) * 0.1)
     assert arai.model.inertias[2].mass == 1.0 and c.joint_names == arai.joint_names and c.tip == arai.tip
+
+
+# ------------------------------------------------------------------ the momentum form of the payload estimator
+def test_momentum_terms_obey_the_passive_rows(arai):
+    """d/dt (M v)_p = (C^T v - g - D v)_p on a free trajectory (u_p = 0), by central differences of the simulated
+    momentum: the identity Mdot = C + C^T the momentum form rests on (and the unit point-mass model's terms equal
+    the difference of a 1 kg payload's)."""
+    from underactuated_os.simulation.simulator import _FreeRK4
+
+    model = copy_robot(arai)
+    ctrl = PayloadEstimatingController(model, uos.Cartesian(model), ["y"], method="momentum")
+    heavy = uos.load_robot("arai2dof", payload=uos.Payload(1.0))
+    rng = np.random.default_rng(8)
+    h = 1e-4
+    for _ in range(5):
+        q, v = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
+        u = np.array([rng.uniform(-3, 3), 0.0])  # any motor torque, none on the passive joint
+        f = _FreeRK4(arai, h)
+        qf, vf = f.run(q, v, u, 1)
+        qb, vb = _FreeRK4(arai, -h).run(q, v, u, 1)
+        P_n, B_n, P_u, B_u = ctrl.momentum_terms(q, v)
+        dP = (ctrl.momentum_terms(qf, vf)[0] - ctrl.momentum_terms(qb, vb)[0]) / (2 * h)
+        np.testing.assert_allclose(dP, B_n, rtol=0, atol=1e-6)
+        # the unit-mass terms are the payload model's minus the nominal's
+        Mh = heavy.terms(q, np.zeros(2)).M
+        np.testing.assert_allclose(P_u, ((Mh - arai.terms(q, np.zeros(2)).M) @ v)[arai.passive_idx], atol=1e-12)
+
+
+@pytest.mark.parametrize("sensor,tol", [(None, 0.01), (uos.Sensor(counts_per_rev=2**16), 0.06),
+                                        (uos.Sensor(position_noise_std=1e-4, velocity_noise_std=1e-3, seed=1), 0.03)],
+                         ids=["exact", "encoders", "noise"])
+def test_momentum_estimator_with_measured_signals(arai, sensor, tol):
+    """The Fig. 6(a) step with 0.5 kg at the tip and measured (quantized or noisy) signals: the momentum form
+    estimates the mass within tol after 1 s; the acceleration form, which differentiates the measured velocity,
+    is biased towards 0 (the errors-in-variables bias of its noise-dominated regressor)."""
+    truth = 0.5
+    plant = uos.load_robot("arai2dof", payload=uos.Payload(truth))
+    est = {}
+    for method in ("momentum", "acceleration"):
+        model = copy_robot(arai)
+        coords = uos.Cartesian(model)
+        ctrl = PayloadEstimatingController(model, coords, ["y"], uos.PIDGains.triple_pole(10.0), method=method,
+                                           cutoff_hz=None if method == "momentum" else 5.0)
+        q0 = uos.inverse_kinematics(coords, (0.4, 0.0), ELBOW_GUESS)
+        uos.simulate(plant, ctrl, q0, None, 1.0, reference=uos.Step([0.05], initial=[0.0]), sensor=sensor)
+        est[method] = ctrl.mass
+    assert abs(est["momentum"] - truth) < tol * truth, est
+    if sensor is not None:
+        assert est["acceleration"] < 0.8 * truth, est
+    with pytest.raises(EstimatorError, match="method"):
+        other = copy_robot(arai)
+        PayloadEstimatingController(other, uos.Cartesian(other), ["y"], method="kalman")

@@ -443,7 +443,10 @@ class Scenario:
         pole_rad_s: triple pole of the PID loop [rad/s].
         tolerance_m: the error that counts as success [m] (see each scenario).
         estimator_forgetting: forgetting factor of the ``adaptive`` controller's least squares.
-        estimator_cutoff_hz: its regression filter's cut-off [Hz] (None: none).
+        estimator_cutoff_hz: its regression filter's cut-off [Hz] (None: the method's default).
+        estimator_method: ``"acceleration"`` (converges within some 50 ms on exact signals, so it removes most of
+            the payload's error during the very move) or ``"momentum"`` (no differentiated velocity: robust to
+            encoders and noise, but its filter makes it some 0.3 s slower).
     """
 
     name: str = "scenario"
@@ -453,6 +456,7 @@ class Scenario:
     tolerance_m: float = 1e-3
     estimator_forgetting: float = 1.0
     estimator_cutoff_hz: float | None = None
+    estimator_method: str = "acceleration"
 
     def setup(self, model: Robot, controller: str) -> tuple[Supervisor, np.ndarray]:  # pragma: no cover - abstract
         """(supervisor, q0) of a run whose controller uses ``model``; ``controller`` is ``"nominal"``/``"adaptive"``."""
@@ -467,7 +471,7 @@ class Scenario:
         if kind == "adaptive":
             return PayloadEstimatingController(model, coords, active, gains, dt=self.control_dt_s,
                                                forgetting=self.estimator_forgetting,
-                                               cutoff_hz=self.estimator_cutoff_hz)
+                                               cutoff_hz=self.estimator_cutoff_hz, method=self.estimator_method)
         return OperationalSpaceController(model, coords, active, gains, dt=self.control_dt_s)
 
     def to_json(self) -> dict:

@@ -27,6 +27,22 @@ next period on.
 
 The commanded accelerations of the controller cannot serve as the measurement: they satisfy the passive rows of the
 *nominal* model by construction and would always identify m = 0.
+
+**Momentum form** (``method="momentum"``), which needs no acceleration. With the generalized momentum
+:math:`P = M\dot q` and :math:`\dot M = C + C^T`, the passive rows of eq. (1) read
+:math:`\frac{d}{dt}P_p = (C^T\dot q - g - \Gamma\dot q)_p =: B_p`. Both P and B are linear in m as above. The
+low-pass filter :math:`H(s) = \lambda / (s + \lambda)` turns the derivative into
+:math:`H[\dot P] = \lambda (P - H[P])`; applied twice (so that the velocity noise in P is filtered as well),
+to P and B of the nominal and of the unit-mass models,
+
+.. math::
+
+    y = -\left(\lambda (H[P] - H^2[P]) - H^2[B]\right)_{\text{nominal}}, \qquad
+    \varphi_p = \left(\lambda (H[P] - H^2[P]) - H^2[B]\right)_{\text{unit}}, \qquad y = \varphi_p\, m,
+
+from positions and velocities only: encoder quantization and velocity noise enter once, not differentiated
+(the acceleration form collapses to m = 0 with encoders: its regressor is dominated by the noise of the second
+difference, the errors-in-variables bias of least squares).
 """
 
 from __future__ import annotations
@@ -42,7 +58,13 @@ from ..robot import Robot
 from .gains import PIDGains
 from .operational_space import ControlCommand, OperationalSpaceController
 
-__all__ = ["EstimatorError", "PayloadEstimatingController", "payload_regressor"]
+__all__ = ["MOMENTUM_CUTOFF_HZ", "EstimatorError", "PayloadEstimatingController", "payload_regressor"]
+
+
+MOMENTUM_CUTOFF_HZ = 1.0
+"""Default cut-off of the momentum form's filter [Hz]. On the Fig. 6(a) step with 0.5 kg at the tip: within 1 %
+noiseless, 3 % with 2^16-count encoders, 1 % with 1e-4 rad / 1e-3 rad/s noise after 1 s (0.5 Hz: slower and
+noisier; 2 Hz: 6 % with the encoders)."""
 
 
 class EstimatorError(UnderactuatedError, ValueError):
@@ -108,7 +130,11 @@ class PayloadEstimatingController(OperationalSpaceController):
             ``forgetting < 1``); default ``initial_std**2``.
         mass_bounds: the estimate is kept within these [kg] (the lower bound >= 0 keeps the model physical).
         cutoff_hz: cut-off of a first-order low-pass filter applied to the regression's both sides [Hz]; None for
-            none (exact measurements need none; encoders and noise do).
+            none (exact measurements need none; encoders and noise do). The momentum form always filters: its
+            default is ``MOMENTUM_CUTOFF_HZ``.
+        method: ``"acceleration"`` (the finite-difference regression: within 5 % some 50 ms into a move on exact
+            signals, but biased towards 0 with encoders or noise) or ``"momentum"`` (the momentum form: no
+            differentiated velocity, so it holds with measured signals, but its filter delays it by some 0.3 s).
         **kwargs: ``dt``, ``singularity_threshold``, ``kinematic_threshold`` of :class:`OperationalSpaceController`.
 
     Attributes:
@@ -135,9 +161,15 @@ class PayloadEstimatingController(OperationalSpaceController):
         max_covariance: float | None = None,
         mass_bounds: tuple[float, float] = (0.0, 100.0),
         cutoff_hz: float | None = None,
+        method: str = "acceleration",
         **kwargs,
     ):
         super().__init__(robot, coords, active, gains, **kwargs)
+        if method not in ("acceleration", "momentum"):
+            raise EstimatorError(f"method must be 'acceleration' or 'momentum', got {method!r}")
+        self.method = method
+        if method == "momentum" and cutoff_hz is None:
+            cutoff_hz = MOMENTUM_CUTOFF_HZ
         if not (0.0 < forgetting <= 1.0):
             raise EstimatorError(f"forgetting must lie in (0, 1], got {forgetting}")
         if not (np.isfinite(initial_std) and initial_std > 0):
@@ -179,6 +211,7 @@ class PayloadEstimatingController(OperationalSpaceController):
         self.history: list[tuple[float | None, float]] = []
         self._filtered: tuple[np.ndarray, np.ndarray] | None = None
         self._prev: tuple[np.ndarray, np.ndarray, float | None] | None = None
+        self._momentum: tuple[np.ndarray, ...] | None = None
         self._apply(self.mass)
 
     def reset(self) -> None:
@@ -186,6 +219,7 @@ class PayloadEstimatingController(OperationalSpaceController):
         super().reset()
         self._prev = None
         self._filtered = None
+        self._momentum = None
 
     def _apply(self, mass: float) -> None:
         """Write nominal + ``mass`` [kg] at the frame into the model's inertia of the frame's parent body."""
@@ -211,6 +245,46 @@ class PayloadEstimatingController(OperationalSpaceController):
         phi = pin.rnea(self._unit, self._unit_data, q_mid, v_mid, a)
         return -tau_nom[p].copy(), phi[p].copy()
 
+    def momentum_terms(self, q, v) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        r"""The passive rows of :math:`P = M\dot q` and :math:`B = C^T\dot q - g - \Gamma\dot q` of the nominal
+        model and of the unit point mass (no friction there): ``(P_nom, B_nom, P_unit, B_unit)``, each (nv - r,).
+        """
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        p = self.robot.passive_idx
+        out = []
+        for model, data, friction in ((self._nominal, self._nominal_data, self.robot.damping * v),
+                                      (self._unit, self._unit_data, 0.0)):
+            P = pin.crba(model, data, q) @ v
+            B = pin.computeCoriolisMatrix(model, data, q, v).T @ v - pin.computeGeneralizedGravity(model, data, q)
+            out += [P[p].copy(), (B - friction)[p]]
+        return out[0], out[1], out[2], out[3]
+
+    def _momentum_regression(self, q, v) -> tuple[np.ndarray, np.ndarray] | None:
+        r"""Filter the momentum terms one period further; (y, phi), or None at the first sample.
+
+        Two passes of the filter: :math:`H^2[\dot P] = \lambda (H[P] - H^2[P])`, so that the noise of the
+        measured velocity in P reaches y and phi low-passed too (one pass leaves it unfiltered in
+        :math:`\lambda P`; an encoder's count steps then read as large negative masses).
+        """
+        lam = 2.0 * np.pi * self.cutoff_hz
+        alpha = 1.0 - np.exp(-lam * self.dt)
+        terms = self.momentum_terms(q, v)
+        if self._momentum is None:  # H[P](0) = H2[P](0) = P(0) and H[B](0) = H2[B](0) = 0, as for the derivative
+            self._momentum = tuple((P.copy(), P.copy(), np.zeros_like(B), np.zeros_like(B), B)
+                                   for P, B in (terms[:2], terms[2:]))
+            return None
+        new, out = [], []
+        for (P, B), (hP, hhP, hB, hhB, B0) in zip((terms[:2], terms[2:]), self._momentum, strict=True):
+            hP = hP + alpha * (P - hP)
+            hhP = hhP + alpha * (hP - hhP)
+            hB = hB + alpha * (0.5 * (B + B0) - hB)  # B averaged over the period
+            hhB = hhB + alpha * (hB - hhB)
+            new.append((hP, hhP, hB, hhB, B))
+            out.append(lam * (hP - hhP) - hhB)
+        self._momentum = tuple(new)
+        return -out[0], out[1]
+
     def update(self, q, v, t: float | None = None) -> float:
         """Take one measurement (q, v) at time t [s] and update the estimate.
 
@@ -223,12 +297,19 @@ class PayloadEstimatingController(OperationalSpaceController):
         q = np.array(q, dtype=float)
         v = np.array(v, dtype=float)
         prev, self._prev = self._prev, (q, v, t)
-        if prev is None:
+        if prev is not None and t is not None and prev[2] is not None and abs(t - prev[2] - self.dt) > 1e-6 * self.dt:
+            self._momentum = None  # not one period apart (a pause in the calls): start the filters again
+            prev = None
+        if self.method == "momentum":
+            reg = self._momentum_regression(q, v)
+            if reg is None:
+                return self.mass
+            y, phi = reg
+        elif prev is None:
             return self.mass
-        if t is not None and prev[2] is not None and abs(t - prev[2] - self.dt) > 1e-6 * self.dt:
-            return self.mass  # not one period apart (a pause in the calls): no acceleration estimate
-        y, phi = self.regression(prev[0], prev[1], q, v)
-        if self.cutoff_hz is not None:
+        else:
+            y, phi = self.regression(prev[0], prev[1], q, v)
+        if self.cutoff_hz is not None and self.method == "acceleration":
             alpha = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * self.dt)
             if self._filtered is None:
                 self._filtered = (y, phi)
