@@ -145,8 +145,8 @@ def test_lean_measures_against_singularity_measures(case):
         out = law(lean, q, np.zeros(robot.nv), x, None, None)
         assert out is not None
         assert abs(out[5] - dyn) <= 1e-10 * max(1.0, dyn)
-        bound, measure = law.measures(0.0)  # the system of that call is still assembled
-        assert measure == out[5]
+        bound, measure = law.measures(0.0)  # the system of that call is still assembled (QR, also for n = 2)
+        assert abs(measure - out[5]) <= 1e-12 * max(1.0, measure)
         tight, _ = law.measures(np.inf)
         if r == 1:
             assert abs(bound - kin) <= 1e-10 * kin and tight == bound

@@ -19,7 +19,8 @@ components (:class:`~underactuated_os.coordinates.Cartesian`) and joint position
   :math:`|\det R_{11}| / \|R_{11}\|_F^{r-1}` (the product of the other singular values is at most
   :math:`\sigma_{\max}^{r-1}`), and, when that is below the threshold, by the tighter
   :math:`1 / \|R_{11}^{-1}\|_F` (within a factor :math:`\sqrt r` of it); below the threshold again, the general
-  path computes it exactly.
+  path computes it exactly. For one motor and one passive joint the coupling measure is simply
+  :math:`|\det A| / (\|J_x\| \|M_p\|)`, with the determinant from the LU factorization of the solve.
 
 Any input it does not handle (other coordinates, a list or a non-float64 array, a wrong shape, a non-finite
 value, an unnormalized continuous joint, a measure below a threshold or below ``MEASURE_FLOOR``) goes to the
@@ -125,6 +126,7 @@ class LeanLaw:
         self.active = _index(robot.active_idx)
         self.passive = _index(robot.passive_idx)
         self.continuous = robot.nq != robot.nv  # (cos, sin) pairs in q: checked for unit norm
+        self.two_joints = n == 2 and ctrl.n_active == 1
         # row scales of the QR: the active rows by their typical norm, the passive ones per step by their norm
         self.scale = np.ones((n, 1))
         self.scale[:r, 0] = 1.0 / ctrl._row_scale
@@ -158,17 +160,17 @@ class LeanLaw:
                 and x_des.shape == shape and self.robot.model is self.model):
             return None
         # non-finite inputs (and overflowing ones) go to the general path, which names them
-        finite = float(q @ q) + float(v @ v) + float(x_des @ x_des)
+        finite = q @ q + v @ v + x_des @ x_des
         if xd_des is None:
             xd_des = self.zeros
         elif type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == shape:
-            finite += float(xd_des @ xd_des)
+            finite += xd_des @ xd_des
         else:
             return None
         if xdd_des is not None:
             if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == shape):
                 return None
-            finite += float(xdd_des @ xdd_des)
+            finite += xdd_des @ xdd_des
         if not math.isfinite(finite):
             return None
         if self.continuous and not pin.isNormalized(self.model, q, 1e-9):
@@ -205,17 +207,29 @@ class LeanLaw:
         if xdd_des is not None:
             xdd += xdd_des
         rhs = self.rhs
-        self.rhs_x[:] = xdd
-        if self.has_cart:
-            self.rhs_cart[:] -= bias[self.J_axes]
+        if self.rc == self.r:  # tip components only
+            np.subtract(xdd, bias[self.J_axes], out=self.rhs_x)
+        else:
+            self.rhs_x[:] = xdd
+            if self.has_cart:
+                self.rhs_cart[:] -= bias[self.J_axes]
         np.negative(b[passive], out=self.rhs_p)
-        kinematic, measure = self.measures(max(ctrl.kinematic_threshold, MEASURE_FLOOR))
+        if self.two_joints:  # one motor, one passive joint: the measures from the determinant of the LU
+            lu, _, qdd, _ = _dgesv(A, rhs)
+            jj, mm = float(self.A_x[0] @ self.A_x[0]), float(A_p[0] @ A_p[0])
+            d0, d1 = lu.diagonal().tolist()
+            measure = abs(d0 * d1) / math.sqrt(jj * mm) if jj * mm > 0.0 else 0.0
+            kinematic = math.sqrt(jj) * self.scale[0, 0]
+        else:
+            kinematic, measure = self.measures(max(ctrl.kinematic_threshold, MEASURE_FLOOR))
+            qdd = None
         # below MEASURE_FLOOR the general path decides (its eigenvalue-based kinematic measure resolves no
         # further, and it returns exactly 0 there), whatever the thresholds
         if not (measure >= ctrl.singularity_threshold and measure >= MEASURE_FLOOR
                 and kinematic >= ctrl.kinematic_threshold and kinematic >= MEASURE_FLOOR):
             return None
-        qdd = _dgesv(A, rhs)[2]
+        if qdd is None:
+            qdd = _dgesv(A, rhs)[2]
         tau = M[active] @ qdd
         tau += b[active]
         return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
