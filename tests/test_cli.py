@@ -101,8 +101,8 @@ def test_reproduce_numbers(reproduction):
     assert not e["vertical2_below"]["reached_end"] and e["vertical2_above"]["reached_end"]
 
 
-@pytest.mark.parametrize("engine", ["pinocchio", "mujoco"])
-def test_simulate_any_arm_on_both_engines(tmp_path, capsys, engine):
+@pytest.mark.parametrize("engine", ["pinocchio", "mujoco", "compiled"])
+def test_simulate_any_arm_on_every_engine(tmp_path, capsys, engine):
     assert main(["simulate", "ur5", "--engine", engine, "--duration", "0.6", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "wrist_3_joint" in out and engine in out
@@ -110,5 +110,5 @@ def test_simulate_any_arm_on_both_engines(tmp_path, capsys, engine):
 
     log = SimulationLog.load(tmp_path / "simulate.npz")
     assert np.abs(log.error[-1]).max() < 1e-3
-    if engine == "mujoco":
-        assert log.meta["engine"] == "mujoco"
+    assert log.meta["engine"] == {"pinocchio": "pinocchio", "mujoco": "mujoco",
+                                  "compiled": "pinocchio, compiled plant"}[engine]

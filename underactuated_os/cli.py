@@ -118,13 +118,10 @@ def _cmd_simulate(args) -> int:
 
         log = simulate_mujoco(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
                               switch_to=args.switch_to)
-    elif args.engine == "compiled":
-        from .compiled import compile_loop
-
-        log = compile_loop(ctrl).run(q0, None, args.duration, reference)
-    else:
+    else:  # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
         log = simulate(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
-                       switch_to=args.switch_to)
+                       switch_to=args.switch_to,
+                       plant_backend="compiled" if args.engine == "compiled" else "pinocchio")
     out = Path(args.out)
     log.save(out / "simulate")
     plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {active[0]} moves {args.step}")
@@ -194,8 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_args(s)
     s.add_argument("--axes", default=None, help="Cartesian components of the tip (default: those it can move along)")
     s.add_argument("--engine", choices=["pinocchio", "mujoco", "compiled"], default="pinocchio",
-                   help="the simulated plant: our RK4 on Pinocchio, MuJoCo built from the same URDF, or the "
-                        "CasADi-generated C loop")
+                   help="the simulated plant: our RK4 on Pinocchio, MuJoCo built from the same URDF, or our RK4 "
+                        "generated to C by CasADi (needs casadi and a C compiler; same numbers, faster)")
     s.add_argument("--active", nargs="+", help="active components (default: the first r of --axes)")
     s.add_argument("--step", type=float, default=0.01, help="move of the first active component [m] (min. jerk)")
     s.add_argument("--duration", type=_positive, default=2.0, help="simulated time [s]")
