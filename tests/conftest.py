@@ -37,6 +37,39 @@ def any_robot(request) -> uos.Robot:
     return get_robot(request.param)
 
 
+def edited_robot(tmp_path, source: str, joints: dict[str, dict], passive=None) -> uos.Robot:
+    """A bundled arm with some joints changed, loaded from a copy of its URDF and sidecar in ``tmp_path``.
+
+    ``joints`` maps a joint name to its new ``type`` and, optionally, ``axis`` ("x y z") and ``limits``
+    ((lower, upper) [m or rad]).
+    """
+    import xml.etree.ElementTree as ET
+
+    src = uos.load_robot(source)
+    root = ET.parse(src.urdf_path).getroot()
+    for j in root.iter("joint"):
+        spec = joints.get(j.get("name"))
+        if spec is None:
+            continue
+        j.set("type", spec["type"])
+        if "axis" in spec:
+            j.find("axis").set("xyz", spec["axis"])
+        if "limits" in spec:
+            lim = j.find("limit")
+            if lim is None:
+                lim = ET.SubElement(j, "limit")
+            lo, hi = spec["limits"]
+            lim.attrib.update({"lower": str(lo), "upper": str(hi), "effort": "10", "velocity": "1"})
+    path = tmp_path / f"{source}_edited.urdf"
+    ET.ElementTree(root).write(path)
+    path.with_suffix(".toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
+    return uos.load_robot(path, passive=passive)
+
+
+SLIDE = {"joint3": {"type": "prismatic", "axis": "1 0 0", "limits": (-0.2, 0.2)}}
+"""planar3's joint3 as a slide of +-0.2 m along link 3."""
+
+
 def random_state(robot: uos.Robot, rng: np.random.Generator, speed: float = 2.0):
     q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
     v = rng.uniform(-speed, speed, robot.nv)

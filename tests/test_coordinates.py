@@ -147,21 +147,9 @@ def test_continuous_joint_error_wraps():
 def test_inverse_kinematics_keeps_prismatic_joints_within_limits(tmp_path):
     """planar3 with joint3 a slide of +-0.2 m along link 3: reachable targets are met within the limits, a target
     that needs more slide is refused naming the joint at its limit, and a guess outside the limits is refused."""
-    import xml.etree.ElementTree as ET
+    from conftest import SLIDE, edited_robot
 
-    src = uos.load_robot("planar3")
-    root = ET.parse(src.urdf_path).getroot()
-    for j in root.iter("joint"):
-        if j.get("name") == "joint3":
-            j.set("type", "prismatic")
-            j.find("axis").set("xyz", "1 0 0")
-            lim = j.find("limit")
-            if lim is None:
-                lim = ET.SubElement(j, "limit")
-            lim.attrib.update({"lower": "-0.2", "upper": "0.2", "effort": "10", "velocity": "1"})
-    ET.ElementTree(root).write(tmp_path / "p3s.urdf")
-    (tmp_path / "p3s.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
-    r = uos.load_robot(tmp_path / "p3s.urdf", passive=["joint2"])
+    r = edited_robot(tmp_path, "planar3", SLIDE, passive=["joint2"])
     c = uos.Cartesian(r)
     rng = np.random.default_rng(4)
     for _ in range(20):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import get_robot
+from conftest import SLIDE, edited_robot, get_robot
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -242,16 +242,7 @@ def test_lean_other_dtypes_and_kept_commands(arai):
 def test_lean_on_a_robot_with_continuous_joints(tmp_path):
     """Continuous joints: the lean path handles tip components, checks that (cos, sin) pairs have unit norm
     (else the general path raises) and leaves a continuous joint's wrapped angle to the general path."""
-    import xml.etree.ElementTree as ET
-
-    src = uos.load_robot("arai2dof")
-    root = ET.parse(src.urdf_path).getroot()
-    for j in root.iter("joint"):
-        if j.get("name") in ("joint1", "joint2"):
-            j.set("type", "continuous")
-    ET.ElementTree(root).write(tmp_path / "arai_cont.urdf")
-    (tmp_path / "arai_cont.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
-    r = uos.load_robot(tmp_path / "arai_cont.urdf")
+    r = edited_robot(tmp_path, "arai2dof", {"joint1": {"type": "continuous"}, "joint2": {"type": "continuous"}})
     assert r.nq == 4 and r.nv == 2
     ctrl = uos.OperationalSpaceController(r, uos.Cartesian(r), ["y"])
     q, v = r.configuration(np.array([-0.84, 1.68])), np.array([0.3, -0.2])
@@ -268,21 +259,7 @@ def test_lean_on_a_robot_with_continuous_joints(tmp_path):
 
 def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
     """A prismatic joint, and thresholds of 0: where the measures are tiny the general path decides."""
-    import xml.etree.ElementTree as ET
-
-    src = uos.load_robot("planar3")
-    root = ET.parse(src.urdf_path).getroot()
-    for j in root.iter("joint"):
-        if j.get("name") == "joint3":
-            j.set("type", "prismatic")
-            j.find("axis").set("xyz", "1 0 0")
-            lim = j.find("limit")
-            if lim is None:
-                lim = ET.SubElement(j, "limit")
-            lim.attrib.update({"lower": "-0.2", "upper": "0.2", "effort": "10", "velocity": "1"})
-    ET.ElementTree(root).write(tmp_path / "p3.urdf")
-    (tmp_path / "p3.toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
-    r = uos.load_robot(tmp_path / "p3.urdf", passive=["joint2"])  # the slide is active
+    r = edited_robot(tmp_path, "planar3", SLIDE, passive=["joint2"])  # the slide is active
     coords = uos.Cartesian(r)
     lean = uos.OperationalSpaceController(r, coords, ["x", "y"], singularity_threshold=0.0, kinematic_threshold=0.0)
     rng = np.random.default_rng(2)
