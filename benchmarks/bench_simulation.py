@@ -1,18 +1,13 @@
 """Simulator throughput on arai2dof (2 ms hold, RK4 at 0.5 ms): simulated seconds per wall-clock second."""
 
 from underactuated_os.experiments.paper import setup_experiment
-from underactuated_os.simulation import simulate
 
 
 def test_simulator_real_time_factor(benchmark, record_ratio):
     """The ``simulate`` call of the Fig. 6(a) step (setup excluded)."""
     s = setup_experiment("fig6a")
 
-    def run():
-        return simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
-                        launch=s.launch)
-
-    log = benchmark.pedantic(run, rounds=5, warmup_rounds=1)
+    log = benchmark.pedantic(s.simulate, rounds=5, warmup_rounds=1)
     simulated = float(log.t[-1])
     factor = simulated / benchmark.stats.stats.median
     benchmark.extra_info.update({"simulated_s": simulated, "real_time_factor": factor, "target": 50.0})
@@ -26,11 +21,7 @@ def test_simulator_with_compiled_plant_real_time_factor(benchmark, record_ratio)
     pytest.importorskip("casadi")
     s = setup_experiment("fig6a")
 
-    def run():
-        return simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
-                        launch=s.launch, plant_backend="compiled")
-
-    log = benchmark.pedantic(run, rounds=5, warmup_rounds=1)
+    log = benchmark.pedantic(lambda: s.simulate(plant_backend="compiled"), rounds=5, warmup_rounds=1)
     factor = float(log.t[-1]) / benchmark.stats.stats.median
     benchmark.extra_info.update({"real_time_factor": factor, "target": 50.0})
     record_ratio("simulator", "compiled plant x real time", factor)

@@ -118,12 +118,12 @@ def test_compiled_plant_period_equals_python_rk4(name, passive):
 
     r = uos.load_robot(name, passive=passive)
     cp = compile_plant(r, 0.002, 4)
-    f = _FreeRK4(r, 0.0005)
+    f = _FreeRK4(r, 0.0005, 4)
     rng = np.random.default_rng(11)
     for _ in range(10):
         q, v, tau = rng.uniform(-2, 2, r.nv), rng.uniform(-2, 2, r.nv), rng.uniform(-5, 5, r.n_active)
         qc, vc = cp.period(q, v, tau)
-        qp, vp = f.run(q, v, r.actuate(tau), 4)
+        qp, vp = f.period(q, v, tau)
         np.testing.assert_allclose(qc, qp, rtol=0, atol=1e-12)
         np.testing.assert_allclose(vc, vp, rtol=0, atol=1e-12 * max(1.0, np.abs(vp).max()))
     assert cp.period(np.full(r.nv, np.nan), np.zeros(r.nv), np.zeros(r.n_active)) is None
@@ -136,11 +136,10 @@ def test_simulate_with_the_compiled_plant_equals_python(key):
     from underactuated_os.experiments.paper import setup_experiment
 
     s = setup_experiment(key)
-    logs = [uos.simulate(s.plant, s.controller, s.q0, None, 1.0, s.control_dt_s, reference=s.reference,
-                         launch=s.launch, plant_backend=b) for b in ("pinocchio", "compiled")]
+    logs = [s.simulate(duration=1.0, plant_backend=b) for b in ("pinocchio", "compiled")]
     assert logs[0].meta["engine"] == "pinocchio" and logs[1].meta["engine"] == "pinocchio, compiled plant"
     assert [e["kind"] for e in logs[0].events] == [e["kind"] for e in logs[1].events]
     np.testing.assert_allclose(logs[1].q, logs[0].q, rtol=0, atol=1e-11)
     np.testing.assert_allclose(logs[1].tau, logs[0].tau, rtol=0, atol=1e-9)
     with pytest.raises(ValueError, match="plant_backend"):
-        uos.simulate(s.plant, s.controller, s.q0, None, 0.1, reference=s.reference, plant_backend="gpu")
+        s.simulate(duration=0.1, plant_backend="gpu")

@@ -364,14 +364,14 @@ def test_free_rk4_equals_stagewise_rk4(case):
     """The matrix form of RK4 gives the stage-by-stage integrator's state to 1e-13 (friction included)."""
     robot = get_robot(case)
     rng = np.random.default_rng(7)
-    f = _FreeRK4(robot, 5e-4)
+    f = _FreeRK4(robot, 5e-4, 4)
     for _ in range(10):
         q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
-        v, u = rng.uniform(-2, 2, robot.nv), rng.uniform(-5, 5, robot.nv)
-        q1, v1 = f.run(q, v, u, 4)
+        v, tau = rng.uniform(-2, 2, robot.nv), rng.uniform(-5, 5, robot.n_active)
+        q1, v1 = f.period(q, v, tau)
         q2, v2 = q, v
         for _ in range(4):
-            q2, v2 = _rk4(robot, q2, v2, u, 5e-4, False)
+            q2, v2 = _rk4(robot, q2, v2, robot.actuate(tau), 5e-4, False)
         np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-13)
         np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-13 * max(1.0, np.abs(v2).max()))
-    assert f.run(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.nv), 1) is None
+    assert f.period(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.n_active)) is None

@@ -336,10 +336,9 @@ def test_momentum_terms_obey_the_passive_rows(arai):
     h = 1e-4
     for _ in range(5):
         q, v = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
-        u = np.array([rng.uniform(-3, 3), 0.0])  # any motor torque, none on the passive joint
-        f = _FreeRK4(arai, h)
-        qf, vf = f.run(q, v, u, 1)
-        qb, vb = _FreeRK4(arai, -h).run(q, v, u, 1)
+        tau = np.array([rng.uniform(-3, 3)])  # any motor torque, none on the passive joint
+        qf, vf = _FreeRK4(arai, h, 1).period(q, v, tau)
+        qb, vb = _FreeRK4(arai, -h, 1).period(q, v, tau)
         P_n, B_n, P_u, B_u = ctrl.momentum_terms(q, v)
         dP = (ctrl.momentum_terms(qf, vf)[0] - ctrl.momentum_terms(qb, vb)[0]) / (2 * h)
         np.testing.assert_allclose(dP, B_n, rtol=0, atol=1e-6)

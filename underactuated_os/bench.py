@@ -141,14 +141,12 @@ def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
     the best of ``repeats`` runs, with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
     """
     from .experiments.paper import setup_experiment
-    from .simulation import simulate
 
     s = setup_experiment("fig6a")
     walls = []
     for _ in range(repeats + 1):  # the first is a warm-up (and compiles the plant)
         t0 = time.perf_counter()
-        log = simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
-                       launch=s.launch, plant_backend=plant_backend)
+        log = s.simulate(plant_backend=plant_backend)
         walls.append(time.perf_counter() - t0)
     wall = min(walls[1:])
     return {"simulated_s": float(log.t[-1]), "wall_s": wall, "real_time_factor": float(log.t[-1]) / wall}

@@ -34,6 +34,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -388,16 +389,11 @@ def _build_extension(cc: str, source: str, digest: str, tmp: Path):
     if not include or not (Path(include) / "Python.h").exists():
         return None
     name = f"uos_ext_{digest}"
-    path = _cache_dir() / f"{name}{sysconfig.get_config_var('EXT_SUFFIX') or '.so'}"
-    if not path.exists():
-        src = tmp / f"{name}.c"
-        src.write_text(source + "\n" + _EXTENSION.replace("@MOD@", name))
-        part = path.with_suffix(f".{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", f"-I{include}", "-o", str(part), str(src), "-lm"],
-                              capture_output=True, text=True)
-        if proc.returncode != 0:
-            return None
-        os.replace(part, path)
+    try:
+        path = _build_library(cc, source + "\n" + _EXTENSION.replace("@MOD@", name), name, tmp,
+                              flags=(f"-I{include}",), suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    except CompiledBackendError:
+        return None
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -456,14 +452,17 @@ def _generate(ca, tmp: Path, *functions) -> str:
     return (tmp / "uos_gen.c").read_text()
 
 
-def _build_library(cc: str, source: str, name: str, tmp: Path) -> Path:
-    """Compile ``source`` to the shared library ``name``.so in the cache (once: the name carries its hash)."""
-    lib = _cache_dir() / f"{name}.so"
+def _build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence[str] = (),
+                   suffix: str = ".so") -> Path:
+    """Compile ``source`` to the shared library ``name + suffix`` in the cache (once: the name carries its hash);
+    written under a temporary name and renamed, so a concurrent or interrupted build never leaves a broken one.
+    """
+    lib = _cache_dir() / f"{name}{suffix}"
     if not lib.exists():
         src = tmp / f"{name}.c"
         src.write_text(source)
-        part = lib.with_suffix(f".{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(part), str(src), "-lm"],
+        part = lib.with_name(f"{name}.{os.getpid()}.tmp")
+        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
@@ -487,15 +486,14 @@ class CompiledPlant:
     :func:`compile_plant` and used by ``simulate(..., plant_backend="compiled")``.
     """
 
-    def __init__(self, lib_path: Path, plant: Robot, control_dt: float, substeps: int):
+    def __init__(self, lib_path: Path, nv: int, r: int):
         self.lib = ctypes.CDLL(str(lib_path))
-        self.lib_path, self.plant, self.control_dt, self.substeps = lib_path, plant, control_dt, substeps
+        self.lib_path = lib_path
         P = ctypes.POINTER(ctypes.c_double)
         self.lib.uos_period.argtypes = [P] * 5
         self.lib.uos_period.restype = ctypes.c_int
-        nv, r = plant.nv, plant.n_active
-        self._in, self._out = np.zeros(2 * nv + r), np.zeros(2 * nv)
-        self._q, self._v, self._tau = self._in[:nv], self._in[nv:2 * nv], self._in[2 * nv:]
+        self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
+        self._out = np.zeros(2 * nv)
         self._q_out, self._v_out = self._out[:nv], self._out[nv:]
         self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self._call = self.lib.uos_period
@@ -540,9 +538,7 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
         raise CompiledBackendError("the compiled backend does not handle continuous joints (nq > nv)")
     key = _fingerprint(plant, control_dt, substeps)
     if key in _PLANTS:
-        cached = _PLANTS[key]
-        return cached if cached.plant is plant else CompiledPlant(cached.lib_path, plant, float(control_dt),
-                                                                  int(substeps))
+        return _PLANTS[key]
     period_f = _plant_period(ca, plant, float(control_dt), int(substeps))
     cc = _compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
@@ -553,7 +549,7 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
         lib = _build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    _PLANTS[key] = out = CompiledPlant(lib, plant, float(control_dt), int(substeps))
+    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
     return out
 
 

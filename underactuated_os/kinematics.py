@@ -61,12 +61,9 @@ def inverse_kinematics(
     q = robot.check_q(np.array(q_guess, dtype=float))
     zero = np.zeros(robot.nv)
     # prismatic joints stay within their finite limits (projected steps); revolute limits are not imposed
-    m = robot.model
-    slides = [m.joints[i].idx_q for i in range(1, m.njoints)
-              if m.joints[i].shortname().startswith(("JointModelP", "JointModelPrismatic"))
-              and np.isfinite(m.lowerPositionLimit[m.joints[i].idx_q])
-              and np.isfinite(m.upperPositionLimit[m.joints[i].idx_q])]
-    lo, hi = m.lowerPositionLimit[slides], m.upperPositionLimit[slides]
+    bounded = [s for s in robot.prismatic_limits() if np.isfinite(s[3]) and np.isfinite(s[4])]
+    slides = [s[1] for s in bounded]
+    lo, hi = np.array([s[3] for s in bounded]), np.array([s[4] for s in bounded])
     if slides and (np.any(q[slides] < lo) or np.any(q[slides] > hi)):
         raise CoordinateError(f"q_guess puts prismatic joints outside their limits: {q[slides]} not in "
                               f"[{lo}, {hi}] [m]")
@@ -90,9 +87,7 @@ def inverse_kinematics(
         q = pin.integrate(robot.model, q, step)
         if slides:
             q[slides] = np.clip(q[slides], lo, hi)
-    at_limit = [robot.model.names[i] for i in range(1, m.njoints) if m.joints[i].idx_q in slides
-                and q[m.joints[i].idx_q] in (m.lowerPositionLimit[m.joints[i].idx_q],
-                                             m.upperPositionLimit[m.joints[i].idx_q])]
+    at_limit = [s[0] for s in bounded if q[s[1]] in (s[3], s[4])]
     raise KinematicSingularityError(
         f"inverse kinematics did not converge to "
         f"{ {coords.names[i]: round(float(x), 6) for i, x in zip(rows, target, strict=True)} } "

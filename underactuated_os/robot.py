@@ -59,6 +59,8 @@ _SUPPORTED_JOINTS = (
     "JointModelRevoluteUnboundedUnaligned",
 )
 
+_PRISMATIC_JOINTS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
 # Defaults for example-robot-data arms: joints to lock (grippers) and the end-effector frame.
 _ERD_DEFAULTS: dict[str, dict] = {
     "ur3": {"tip": "tool0"},
@@ -567,6 +569,19 @@ class Robot:
         fid = self.frame_id(frame)
         pin.forwardKinematics(self.model, self.data, self.check_q(q), self.check_v(v), np.zeros(self.nv))
         return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector.copy()
+
+    @property
+    def prismatic(self) -> np.ndarray:
+        """Per joint, in ``joint_names`` order: whether it is prismatic (bool array)."""
+        m = self.model
+        return np.array([m.joints[i].shortname() in _PRISMATIC_JOINTS for i in range(1, m.njoints)], dtype=bool)
+
+    def prismatic_limits(self) -> list[tuple[str, int, int, float, float]]:
+        """``(name, idx_q, idx_v, lower, upper)`` of each prismatic joint [m]; +-inf where the URDF sets none."""
+        m = self.model
+        return [(m.names[i], m.joints[i].idx_q, m.joints[i].idx_v, float(m.lowerPositionLimit[m.joints[i].idx_q]),
+                 float(m.upperPositionLimit[m.joints[i].idx_q]))
+                for i in range(1, m.njoints) if m.joints[i].shortname() in _PRISMATIC_JOINTS]
 
     def first_joint_axis(self) -> tuple[np.ndarray, np.ndarray]:
         """(unit axis, a point on it) of the first joint in the world [m]; fixed, as its parent is the base."""

@@ -99,12 +99,9 @@ def typical_row_scale(coords, rows, samples: int = 32, seed: int = 0) -> np.ndar
     rng = np.random.default_rng(seed)
     lo = np.full(robot.nv, -np.pi)
     hi = np.full(robot.nv, np.pi)
-    m = robot.model
-    for i in range(1, m.njoints):
-        if m.joints[i].shortname().startswith(("JointModelP", "JointModelPrismatic")):
-            iq, iv = m.joints[i].idx_q, m.joints[i].idx_v
-            lo[iv] = m.lowerPositionLimit[iq] if np.isfinite(m.lowerPositionLimit[iq]) else -0.5
-            hi[iv] = m.upperPositionLimit[iq] if np.isfinite(m.upperPositionLimit[iq]) else 0.5
+    for _, _, iv, lower, upper in robot.prismatic_limits():
+        lo[iv] = lower if np.isfinite(lower) else -0.5
+        hi[iv] = upper if np.isfinite(upper) else 0.5
     best = np.zeros(len(rows))
     zero = np.zeros(robot.nv)
     from .exceptions import PathError

@@ -130,10 +130,14 @@ class ExperimentSetup:
     q0: np.ndarray
     reference: Callable
     launch: object | None
-    duration_s: float
-    control_dt_s: float
     band_m: float
     t_start_s: float
+
+    def simulate(self, **kwargs) -> SimulationLog:
+        """The experiment's run (``kwargs`` go to :func:`simulate`, e.g. ``duration`` or ``plant_backend``)."""
+        kwargs.setdefault("duration", self.experiment.duration_s)
+        return simulate(self.plant, self.controller, self.q0, None, control_dt=self.controller.dt,
+                        reference=self.reference, launch=self.launch, **kwargs)
 
 
 def setup_experiment(key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot | None = None) -> ExperimentSetup:
@@ -163,7 +167,7 @@ def setup_experiment(key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot |
         band = 0.5e-3
         q0 = launch.q_start
         t_start = LAUNCH_S
-    return ExperimentSetup(exp, plant, ctrl, q0, reference, launch, exp.duration_s, CONTROL_DT_S, band, t_start)
+    return ExperimentSetup(exp, plant, ctrl, q0, reference, launch, band, t_start)
 
 
 def run_experiment(
@@ -172,8 +176,7 @@ def run_experiment(
     """Run one experiment of :data:`EXPERIMENTS`; return (metrics, log, plant)."""
     s = setup_experiment(key, pole_rad_s=pole_rad_s, robot=robot)
     exp = s.experiment
-    log = simulate(s.plant, s.controller, s.q0, None, s.duration_s, s.control_dt_s, reference=s.reference,
-                   launch=s.launch)
+    log = s.simulate()
     log.meta.update({"experiment": key, "title": exp.title, "pole_rad_s": pole_rad_s})
     t_settle_from = 2 * RAMP_RISE_S if exp.kind == "ramp" else s.t_start_s
     return _metrics(log, exp, s.t_start_s, s.band_m, t_settle_from), log, s.plant

@@ -71,8 +71,7 @@ class _SensorState:
         self.rng = np.random.default_rng(None if sensor is None else sensor.seed)
         self.prev: np.ndarray | None = None
         m = robot.model
-        kinds = [m.joints[i].shortname() for i in range(1, m.njoints)]
-        self._prismatic = np.array([k.startswith(("JointModelP", "JointModelPrismatic")) for k in kinds])
+        self._prismatic = robot.prismatic
         self._continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
 
     def _steps(self, counts: float) -> np.ndarray:
@@ -138,33 +137,36 @@ def _rk4(robot: Robot, q, v, u, h: float, locked: bool):
 
 
 class _FreeRK4:
-    r"""Classical RK4 of the free plant (every joint with nq = nv) in few calls: 4 ABA calls and 5 matrix-vector
-    products per step.
+    r"""Classical RK4 of the free plant (every joint with nq = nv) over one control period in few calls: per RK4
+    step, 4 ABA calls and 5 matrix-vector products.
 
-    With :math:`S = [q; v; a_1; a_2; a_3; a_4; u]`, each stage's arguments (q_s, v_s, u - D v_s) are a fixed linear
-    combination of S, as is the result. The stage values are those of :func:`_rk4` (``q_3 = q + h/2 v_2`` with
-    ``v_2 = v + h/2 a_1`` is ``q + h/2 v + h^2/4 a_1``), the final ones
-    :math:`q^+ = q + h v + h^2/6 (a_1 + a_2 + a_3)` and :math:`v^+ = v + h/6 (a_1 + 2 a_2 + 2 a_3 + a_4)`.
+    With :math:`S = [q; v; a_1; a_2; a_3; a_4; \tau]` (:math:`\tau` the r active torques), each stage's arguments
+    (q_s, v_s, u - D v_s) are a fixed linear combination of S, as is the result. The stage values are those of
+    :func:`_rk4` (``q_3 = q + h/2 v_2`` with ``v_2 = v + h/2 a_1`` is ``q + h/2 v + h^2/4 a_1``), the final ones
+    :math:`q^+ = q + h v + h^2/6 (a_1 + a_2 + a_3)` and :math:`v^+ = v + h/6 (a_1 + 2 a_2 + 2 a_3 + a_4)`. The
+    plant (its model and friction) is taken as it is when this is built, for the run.
     """
 
-    def __init__(self, robot: Robot, h: float):
-        n = robot.nv
-        self.robot, self.model, self.n = robot, robot.model, n  # the plant, fixed for the run
-        self.damping = np.array(robot.damping, dtype=float)
-        eye, minus_d = np.eye(n), -np.diag(self.damping)
-        q_, v_, a1, a2, a3, a4, u_ = range(7)
+    def __init__(self, robot: Robot, h: float, substeps: int):
+        n, r = robot.nv, robot.n_active
+        self.model, self.data, self.n, self.substeps = robot.model, robot.data, n, int(substeps)
+        eye, minus_d = np.eye(n), -np.diag(np.array(robot.damping, dtype=float))
+        select = np.zeros((n, r))
+        select[robot.active_idx, np.arange(r)] = 1.0
+        q_, v_, a1, a2, a3, a4 = range(6)
+        width = 6 * n + r
 
         def block(W, rows, slot, c):
             W[rows, slot * n:(slot + 1) * n] += c
 
         def stage(cq: dict, cv: dict) -> np.ndarray:
-            W = np.zeros((3 * n, 7 * n))
+            W = np.zeros((3 * n, width))
             for slot, c in cq.items():
                 block(W, slice(0, n), slot, c * eye)
             for slot, c in cv.items():
                 block(W, slice(n, 2 * n), slot, c * eye)
                 block(W, slice(2 * n, 3 * n), slot, c * minus_d)
-            block(W, slice(2 * n, 3 * n), u_, eye)
+            W[2 * n:, 6 * n:] = select
             return W
 
         hh = 0.5 * h
@@ -172,7 +174,7 @@ class _FreeRK4:
                        stage({q_: 1.0, v_: hh}, {v_: 1.0, a1: hh}),
                        stage({q_: 1.0, v_: hh, a1: hh * hh}, {v_: 1.0, a2: hh}),
                        stage({q_: 1.0, v_: h, a2: h * hh}, {v_: 1.0, a3: h})]
-        W = np.zeros((2 * n, 7 * n))
+        W = np.zeros((2 * n, width))
         block(W, slice(0, n), q_, eye)
         block(W, slice(0, n), v_, h * eye)
         for slot in (a1, a2, a3):
@@ -181,23 +183,24 @@ class _FreeRK4:
         for slot, c in ((a1, 1.0), (a2, 2.0), (a3, 2.0), (a4, 1.0)):
             block(W, slice(n, 2 * n), slot, h / 6.0 * c * eye)
         self.final = W
-        self.S = np.zeros(7 * n)
-        self.qv, self.u = self.S[:2 * n], self.S[6 * n:]
+        self.S = np.zeros(width)
+        self.q, self.v, self.tau = self.S[:n], self.S[n:2 * n], self.S[6 * n:]
+        self.qv = self.S[:2 * n]
         self.acc = [self.S[(2 + k) * n:(3 + k) * n] for k in range(4)]
         self.Y = np.zeros(3 * n)
         self.args = (self.Y[:n], self.Y[n:2 * n], self.Y[2 * n:])
         self.out = np.zeros(2 * n)
 
-    def run(self, q, v, u, steps: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """``steps`` RK4 steps from (q, v) under the generalized force u: the new (q, v), or None if not finite."""
-        n, m, data, S, Y, out, qv = self.n, self.model, self.robot.data, self.S, self.Y, self.out, self.qv
-        qv[:n] = q
-        qv[n:] = v
-        self.u[:] = u
+    def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
+        """The state one control period later under the active torques tau (r,); None when it is not finite."""
+        m, data, S, Y, out, qv = self.model, self.data, self.S, self.Y, self.out, self.qv
+        self.q[:] = q
+        self.v[:] = v
+        self.tau[:] = tau
         aba, dot = pin.aba, np.dot
         yq, yv, yu = self.args
         (W1, W2, W3, W4), (a1, a2, a3, a4), final = self.stages, self.acc, self.final
-        for _ in range(steps):
+        for _ in range(self.substeps):
             dot(W1, S, out=Y)
             a1[:] = aba(m, data, yq, yv, yu)
             dot(W2, S, out=Y)
@@ -210,6 +213,7 @@ class _FreeRK4:
             qv[:] = out
         if not np.isfinite(out).all():
             return None
+        n = self.n
         return out[:n].copy(), out[n:].copy()
 
 
@@ -356,14 +360,16 @@ def simulate(
     sensor_state = _SensorState(sensor, plant, control_dt)
     sup.reset()
     h = control_dt / substeps
-    free_rk4 = _FreeRK4(plant, h) if plant.nq == plant.nv else None
-    compiled_plant = None
+    # the free plant's control period, chosen once: generated C, the matrix form of RK4, or (continuous joints)
+    # the stage-by-stage RK4 below
     if plant_backend == "compiled":
         from ..compiled import compile_plant
 
-        compiled_plant = compile_plant(plant, control_dt, substeps)
+        free_period = compile_plant(plant, control_dt, substeps).period
     elif plant_backend != "pinocchio":
         raise ValueError(f"plant_backend must be 'pinocchio' or 'compiled', got {plant_backend!r}")
+    else:
+        free_period = _FreeRK4(plant, h, substeps).period if plant.nq == plant.nv else None
     eps = 1e-9 * control_dt
     count = 0
 
@@ -399,20 +405,16 @@ def simulate(
             if out.stop:
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
-            if not engaged and (compiled_plant is not None or free_rk4 is not None):
-                if compiled_plant is not None:
-                    state = compiled_plant.period(q, v, tau)
-                else:
-                    state = free_rk4.run(q, v, plant.actuate(tau), substeps)
-                if state is None:
-                    raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
-                q, v = state
+            if free_period is not None and not engaged:
+                state = free_period(q, v, tau)
             else:
                 u = plant.actuate(tau)
                 for _ in range(substeps):
                     q, v = _rk4(plant, q, v, u, h, engaged)
-                if not (np.isfinite(q).all() and np.isfinite(v).all()):
-                    raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
+                state = (q, v) if np.isfinite(q).all() and np.isfinite(v).all() else None
+            if state is None:
+                raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
+            q, v = state
     except (DynamicSingularityError, SimulationError) as e:
         log.attach_to(e, float(i * control_dt), count)
         raise
