@@ -43,6 +43,7 @@ from .coordinates import Cartesian, JointCoordinates, Stack
 from .exceptions import UnderactuatedError
 from .robot import Robot
 from .simulation.log import SimulationLog
+from .simulation.simulator import rk4_step
 
 __all__ = ["CompiledBackendError", "CompiledLoop", "CompiledPlant", "compile_loop", "compile_plant", "symbolic_terms"]
 
@@ -425,15 +426,8 @@ def _plant_period(ca, plant: Robot, dt: float, substeps: int):
     fd = ca.Function("fd", [qp, vp, u], [ca.solve(Mp, u_full - bp)])
     h = dt / substeps
     qs, vs = qp, vp
-    for _ in range(substeps):
-        k1 = fd(qs, vs, u)
-        v2 = vs + 0.5 * h * k1
-        k2 = fd(qs + 0.5 * h * vs, v2, u)
-        v3 = vs + 0.5 * h * k2
-        k3 = fd(qs + 0.5 * h * v2, v3, u)
-        v4 = vs + h * k3
-        k4 = fd(qs + h * v3, v4, u)
-        qs, vs = qs + (h / 6.0) * (vs + 2 * v2 + 2 * v3 + v4), vs + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    for _ in range(substeps):  # the simulator's RK4 step, on CasADi expressions
+        qs, vs = rk4_step(lambda qq, vv: fd(qq, vv, u), lambda qq, dq: qq + dq, qs, vs, h)
     return ca.Function("period", [qp, vp, u], [qs, vs])
 
 

@@ -211,7 +211,7 @@ class LeanLaw:
             np.subtract(xdd, bias[self.J_axes], out=self.rhs_x)
         else:
             self.rhs_x[:] = xdd
-            if self.has_cart:
+            if self.rc:
                 self.rhs_cart[:] -= bias[self.J_axes]
         np.negative(b[passive], out=self.rhs_p)
         if self.two_joints:  # one motor, one passive joint: the measures from the determinant of the LU

@@ -67,6 +67,11 @@ noiseless, 3 % with 2^16-count encoders, 1 % with 1e-4 rad / 1e-3 rad/s noise af
 noisier; 2 Hz: 6 % with the encoders)."""
 
 
+def _lowpass(state, x, alpha: float):
+    """One step of the first-order low-pass filter: the state moves a fraction ``alpha`` towards x."""
+    return state + alpha * (x - state)
+
+
 class EstimatorError(UnderactuatedError, ValueError):
     """The payload estimator's settings are invalid (forgetting factor, covariance, bounds, frame)."""
 
@@ -257,29 +262,28 @@ class PayloadEstimatingController(OperationalSpaceController):
                                       (self._unit, self._unit_data, 0.0)):
             P = pin.crba(model, data, q) @ v
             B = pin.computeCoriolisMatrix(model, data, q, v).T @ v - pin.computeGeneralizedGravity(model, data, q)
-            out += [P[p].copy(), (B - friction)[p]]
+            out += [P[p], (B - friction)[p]]
         return out[0], out[1], out[2], out[3]
 
-    def _momentum_regression(self, q, v) -> tuple[np.ndarray, np.ndarray] | None:
-        r"""Filter the momentum terms one period further; (y, phi), or None at the first sample.
+    def _momentum_regression(self, q, v, alpha: float) -> tuple[np.ndarray, np.ndarray] | None:
+        r"""Filter the momentum terms one period further (filter gain ``alpha``); (y, phi), or None at the first
+        sample.
 
         Two passes of the filter: :math:`H^2[\dot P] = \lambda (H[P] - H^2[P])`, so that the noise of the
         measured velocity in P reaches y and phi low-passed too (one pass leaves it unfiltered in
         :math:`\lambda P`; an encoder's count steps then read as large negative masses).
         """
-        lam = 2.0 * np.pi * self.cutoff_hz
-        alpha = 1.0 - np.exp(-lam * self.dt)
         terms = self.momentum_terms(q, v)
         if self._momentum is None:  # H[P](0) = H2[P](0) = P(0) and H[B](0) = H2[B](0) = 0, as for the derivative
-            self._momentum = tuple((P.copy(), P.copy(), np.zeros_like(B), np.zeros_like(B), B)
-                                   for P, B in (terms[:2], terms[2:]))
+            self._momentum = tuple((P, P, np.zeros_like(B), np.zeros_like(B), B) for P, B in (terms[:2], terms[2:]))
             return None
+        lam = 2.0 * np.pi * self.cutoff_hz
         new, out = [], []
         for (P, B), (hP, hhP, hB, hhB, B0) in zip((terms[:2], terms[2:]), self._momentum, strict=True):
-            hP = hP + alpha * (P - hP)
-            hhP = hhP + alpha * (hP - hhP)
-            hB = hB + alpha * (0.5 * (B + B0) - hB)  # B averaged over the period
-            hhB = hhB + alpha * (hB - hhB)
+            hP = _lowpass(hP, P, alpha)
+            hhP = _lowpass(hhP, hP, alpha)
+            hB = _lowpass(hB, 0.5 * (B + B0), alpha)  # B averaged over the period
+            hhB = _lowpass(hhB, hB, alpha)
             new.append((hP, hhP, hB, hhB, B))
             out.append(lam * (hP - hhP) - hhB)
         self._momentum = tuple(new)
@@ -300,8 +304,9 @@ class PayloadEstimatingController(OperationalSpaceController):
         if prev is not None and t is not None and prev[2] is not None and abs(t - prev[2] - self.dt) > 1e-6 * self.dt:
             self._momentum = None  # not one period apart (a pause in the calls): start the filters again
             prev = None
+        alpha = None if self.cutoff_hz is None else 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * self.dt)
         if self.method == "momentum":
-            reg = self._momentum_regression(q, v)
+            reg = self._momentum_regression(q, v, alpha)
             if reg is None:
                 return self.mass
             y, phi = reg
@@ -309,14 +314,10 @@ class PayloadEstimatingController(OperationalSpaceController):
             return self.mass
         else:
             y, phi = self.regression(prev[0], prev[1], q, v)
-        if self.cutoff_hz is not None and self.method == "acceleration":
-            alpha = 1.0 - np.exp(-2.0 * np.pi * self.cutoff_hz * self.dt)
-            if self._filtered is None:
+            if alpha is not None:
+                if self._filtered is not None:
+                    y, phi = _lowpass(self._filtered[0], y, alpha), _lowpass(self._filtered[1], phi, alpha)
                 self._filtered = (y, phi)
-            else:
-                fy, fphi = self._filtered
-                self._filtered = (fy + alpha * (y - fy), fphi + alpha * (phi - fphi))
-            y, phi = self._filtered
         # scalar-parameter RLS with a vector measurement: K = P phi^T (lambda I + phi P phi^T)^-1
         lam = self.forgetting
         P = self.covariance

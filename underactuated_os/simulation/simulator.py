@@ -126,6 +126,13 @@ def _rk4(robot: Robot, q, v, u, h: float, locked: bool):
     else:
         def step(qq, dq):
             return pin.integrate(m, qq, dq)
+    return rk4_step(acc, step, q, v, h)
+
+
+def rk4_step(acc, step, q, v, h: float):
+    """One classical RK4 step of q' = v, v' = acc(q, v); ``step(q, dq)`` moves q by dq (a sum, or
+    ``pin.integrate``). Only + and * on the values: numpy arrays and CasADi expressions alike.
+    """
     k1v = acc(q, v)
     v2 = v + 0.5 * h * k1v
     k2v = acc(step(q, 0.5 * h * v), v2)
