@@ -129,8 +129,8 @@ def test_lean_equals_general_path(case, qs, vs, xs):
 @pytest.mark.parametrize("case", CASES)
 def test_lean_measures_against_singularity_measures(case):
     """On random configurations: the lean coupling measure equals singularity_measures' SVD one (to 1e-10); its
-    kinematic value is exact for one motor, and for more a lower bound (determinant bound), or within sqrt(r) of
-    the exact value (the 1 / ||R11^-1||_F bound, forced by an infinite threshold)."""
+    kinematic value is exact for one motor, and for more a lower bound that reaches a threshold exactly when the
+    SVD measure does (thresholds 1e-6 below and above it)."""
     robot, lean, _ = _pair(case, singularity_threshold=0.0, kinematic_threshold=0.0)
     law = lean._lean
     rng = np.random.default_rng(3)
@@ -147,42 +147,44 @@ def test_lean_measures_against_singularity_measures(case):
         assert abs(out[5] - dyn) <= 1e-10 * max(1.0, dyn)
         bound, measure = law.measures(0.0)  # the system of that call is still assembled (QR, also for n = 2)
         assert abs(measure - out[5]) <= 1e-12 * max(1.0, measure)
-        tight, _ = law.measures(np.inf)
         if r == 1:
-            assert abs(bound - kin) <= 1e-10 * kin and tight == bound
+            assert abs(bound - kin) <= 1e-10 * kin
         else:
             assert bound <= kin * (1 + 1e-9)
-            assert kin / np.sqrt(r) * (1 - 1e-9) <= tight <= kin * (1 + 1e-9)
+            below, above = kin * (1 - 1e-6), kin * (1 + 1e-6)
+            assert law.measures(below)[0] >= below and law.measures(above)[0] < above
         checked += 1
     assert checked > 30
 
 
-def test_lean_falls_back_to_the_general_path_near_a_kinematic_singularity():
-    """Where the cheap kinematic bound is below the threshold but the measure is not, the command is the
-    general path's (and where the measure is below it, the typed error)."""
+def test_lean_decides_the_kinematic_threshold_like_the_general_path():
+    """With a kinematic threshold of 0.2 on planar3 (x, y active): below it the lean path leaves the decision to
+    the general path, which raises; above it the lean path decides, with the general path's numbers."""
     robot, coords, active = _setup("planar3_xy")
     ctrl = uos.OperationalSpaceController(robot, coords, active, kinematic_threshold=0.2, singularity_threshold=0.0)
     rng = np.random.default_rng(1)
-    fell_back = raised = 0
+    decided = raised = 0
     for _ in range(300):
         q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
         kin, dyn = ctrl.measures(q)
-        if dyn < 1e-6:
+        if dyn < 1e-5 or abs(kin - 0.2) < 1e-9:
             continue
         x = coords.value(q)[ctrl.active_rows]
         probe = ctrl._lean(ctrl, q, np.zeros(3), x, None, None)
+        ctrl.reset()
         if kin < 0.2:
             assert probe is None
             with pytest.raises(uos.KinematicSingularityError):
                 ctrl.command(q, np.zeros(3), x)
             raised += 1
-        elif probe is None:
-            ctrl.reset()
+        else:
+            assert probe is not None
             a = ctrl.command(q, np.zeros(3), x)
             ctrl.reset()
             _same(a, ctrl._command(q, np.zeros(3), x, None, None, None))
-            fell_back += 1
-    assert raised > 0 and fell_back > 0
+            decided += 1
+        ctrl.reset()
+    assert raised > 20 and decided > 20
 
 
 def test_lean_inputs_are_checked_like_the_general_path(arai):

@@ -15,12 +15,11 @@ components (:class:`~underactuated_os.coordinates.Cartesian`) and joint position
 * the singularity measures from the QR factorization :math:`\hat A^T = QR` of the system with its rows scaled,
   :math:`\hat A = [D J_x; \hat M_p]`: since :math:`\hat A = R^T Q^T` and the last n - r columns of Q span the null
   space of :math:`J_x`, the coupling measure :math:`\sigma_{\min}(\hat M_p N)` is :math:`\sigma_{\min}(R_{22})`
-  and the kinematic one :math:`\sigma_{\min}(D J_x) = \sigma_{\min}(R_{11})`. The latter is bounded from below by
-  :math:`|\det R_{11}| / \|R_{11}\|_F^{r-1}` (the product of the other singular values is at most
-  :math:`\sigma_{\max}^{r-1}`), and, when that is below the threshold, by the tighter
-  :math:`1 / \|R_{11}^{-1}\|_F` (within a factor :math:`\sqrt r` of it); below the threshold again, the general
-  path computes it exactly. For one motor and one passive joint the coupling measure is simply
-  :math:`|\det A| / (\|J_x\| \|M_p\|)`, with the determinant from the LU factorization of the solve.
+  and the kinematic one :math:`\sigma_{\min}(D J_x)`. Only whether the latter reaches the threshold t matters,
+  and that is decided exactly without a singular value: :math:`\sigma_{\min}(D J_x) \ge t` if and only if
+  :math:`D J_x J_x^T D - t^2 I` is positive semi-definite, which its Cholesky factorization tells. For one motor
+  and one passive joint the coupling measure is simply :math:`|\det A| / (\|J_x\| \|M_p\|)`, with the
+  determinant from the LU factorization of the solve.
 
 Any input it does not handle (other coordinates, a list or a non-float64 array, a wrong shape, a non-finite
 value, an unnormalized continuous joint, a measure below a threshold or below ``MEASURE_FLOOR``) goes to the
@@ -46,7 +45,7 @@ MEASURE_FLOOR = 1e-6
 """Singularity measures below this go to the general path, whatever the controller's thresholds."""
 _dgesv = lapack.dgesv
 _dgeqrf = lapack.dgeqrf
-_dtrtrs = lapack.dtrtrs
+_dpotrf = lapack.dpotrf
 
 
 def _index(idx) -> slice | np.ndarray:
@@ -132,6 +131,8 @@ class LeanLaw:
         self.scale[:r, 0] = 1.0 / ctrl._row_scale
         self.scale_p = self.scale[r:, 0]
         self.Ahat = np.empty((n, n))
+        self.G = np.empty((r, r))  # Gram matrix of the scaled active rows, and a view of its diagonal
+        self.G_diag = self.G.ravel()[:: r + 1]
         self.rhs = np.empty(n)
         self.rhs_x = self.rhs[:r]
         self.rhs_cart = self.rhs[:rc]
@@ -141,7 +142,6 @@ class LeanLaw:
         self.A_p = self.A[r:]
         self.zeros = np.zeros(r)
         self.zeros.setflags(write=False)
-        self.eye_r = np.eye(r)
         # the PID of eq. (9) as one product: xdd = K z + xdd_d with z = [e; ed; integral + e dt]
         self.K = np.zeros((r, 3 * r))
         i = np.arange(r)
@@ -235,9 +235,9 @@ class LeanLaw:
         return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
 
     def measures(self, kinematic_threshold: float) -> tuple[float, float]:
-        """(a lower bound of the kinematic measure, the coupling measure) of the system last assembled in ``A``,
-        from the QR factorization of its scaled rows (see the module doc). The bound is the exact value for one
-        motor, else the determinant bound, or the tighter one where that is below ``kinematic_threshold``.
+        """(a lower bound of the kinematic measure that reaches ``kinematic_threshold`` exactly when the measure
+        does, the coupling measure) of the system last assembled in ``A``, from the QR factorization of its scaled
+        rows (see the module doc). For one motor the bound is the measure itself.
         """
         A, A_p, n, r, sp = self.A, self.A_p, self.n, self.r, self.scale_p
         if n - r == 1:
@@ -262,8 +262,6 @@ class LeanLaw:
         if r == 1:
             return abs(diag[0]), measure
         Ax = Ahat[:r]
-        kinematic = abs(math.prod(diag[:r])) / float(np.vdot(Ax, Ax)) ** (0.5 * (r - 1))
-        if not kinematic >= kinematic_threshold:  # the tighter bound 1 / ||R11^-1||_F
-            inv, info = _dtrtrs(R[:r, :r], self.eye_r)
-            kinematic = 1.0 / math.sqrt(float(np.vdot(inv, inv))) if info == 0 else 0.0
-        return kinematic, measure
+        np.dot(Ax, Ax.T, out=self.G)
+        self.G_diag -= kinematic_threshold * kinematic_threshold
+        return (kinematic_threshold if _dpotrf(self.G)[1] == 0 else 0.0), measure
