@@ -3,7 +3,7 @@
 import pytest
 
 from underactuated_os import load_robot, planar_chain
-from underactuated_os.bench import BENCH_ROBOTS, CONTROL_STEP_TARGET, control_step_case, median_time
+from underactuated_os.studies.bench import BENCH_ROBOTS, CONTROL_STEP_TARGET, control_step_case, median_time
 
 CASES = {label: spec for label, spec in BENCH_ROBOTS.items()}
 CASES.update({f"chain{n}": ("chain", n) for n in range(2, 13)})
@@ -42,7 +42,7 @@ def test_compiled_control_step(benchmark, record_ratio, label):
     pytest.importorskip("casadi")
     import numpy as np
 
-    from underactuated_os.compiled import compile_loop
+    from underactuated_os.engines.compiled import compile_loop
 
     case = _case(label)
     loop = compile_loop(case.controller)

@@ -1,6 +1,6 @@
 """Simulator throughput on arai2dof (2 ms hold, RK4 at 0.5 ms): simulated seconds per wall-clock second."""
 
-from underactuated_os.experiments.paper import setup_experiment
+from underactuated_os.studies.paper.experiments import setup_experiment
 
 
 def test_simulator_real_time_factor(benchmark, record_ratio):
@@ -34,7 +34,7 @@ def test_compiled_simulator_real_time_factor(benchmark, record_ratio):
     import numpy as np
 
     from underactuated_os import Cartesian, OperationalSpaceController, PIDGains, Step, inverse_kinematics, load_robot
-    from underactuated_os.compiled import compile_loop
+    from underactuated_os.engines.compiled import compile_loop
 
     r = load_robot("arai2dof")
     c = Cartesian(r)

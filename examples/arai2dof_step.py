@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 import underactuated_os as uos
-from underactuated_os.plotting import plot_response
+from underactuated_os.viz.plots import plot_response
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 
 import sys
 
-from underactuated_os.experiments.arms import example_main
+from underactuated_os.studies.arms import example_main
 
 if __name__ == "__main__":
     sys.exit(example_main("kinova", description=__doc__))

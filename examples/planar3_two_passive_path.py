@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 
 from underactuated_os import load_robot
-from underactuated_os.experiments.paths import PLANAR3_GUESS, path_paths, run_path_experiment
-from underactuated_os.plotting import plot_path_run
+from underactuated_os.studies.paper.paths import PLANAR3_GUESS, path_paths, run_path_experiment
+from underactuated_os.viz.plots import plot_path_run
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 
 import underactuated_os as uos
 from underactuated_os.controllers.extended_jacobian import ExtendedJacobianController
-from underactuated_os.experiments.arms import ARM_SCENARIOS, arm_coordinates, run_arm_scenario
 from underactuated_os.paths import LinePath
+from underactuated_os.studies.arms import ARM_SCENARIOS, arm_coordinates, run_arm_scenario
 
 ARMS = list(ARM_SCENARIOS)
 _full = {}
@@ -123,7 +123,7 @@ def test_extended_default_auxiliary_is_passive_joint_angle():
 
 
 def test_planar3_two_passive_tracks_line_and_arc():
-    from underactuated_os.experiments.paths import PLANAR3_GUESS, path_paths, run_path_experiment
+    from underactuated_os.studies.paper.paths import PLANAR3_GUESS, path_paths, run_path_experiment
 
     for key in ("planar3_line", "planar3_arc"):
         entry, log, _ = run_path_experiment(_P3, path_paths()[key], speed=0.5, q_guess=PLANAR3_GUESS,

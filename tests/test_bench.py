@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import underactuated_os as uos
-from underactuated_os import bench
+from underactuated_os.studies import bench
 
 
 def test_step_case_runs_the_lean_law_and_the_floor():

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from underactuated_os.cli import main
-from underactuated_os.experiments.paper import EXPERIMENTS, all_keys
+from underactuated_os.cli.main import main
+from underactuated_os.studies.paper.experiments import EXPERIMENTS, all_keys
 
 
 def test_help_lists_subcommands():
@@ -40,7 +40,7 @@ def test_simulate_planar3(tmp_path, capsys):
 def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     lines: list[str] = []
-    from underactuated_os.experiments.paper import reproduce
+    from underactuated_os.studies.paper.experiments import reproduce
 
     summary = reproduce(out, progress=lines.append)
     return out, summary, lines

@@ -9,8 +9,8 @@ import underactuated_os as uos
 
 casadi = pytest.importorskip("casadi", reason="the compiled backend needs CasADi (a dev dependency)")
 
-from underactuated_os.compiled import CompiledBackendError, compile_loop, symbolic_terms  # noqa: E402
-from underactuated_os.experiments.arms import ARM_SCENARIOS, arm_coordinates  # noqa: E402
+from underactuated_os.engines.compiled import CompiledBackendError, compile_loop, symbolic_terms  # noqa: E402
+from underactuated_os.studies.arms import ARM_SCENARIOS, arm_coordinates  # noqa: E402
 
 
 @pytest.mark.parametrize("name,passive", [("arai2dof", None), ("vertical2", None), ("planar3", ["joint2", "joint3"]),
@@ -113,7 +113,7 @@ def test_unsupported_coordinates_refused():
                                           ("ur5", ["wrist_3_joint"])])
 def test_compiled_plant_period_equals_python_rk4(name, passive):
     """One compiled control period (4 RK4 substeps, friction included) equals the Python integrator to 1e-12."""
-    from underactuated_os.compiled import compile_plant
+    from underactuated_os.engines.compiled import compile_plant
     from underactuated_os.simulation.simulator import _FreeRK4
 
     r = uos.load_robot(name, passive=passive)
@@ -133,7 +133,7 @@ def test_compiled_plant_period_equals_python_rk4(name, passive):
 def test_simulate_with_the_compiled_plant_equals_python(key):
     """simulate(plant_backend="compiled") keeps brakes and launches (braked periods in Python) and equals the
     default run to round-off."""
-    from underactuated_os.experiments.paper import setup_experiment
+    from underactuated_os.studies.paper.experiments import setup_experiment
 
     s = setup_experiment(key)
     logs = [s.simulate(duration=1.0, plant_backend=b) for b in ("pinocchio", "compiled")]

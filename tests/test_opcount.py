@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from underactuated_os import opcount
+from underactuated_os.studies import opcount
 from underactuated_os.controllers import square_system_torque
-from underactuated_os.robot import Terms
+from underactuated_os.model import Terms
 
 CASES = [(n, r) for n in range(2, 13) for r in range(1, n)]
 

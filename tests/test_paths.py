@@ -14,8 +14,8 @@ from underactuated_os.controllers.path_tracking import (
     velocity_along_path,
 )
 from underactuated_os.coordinates.path import PathCoordinates
-from underactuated_os.experiments.paths import ELBOW, VERTICAL_ELBOW, path_paths, run_path_experiment
 from underactuated_os.paths import ArcPath, CompositePath, CurvePath, LinePath
+from underactuated_os.studies.paper.paths import ELBOW, VERTICAL_ELBOW, path_paths, run_path_experiment
 
 
 def _c(u):

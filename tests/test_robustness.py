@@ -21,8 +21,8 @@ import pytest
 import underactuated_os as uos
 from underactuated_os.controllers.adaptive import EstimatorError, PayloadEstimatingController, payload_regressor
 from underactuated_os.controllers.supervisor import StepOutput, Supervisor
-from underactuated_os.experiments.paper import ELBOW_GUESS
-from underactuated_os.robustness import (
+from underactuated_os.studies.paper.experiments import ELBOW_GUESS
+from underactuated_os.studies.robustness import (
     SCENARIOS,
     CampaignError,
     CampaignMismatch,
@@ -218,7 +218,7 @@ def _chunk_indices(path: Path) -> list[int]:
 
 _KILLED = textwrap.dedent("""
     import dataclasses, sys
-    from underactuated_os.robustness import SCENARIOS, Perturbation, robustness_campaign
+    from underactuated_os.studies.robustness import SCENARIOS, Perturbation, robustness_campaign
     scenario = dataclasses.replace(SCENARIOS["step"], duration_s=1.6, settle_s=1.2)
     perts = [Perturbation("mass", s) for s in (0.1, 0.2, 0.3)]
     robustness_campaign("arai2dof", scenario, perts, 4, 11, results_path=sys.argv[1], chunk_size=1)

@@ -9,7 +9,7 @@ from conftest import get_robot
 
 import underactuated_os as uos
 from underactuated_os.controllers.supervisor import StepOutput, Supervisor
-from underactuated_os.experiments.paper import ELBOW_GUESS
+from underactuated_os.studies.paper.experiments import ELBOW_GUESS
 
 START = (0.4, 0.0)
 

@@ -9,8 +9,8 @@ import pytest
 from conftest import L, arai_J, arai_M, get_robot
 
 import underactuated_os as uos
-from underactuated_os.experiments.paper import ELBOW_GUESS
 from underactuated_os.singularity import singularity_measures
+from underactuated_os.studies.paper.experiments import ELBOW_GUESS
 
 START = (0.4, 0.0)
 

@@ -25,8 +25,8 @@ import pytest
 from conftest import get_robot
 
 import underactuated_os as uos
-from underactuated_os.experiments.paper import run_experiment
-from underactuated_os.visualization import (
+from underactuated_os.studies.paper.experiments import run_experiment
+from underactuated_os.viz.playback import (
     DEFAULT_FPS,
     Actor,
     MeshcatServer,
@@ -308,7 +308,7 @@ def test_default_camera_frames_a_planar_arm(arai):
 
 # ---------------------------------------------------------------------------------------------------- lazy import, CLI
 def test_meshcat_is_imported_lazily_and_its_absence_explained(monkeypatch, fig6a, tmp_path):
-    code = "import sys, underactuated_os.visualization; print('meshcat' in sys.modules)"
+    code = "import sys, underactuated_os.viz.playback; print('meshcat' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "False"
     monkeypatch.setitem(sys.modules, "meshcat", None)
@@ -436,7 +436,7 @@ def test_play_several_robots_in_one_scene(server):
 
 CHILD = textwrap.dedent("""
     import sys, time
-    from underactuated_os.visualization import start_viewer, viewer_server
+    from underactuated_os.viz.playback import start_viewer, viewer_server
     start_viewer()
     print(viewer_server().pid, flush=True)
     if sys.argv[1] != "exit":

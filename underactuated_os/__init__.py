@@ -44,9 +44,8 @@ from .exceptions import (
     URDFError,
 )
 from .kinematics import Launch, inverse_kinematics, plan_launch
-from .models import planar_chain, write_planar_chain
+from .model import Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
 from .paths import ArcPath, CompositePath, CurvePath, FramedPath, LinePath, Path
-from .robot import Payload, Robot, Terms, bundled_robots, load_robot
 from .simulation import (
     Brakes,
     Constant,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable
+from pathlib import Path
 
 import numpy as np
 
@@ -171,3 +172,41 @@ class PathError(UnderactuatedError, ValueError):
 
 class SimulationError(UnderactuatedError, RuntimeError):
     """The simulation could not go on (non-finite state, failed integration)."""
+
+
+class CompiledBackendError(UnderactuatedError, RuntimeError):
+    """The compiled backend cannot handle this robot or coordinate set, or no compiler is available."""
+
+
+class EstimatorError(UnderactuatedError, ValueError):
+    """The payload estimator's settings are invalid (forgetting factor, covariance, bounds, frame)."""
+
+
+class PerturbationError(UnderactuatedError, ValueError):
+    """A perturbation axis is unknown or its size is out of range."""
+
+
+class CampaignError(UnderactuatedError, RuntimeError):
+    """A campaign could not run (bad arguments, a failing task, an unreadable results directory)."""
+
+
+class CampaignMismatch(CampaignError):
+    """``results_path`` holds the results of another campaign (other robot, scenario, perturbations, n or seed)."""
+
+    def __init__(self, path: Path, expected: str, found: str):
+        self.path = path
+        self.expected = expected
+        self.found = found
+        super().__init__(
+            f"{path} holds the results of another campaign (fingerprint {found[:12]}, this one is "
+            f"{expected[:12]}): the robot, scenario, perturbations, n or seed differ. Resume with the same "
+            "arguments, or give another results directory."
+        )
+
+
+class VisualizationError(UnderactuatedError, ValueError):
+    """The inputs of a view are inconsistent (log and robot do not match, malformed path points, no URDF)."""
+
+
+class ViewerServerError(UnderactuatedError, RuntimeError):
+    """The local meshcat server could not be started or does not answer."""

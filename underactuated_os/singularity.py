@@ -244,7 +244,7 @@ def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = Fa
         J = np.broadcast_to(Jp[None, :, rows, :], (len(q1), K2, len(rows), robot.nv))
     else:
         R = _rotations(robot.first_joint_axis()[0], q1)  # (K1, 3, 3)
-        J = np.einsum("aij,bjn->abin", R, Jp)[:, :, coords._rows[rows], :]
+        J = np.einsum("aij,bjn->abin", R, Jp)[:, :, coords.axis_indices[rows], :]
     Mb = np.broadcast_to(Mp[None], (len(q1), K2, robot.n_passive, robot.nv))
     m = _batched_measures(J.reshape(-1, len(rows), robot.nv), Mb.reshape(-1, robot.n_passive, robot.nv), signed)
     return m.reshape(shape)
@@ -262,7 +262,7 @@ def scaled_jacobian(robot, q, frame: str | None = None, reach: float | None = No
     r"""The frame Jacobian with its translational rows divided by the arm's reach (Spangelo et al.).
 
     :math:`J_s = \operatorname{diag}(I_3 / L, I_3)\,J`, with J world-aligned (rows [linear; angular]) and L the
-    reach [m] (:meth:`~underactuated_os.robot.Robot.reach` by default). Scaled so, the largest singular value
+    reach [m] (:meth:`~underactuated_os.model.robot.Robot.reach` by default). Scaled so, the largest singular value
     stays in a narrow band (measured: see the tests), so :math:`1/\sigma_{\min}` estimates the condition number.
 
     Returns:

@@ -21,9 +21,9 @@ over one control period, with the regression evaluated at the middle of the peri
 :math:`O(\Delta t^2)`). :class:`PayloadEstimatingController` solves it by recursive least squares with exponential
 forgetting, optionally low-pass filtering :math:`y` and :math:`\varphi` alike (a linear filter keeps the
 relation :math:`y = \varphi_p m` exact for a constant m while it removes the noise of the differentiated encoder
-signal), and, after every update, writes the estimate into its model: the inertia of the frame's parent body
-becomes the nominal one plus the estimated point mass, so the computed-torque law of eq. (11) uses it from the
-next period on.
+signal). After every update the law of eq. (11) uses the model with the estimate, whose terms are, by the same
+linearity, :math:`M = M_{\text{nominal}} + \hat m M_{\text{unit}}` and :math:`b = b_{\text{nominal}} + \hat m
+b_{\text{unit}}` (:meth:`PayloadEstimatingController.model_terms`); the robot itself is never modified.
 
 The commanded accelerations of the controller cannot serve as the measurement: they satisfy the passive rows of the
 *nominal* model by construction and would always identify m = 0.
@@ -53,8 +53,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..coordinates.base import OperationalCoordinates
-from ..exceptions import UnderactuatedError
-from ..robot import Robot
+from ..exceptions import EstimatorError
+from ..model import Robot, Terms
 from .gains import PIDGains
 from .operational_space import ControlCommand, OperationalSpaceController
 
@@ -70,10 +70,6 @@ noisier; 2 Hz: 6 % with the encoders)."""
 def _lowpass(state, x, alpha: float):
     """One step of the first-order low-pass filter: the state moves a fraction ``alpha`` towards x."""
     return state + alpha * (x - state)
-
-
-class EstimatorError(UnderactuatedError, ValueError):
-    """The payload estimator's settings are invalid (forgetting factor, covariance, bounds, frame)."""
 
 
 def _point_mass_model(model: pin.Model, frame_id: int, com: np.ndarray) -> pin.Model:
@@ -112,13 +108,11 @@ class PayloadEstimatingController(OperationalSpaceController):
     r"""Operational-space control (eq. (9)-(11)) that identifies an unknown point mass at a frame on line.
 
     Each call of :meth:`command` first updates the estimate :math:`\hat m` from the passive rows (see the module
-    docstring), writes it into ``robot.model`` (the inertia of the frame's parent body becomes the nominal one plus
-    :math:`\hat m` at the frame), then computes the torque with the updated model.
-
-    **The robot is modified in place**: build the controller on a robot of its own (not the simulated plant's
-    object). :meth:`reset_estimate` puts the nominal inertia back. :meth:`reset` (called by the simulator at the
-    start of a run and by the supervisor when the brakes are released) clears the integrator and the finite-
-    difference memory but keeps the estimate, so a braked launch does not lose what was learnt.
+    docstring), then computes the torque with the model that carries :math:`\hat m` at the frame
+    (:meth:`model_terms`; ``robot`` is not modified). :meth:`reset_estimate` goes back to ``initial_mass``.
+    :meth:`reset` (called by the simulator at the start of a run and by the supervisor when the brakes are
+    released) clears the integrator and the finite-difference memory but keeps the estimate, so a braked launch
+    does not lose what was learnt.
 
     Args:
         robot: the controller's model, without the payload.
@@ -189,24 +183,39 @@ class PayloadEstimatingController(OperationalSpaceController):
         frame_name = robot.tip if frame == "tip" and not robot.has_frame("tip") else frame
         self.frame = frame_name
         fid = robot.frame_id(frame_name)
-        self._parent = int(robot.model.frames[fid].parentJoint)
-        if self._parent == 0:
+        if int(robot.model.frames[fid].parentJoint) == 0:
             raise EstimatorError(f"frame {frame_name!r} is fixed to the base: a payload there cannot be identified")
         self.com = np.asarray(com, dtype=float).reshape(3)
-        self._placement = robot.model.frames[fid].placement.copy()
         self.forgetting = float(forgetting)
         self.initial_mass = float(initial_mass)
         self.initial_covariance = float(initial_std) ** 2
         self.max_covariance = self.initial_covariance if max_covariance is None else float(max_covariance)
         self.mass_bounds = (lo, hi)
         self.cutoff_hz = cutoff_hz
-        # the nominal model (for the regression's left-hand side) and the unit point-mass model (its regressor)
-        self._nominal_inertia = pin.Inertia(robot.model.inertias[self._parent])
-        self._nominal = pin.Model(robot.model)
-        self._nominal_data = self._nominal.createData()
+        # the nominal model (the regression's left-hand side) and the unit point-mass model (its regressor)
+        self._nominal = robot.model
+        self._nominal_data = robot.model.createData()
         self._unit = _point_mass_model(robot.model, fid, self.com)
         self._unit_data = self._unit.createData()
+        self._terms_data = self._unit.createData()
         self.reset_estimate()
+
+    def _build_fast(self):
+        return None  # the law's terms carry the estimate (model_terms): the general path evaluates them
+
+    def model_terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+        r"""The terms of the model with the estimated point mass: :math:`M + \hat m M_1`, :math:`b + \hat m b_1`,
+        with :math:`(M_1, b_1)` those of the unit point mass alone (exact: the dynamics are linear in the mass).
+        """
+        nominal = self.robot.terms(q, v, check=False)
+        if self.mass == 0.0:
+            return nominal
+        unit, data = self._unit, self._terms_data
+        M = nominal.M + self.mass * pin.crba(unit, data, q)
+        b = nominal.b + self.mass * pin.nonLinearEffects(unit, data, q, v)
+        M.setflags(write=False)
+        b.setflags(write=False)
+        return Terms(M=M, b=b, active_idx=nominal.active_idx, passive_idx=nominal.passive_idx)
 
     # ------------------------------------------------------------------ estimate
     def reset_estimate(self) -> None:
@@ -217,7 +226,6 @@ class PayloadEstimatingController(OperationalSpaceController):
         self._filtered: tuple[np.ndarray, np.ndarray] | None = None
         self._prev: tuple[np.ndarray, np.ndarray, float | None] | None = None
         self._momentum: tuple[np.ndarray, ...] | None = None
-        self._apply(self.mass)
 
     def reset(self) -> None:
         """Clear the integrator and the finite-difference memory (the estimate is kept: see :meth:`reset_estimate`)."""
@@ -225,13 +233,6 @@ class PayloadEstimatingController(OperationalSpaceController):
         self._prev = None
         self._filtered = None
         self._momentum = None
-
-    def _apply(self, mass: float) -> None:
-        """Write nominal + ``mass`` [kg] at the frame into the model's inertia of the frame's parent body."""
-        inertia = pin.Inertia(self._nominal_inertia)
-        if mass > 0:
-            inertia = inertia + self._placement.act(pin.Inertia(float(mass), self.com, np.zeros((3, 3))))
-        self.robot.model.inertias[self._parent] = inertia
 
     def regression(self, q_prev, v_prev, q, v) -> tuple[np.ndarray, np.ndarray]:
         r"""The passive rows' regression :math:`(y, \varphi_p)` over one control period from (q, v) at its ends.
@@ -325,7 +326,6 @@ class PayloadEstimatingController(OperationalSpaceController):
         K = P * np.linalg.solve(S, phi)
         self.mass = float(np.clip(self.mass + K @ (y - phi * self.mass), *self.mass_bounds))
         self.covariance = float(min(max((P - P * (K @ phi)) / lam, 0.0), self.max_covariance))
-        self._apply(self.mass)
         self.history.append((t, self.mass))
         return self.mass
 

@@ -24,7 +24,8 @@ import numpy as np
 
 from ..coordinates.base import OperationalCoordinates, Stack
 from ..exceptions import CoordinateError
-from .operational_space import OperationalSpaceController, eq11_torque
+from .law import eq11_torque
+from .operational_space import OperationalSpaceController
 
 __all__ = ["ExtendedJacobianController"]
 
@@ -65,5 +66,6 @@ class ExtendedJacobianController(OperationalSpaceController):
         """As :meth:`OperationalSpaceController.command`, but the torque from the literal eq. (35)."""
         cmd = super().command(q, v, x_des, xd_des, xdd_des, t=t)
         state = self.coords.evaluate(q, v)
-        tau = eq11_torque(self.robot.terms(q, v), state.jacobian, state.bias, self.active_rows, cmd.xdd_cmd)
+        terms = self.model_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        tau = eq11_torque(terms, state.jacobian, state.bias, self.active_rows, cmd.xdd_cmd)
         return cmd._replace(tau=np.asarray(tau))

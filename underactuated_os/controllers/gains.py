@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .law import pid_acceleration
+
 
 @dataclass(frozen=True)
 class PIDGains:
@@ -63,3 +65,32 @@ class PIDGains:
                 raise ValueError(f"gain {name} must be finite and >= 0, got {g}")
             out.append(g)
         return out[0], out[1], out[2]
+
+
+class PID:
+    r"""Eq. (9) for r active components: the gains as arrays and the integrated error, the loop's only state.
+
+    The controller that owns it advances the integral only for commands it issues; the fast paths and the
+    compiled law read the gains and update :attr:`integral` in place through this object.
+
+    Attributes:
+        gains: the :class:`PIDGains` it was built from.
+        kp, kv, ki: the gains per component, read-only arrays of shape (r,).
+        integral: :math:`\int (x_d - x)\,dt` of each component [m s or rad s], shape (r,).
+    """
+
+    def __init__(self, gains: PIDGains, r: int):
+        self.gains = gains
+        self.kp, self.kv, self.ki = gains.arrays(r)
+        for g in (self.kp, self.kv, self.ki):
+            g.setflags(write=False)
+        self.integral = np.zeros(r)
+
+    def reset(self) -> None:
+        """Clear the integral."""
+        self.integral[:] = 0.0
+
+    def acceleration(self, xdd_des: np.ndarray, e: np.ndarray, ed: np.ndarray, dt: float) -> np.ndarray:
+        r"""Advance the integral by :math:`e\,\Delta t` and return :math:`\ddot x_c` of eq. (9), shape (r,)."""
+        self.integral += e * dt
+        return pid_acceleration(xdd_des, e, ed, self.integral, self.kp, self.kv, self.ki)

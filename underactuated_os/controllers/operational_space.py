@@ -14,29 +14,11 @@ and the torque of the r motors is the one that, with zero torque on the passive 
     \tau = \{M_a - M_a H_p (M_p H_p)^{-1} M_p\}(H_a \ddot x_c - H \dot J \dot q) + b_a
            - M_a H_p (M_p H_p)^{-1} b_p.
 
-**Form implemented.** The joint accelerations that eq. (11) produces are the unique solution of the n x n system
-
-.. math::
-
-    \begin{bmatrix} J_x \\ M_p \end{bmatrix} \ddot q =
-    \begin{bmatrix} \ddot x_c - (\dot J \dot q)_x \\ -b_p \end{bmatrix}, \qquad
-    \tau = M_a \ddot q + b_a,
-
-whose first block says "the active components accelerate as commanded" (eq. (5) restricted to x) and whose
-second says "the passive joints feel zero torque" (the passive rows of eq. (1)). It needs no :math:`J^{-1}`, no
-passive components y at all (so it is the same for every choice of y, including the extended Jacobian's auxiliary
-coordinates of eq. (30)-(35)), one LU factorization of an n x n matrix instead of an n x n inverse plus an
-(n-r) x (n-r) inverse, and it stays defined where J is singular in its y rows. Since
-
-.. math::
-
-    \begin{bmatrix} J_x \\ M_p \end{bmatrix} H = \begin{bmatrix} I & 0 \\ M_p H_a & M_p H_p \end{bmatrix}
-    \;\Rightarrow\; \det\begin{bmatrix} J_x \\ M_p \end{bmatrix} = \det(M_p H_p)\,\det J,
-
-the system is singular exactly at the dynamic singularities :math:`\det(M_p H_p) = 0` of Sec. II-D (where J
-itself is regular). The singularity measure reported with every command is the coupling measure of
-:func:`underactuated_os.singularity.coupling_measure`, :math:`\sigma_{\min}(\hat M_p N)` with N a basis of the null
-space of :math:`J_x`: free of units, in [0, 1], and 0 exactly at a dynamic singularity.
+The torque comes from the square-system form of :mod:`.law` (the one law of the package), which is singular
+exactly at the dynamic singularities :math:`\det(M_p H_p) = 0` of Sec. II-D. The singularity measure reported
+with every command is the coupling measure of :func:`underactuated_os.singularity.coupling_measure`,
+:math:`\sigma_{\min}(\hat M_p N)` with N a basis of the null space of :math:`J_x`: free of units, in [0, 1], and 0
+exactly at a dynamic singularity.
 """
 
 from __future__ import annotations
@@ -48,17 +30,13 @@ import numpy as np
 
 from ..coordinates.base import OperationalCoordinates
 from ..exceptions import CoordinateError, DynamicSingularityError, KinematicSingularityError
-from ..robot import Robot, Terms
+from ..model import Robot, Terms
 from ..singularity import coupling_measure, singularity_measures, typical_row_scale
-from ._lean import LeanLaw
-from .gains import PIDGains
+from .fast import LeanLaw
+from .gains import PID, PIDGains
+from .law import eq11_torque, square_system
 
-__all__ = [
-    "ControlCommand",
-    "OperationalSpaceController",
-    "eq11_torque",
-    "square_system_torque",
-]
+__all__ = ["ControlCommand", "OperationalSpaceController"]
 
 DEFAULT_POLE_RAD_S = 20.0
 """Default triple pole of the active components' error dynamics [rad/s]."""
@@ -79,58 +57,6 @@ class ControlCommand(NamedTuple):
     """Tracking error x_d - x of the active components, shape (r,)."""
     measure: float
     """Dynamic-singularity measure in [0, 1] (0 at a singularity)."""
-
-
-def square_system_torque(
-    terms: Terms, J_x: np.ndarray, bias_x: np.ndarray, xdd: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, float]:
-    r"""Torque that gives the active components the acceleration ``xdd`` with zero passive torque.
-
-    Solves :math:`[J_x; M_p]\ddot q = [\ddot x - (\dot J\dot q)_x; -b_p]`, then :math:`\tau = M_a\ddot q + b_a`.
-
-    Args:
-        terms: dynamics terms at the state.
-        J_x: Jacobian rows of the active components, shape (r, nv).
-        bias_x: their Jdot v, shape (r,).
-        xdd: commanded accelerations, shape (r,).
-
-    Returns:
-        (tau (r,), qdd (nv,), singularity measure).
-    """
-    A = np.vstack((J_x, terms.M_p))
-    rhs = np.concatenate((xdd - bias_x, -terms.b_p))
-    measure = coupling_measure(J_x, terms.M_p)
-    if measure == 0.0:
-        raise np.linalg.LinAlgError("singular system")
-    qdd = np.linalg.solve(A, rhs)
-    return terms.M_a @ qdd + terms.b_a, qdd, measure
-
-
-def eq11_torque(
-    terms: Terms, J: np.ndarray, Jdot_v: np.ndarray, active_rows: Sequence[int], xdd: np.ndarray
-) -> np.ndarray:
-    r"""The literal eq. (11), with :math:`H = J^{-1}` (kept as the reference the implemented form is tested against).
-
-    Args:
-        terms: dynamics terms at the state.
-        J: square Jacobian of all n operational components, shape (nv, nv).
-        Jdot_v: their Jdot v, shape (nv,).
-        active_rows: indices of the active components x among the n.
-        xdd: commanded accelerations of the active components, shape (r,).
-
-    Returns:
-        tau, shape (r,).
-    """
-    n = J.shape[0]
-    if J.shape != (n, n):
-        raise CoordinateError(f"eq. (11) needs a square Jacobian (n components for n joints), got {J.shape}")
-    active_rows = np.asarray(active_rows, dtype=int)
-    passive_rows = np.setdiff1d(np.arange(n), active_rows)
-    H = np.linalg.inv(J)
-    H_a, H_p = H[:, active_rows], H[:, passive_rows]
-    M_a, M_p, b_a, b_p = terms.M_a, terms.M_p, terms.b_a, terms.b_p
-    K = M_a @ H_p @ np.linalg.inv(M_p @ H_p)
-    return (M_a - K @ M_p) @ (H_a @ xdd - H @ Jdot_v) + b_a - K @ b_p
 
 
 class OperationalSpaceController:
@@ -183,7 +109,8 @@ class OperationalSpaceController:
                 f"choose exactly {r} of {list(coords.names)}"
             )
         self.gains = gains if gains is not None else PIDGains.triple_pole(DEFAULT_POLE_RAD_S)
-        self._kp, self._kv, self._ki = self.gains.arrays(r)
+        self.pid = PID(self.gains, r)
+        """The PID of eq. (9): gains and the integral, which only the issued commands advance."""
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive control period [s], got {dt}")
         self.dt = float(dt)
@@ -191,9 +118,14 @@ class OperationalSpaceController:
             raise ValueError(f"singularity_threshold must lie in [0, 1), got {singularity_threshold}")
         self.singularity_threshold = float(singularity_threshold)
         self.kinematic_threshold = float(kinematic_threshold)
-        self._row_scale = typical_row_scale(coords, self.active_rows)
-        self._integral = np.zeros(r)
-        self._lean = LeanLaw.build(self)
+        self.row_scale = typical_row_scale(coords, self.active_rows)
+        """Typical norm of each active Jacobian row over the workspace (the kinematic measure's scale), or None."""
+        self.fast = self._build_fast()
+        """The lean evaluation of the law for the common coordinates (:class:`~.fast.LeanLaw`), or None."""
+
+    def _build_fast(self) -> LeanLaw | None:
+        """The fast path of :meth:`command` (None: every command takes the general path)."""
+        return LeanLaw.build(self)
 
     @property
     def n_active(self) -> int:
@@ -203,12 +135,20 @@ class OperationalSpaceController:
     @property
     def integral(self) -> np.ndarray:
         """The integrated error of the active components [m s or rad s], shape (r,) (a copy)."""
-        return self._integral.copy()
+        return self.pid.integral.copy()
 
     def reset(self) -> None:
         """Clear the integrator (and the coordinates' memory, such as a path's last arc length)."""
-        self._integral[:] = 0.0
+        self.pid.reset()
         self.coords.reset_hint()
+
+    def model_terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+        """The dynamics terms of the controller's model at a validated state (q, v); the law uses these.
+
+        Controllers whose model changes while they run (an identified payload) override this, so the robot
+        itself is never modified.
+        """
+        return self.robot.terms(q, v, check=False)
 
     def _reference(self, x_des, xd_des, xdd_des):
         r = self.n_active
@@ -245,25 +185,24 @@ class OperationalSpaceController:
         Raises:
             DynamicSingularityError: the measure is below ``singularity_threshold``.
         """
-        if self._lean is not None:
-            lean = self._lean(self, q, v, x_des, xd_des, xdd_des)
+        if self.fast is not None:
+            lean = self.fast(self, q, v, x_des, xd_des, xdd_des)
             if lean is not None:
-                tau, qdd, xdd_cmd, p, e, measure, self._integral = lean
-                return ControlCommand(tau, qdd, xdd_cmd, p, e, measure)
+                return ControlCommand(*lean)
         return self._command(q, v, x_des, xd_des, xdd_des, t)
 
     def _command(self, q, v, x_des, xd_des, xdd_des, t) -> ControlCommand:
         """The general path of :meth:`command`: every input validated, any coordinates, the typed errors."""
         x_des, xd_des, xdd_des = self._reference(x_des, xd_des, xdd_des)
         state = self.coords.evaluate(q, v)  # validates q and v
-        terms = self.robot._terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        terms = self.model_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
         rows = self.active_rows
         desired = state.value.copy()
         desired[rows] = x_des
         e = self.coords.error(desired, state.value)[rows]
         ed = xd_des - state.velocity[rows]
         J_x = state.jacobian[rows]
-        kinematic, measure = singularity_measures(J_x, terms.M_p, self._row_scale)
+        kinematic, measure = singularity_measures(J_x, terms.M_p, self.row_scale)
         if kinematic < self.kinematic_threshold or kinematic == 0.0:
             raise KinematicSingularityError(
                 f"the active components {list(self.active)} are kinematically singular (measure {kinematic:.3e} < "
@@ -273,12 +212,8 @@ class OperationalSpaceController:
                 "this configuration", q=q, measure=kinematic)
         if measure < self.singularity_threshold or measure == 0.0:
             raise DynamicSingularityError(q, v, measure, self.singularity_threshold, t)
-        self._integral += e * self.dt  # only for commands that are issued
-        xdd_cmd = xdd_des + self._kv * ed + self._kp * e + self._ki * self._integral
-        A = np.vstack((J_x, terms.M_p))
-        rhs = np.concatenate((xdd_cmd - state.bias[rows], -terms.b_p))
-        qdd = np.linalg.solve(A, rhs)
-        tau = terms.M_a @ qdd + terms.b_a
+        xdd_cmd = self.pid.acceleration(xdd_des, e, ed, self.dt)  # only commands that are issued advance it
+        tau, qdd = square_system(J_x, state.bias[rows], terms.M_a, terms.b_a, terms.M_p, terms.b_p, xdd_cmd)
         return ControlCommand(tau, qdd, xdd_cmd, state.value, e, measure)
 
     def torque(self, q, v, x_des, xd_des=None, xdd_des=None) -> np.ndarray:
@@ -289,13 +224,15 @@ class OperationalSpaceController:
         """(kinematic, dynamic) singularity measures at configuration q (they do not depend on the velocity)."""
         zero = np.zeros(self.robot.nv)
         state = self.coords.evaluate(q, zero)
-        return singularity_measures(state.jacobian[self.active_rows], self.robot.terms(q, zero).M_p, self._row_scale)
+        M_p = self.model_terms(np.asarray(q, dtype=float), zero).M_p
+        return singularity_measures(state.jacobian[self.active_rows], M_p, self.row_scale)
 
     def measure(self, q) -> float:
         """Dynamic-singularity (coupling) measure at configuration q (it does not depend on the velocity)."""
         zero = np.zeros(self.robot.nv)
         state = self.coords.evaluate(q, zero)
-        return coupling_measure(state.jacobian[self.active_rows], self.robot.terms(q, zero).M_p)
+        M_p = self.model_terms(np.asarray(q, dtype=float), zero).M_p
+        return coupling_measure(state.jacobian[self.active_rows], M_p)
 
     def eq11(self, q, v, xdd: np.ndarray) -> np.ndarray:
         """The literal eq. (11) torque for the commanded acceleration ``xdd`` (needs n components for n joints)."""
@@ -304,7 +241,8 @@ class OperationalSpaceController:
             raise CoordinateError("eq. (11) needs as many operational components as joints")
         if abs(np.linalg.det(state.jacobian)) < 1e-14:
             raise KinematicSingularityError("J is singular: eq. (11) needs H = J^-1")
-        return eq11_torque(self.robot.terms(q, v), state.jacobian, state.bias, self.active_rows, xdd)
+        terms = self.model_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        return eq11_torque(terms, state.jacobian, state.bias, self.active_rows, xdd)
 
     def __repr__(self) -> str:
         return (f"OperationalSpaceController({self.robot.name!r}, coords={list(self.coords.names)}, "

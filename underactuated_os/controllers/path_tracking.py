@@ -27,11 +27,12 @@ from ..coordinates import Cartesian
 from ..coordinates.path import PathCoordinates
 from ..exceptions import CoordinateError, KinematicSingularityError, PathError
 from ..kinematics import Launch, inverse_kinematics, launch_from_release
+from ..model import Robot
 from ..paths.base import Path
-from ..robot import Robot
 from ..simulation.references import Constant
 from ..singularity import damped_pinv
 from .gains import PIDGains
+from .law import square_system
 from .operational_space import OperationalSpaceController
 from .supervisor import TrackingSupervisor
 
@@ -59,7 +60,8 @@ class PathTrackingController:
         self.robot = robot
         self.path = path
         self.coords = PathCoordinates(robot, path, frame, axes)
-        self.cartesian = Cartesian(robot, frame=self.coords.frame, axes="".join("xyz"[i] for i in self.coords._rows))
+        axes = "".join("xyz"[i] for i in self.coords.axis_indices)
+        self.cartesian = Cartesian(robot, frame=self.coords.frame, axes=axes)
         normal = list(path.normal_names)
         if len(normal) != robot.n_active:
             raise CoordinateError(
@@ -158,11 +160,8 @@ class PathTrackingController:
                 f"the velocity along the path is defined by s alone only when the arm has as many joints as the "
                 f"path's dimension ({self.path.dim}); {self.robot.name} has {self.robot.nv}")
         q = self.release_configuration(None, q_guess, s)
-        saved, self.coords._s_hint = self.coords._s_hint, s
-        try:
+        with self.coords.hinted(s):
             J = self.coords.jacobian(q)
-        finally:
-            self.coords._s_hint = saved
         e_s = np.zeros(self.path.dim)
         e_s[-1] = sdot
         return q, np.linalg.solve(J, e_s)
@@ -170,15 +169,12 @@ class PathTrackingController:
     def path_acceleration(self, s: float, sdot: float, q_guess: np.ndarray) -> tuple[float, np.ndarray]:
         r""":math:`\ddot s` on the path at (s, sdot), eq. (24); also returns theta(s) for warm starts."""
         q, v = self.on_path_state(s, sdot, q_guess)
-        saved, self.coords._s_hint = self.coords._s_hint, s
-        try:
+        with self.coords.hinted(s):
             st = self.coords.evaluate(q, v)
-        finally:
-            self.coords._s_hint = saved
         terms = self.robot.terms(q, v)
         rows = self.controller.active_rows
-        A = np.vstack((st.jacobian[rows], terms.M_p))
-        qdd = np.linalg.solve(A, np.concatenate((-st.bias[rows], -terms.b_p)))
+        _, qdd = square_system(st.jacobian[rows], st.bias[rows], terms.M_a, terms.b_a, terms.M_p, terms.b_p,
+                               np.zeros(len(rows)))  # on the path: x'' = 0
         return float(st.jacobian[-1] @ qdd + st.bias[-1]), q
 
     def f_g(self, s: float, q_guess: np.ndarray) -> tuple[float, float, np.ndarray]:

@@ -25,7 +25,7 @@ import numpy as np
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates
 from ..exceptions import CoordinateError
 from ..kinematics import inverse_kinematics
-from ..robot import Robot
+from ..model import Robot
 from .gains import PIDGains
 from .operational_space import OperationalSpaceController
 from .supervisor import BrakedJointControl, StepOutput, Supervisor

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..exceptions import DynamicSingularityError, KinematicSingularityError, PathError
 from ..kinematics import Launch
-from ..robot import Robot
+from ..model import Robot
 from .gains import PIDGains
 from .operational_space import OperationalSpaceController
 

@@ -7,8 +7,8 @@ A set of operational coordinates maps a configuration q to k named components p(
     \dot p = J(q)\,\dot q, \qquad \ddot p = J \ddot q + \dot J \dot q,
 
 so each gives ``value(q)`` (k,), ``jacobian(q)`` (k, nv) and ``bias(q, v)`` :math:`= \dot J \dot q` (k,).
-Subclasses implement :meth:`OperationalCoordinates._read`, which reads all three from ``robot.data`` (and q, v) after
-:meth:`~underactuated_os.robot.Robot.update_kinematics`; the public methods are built on it.
+Subclasses implement :meth:`OperationalCoordinates.read`, which reads all three from ``robot.data`` (and q, v) after
+:meth:`~underactuated_os.model.robot.Robot.update_kinematics`; the public methods are built on it.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..exceptions import ComponentNotFound, CoordinateError
-from ..robot import Robot
+from ..model import Robot
 
 __all__ = ["CoordinateState", "OperationalCoordinates", "Stack"]
 
@@ -68,7 +68,7 @@ class OperationalCoordinates(ABC):
         return np.array(out, dtype=int)
 
     @abstractmethod
-    def _read(self, data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def read(self, data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(value (k,), jacobian (k, nv), bias (k,)) from ``robot.data`` after ``robot.update_kinematics(q, v)``."""
 
     def evaluate(self, q: np.ndarray, v: np.ndarray) -> CoordinateState:
@@ -76,7 +76,7 @@ class OperationalCoordinates(ABC):
         q = self.robot.check_q(q)
         v = self.robot.check_v(v)
         data = self.robot.update_kinematics(q, v)
-        value, J, bias = self._read(data, q, v)
+        value, J, bias = self.read(data, q, v)
         return CoordinateState(value, J @ v, J, bias)
 
     def error(self, desired: np.ndarray, value: np.ndarray) -> np.ndarray:
@@ -135,6 +135,6 @@ class Stack(OperationalCoordinates):
             k += p.size
         return np.concatenate(out)
 
-    def _read(self, data, q, v):
-        vals, Js, biases = zip(*(p._read(data, q, v) for p in self.parts), strict=True)
+    def read(self, data, q, v):
+        vals, Js, biases = zip(*(p.read(data, q, v) for p in self.parts), strict=True)
         return np.concatenate(vals), np.vstack(Js), np.concatenate(biases)

@@ -6,9 +6,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import CoordinateError
-from ..robot import Robot
+from ..model import Robot
 from .base import OperationalCoordinates
 
+_LWA = pin.LOCAL_WORLD_ALIGNED
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -27,13 +28,13 @@ class Cartesian(OperationalCoordinates):
             raise CoordinateError(f"axes must be distinct letters among 'xyz', got {axes!r}")
         self.robot = robot
         self.frame = robot.tip if frame is None else frame
-        self._fid = robot.frame_id(self.frame)
-        self._rows = np.array([_AXES[a] for a in axes], dtype=int)
+        self.frame_id = robot.frame_id(self.frame)
+        self.axis_indices = np.array([_AXES[a] for a in axes], dtype=int)
         self.names = tuple(axes)
 
-    def _read(self, data, q, v):
+    def read(self, data, q, v):
         m = self.robot.model
-        value = data.oMf[self._fid].translation[self._rows]
-        J = pin.getFrameJacobian(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED)[self._rows]
-        bias = pin.getFrameClassicalAcceleration(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED).linear[self._rows]
+        value = data.oMf[self.frame_id].translation[self.axis_indices]
+        J = pin.getFrameJacobian(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)[self.axis_indices]
+        bias = pin.getFrameClassicalAcceleration(m, data, self.frame_id, _LWA).linear[self.axis_indices]
         return value, J, bias

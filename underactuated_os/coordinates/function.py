@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import CoordinateError
-from ..robot import Robot
+from ..model import Robot
 from .base import OperationalCoordinates
 
 
@@ -65,7 +65,7 @@ class FunctionCoordinates(OperationalCoordinates):
             dv[i] = 0.0
         return J
 
-    def _read(self, data, q, v):
+    def read(self, data, q, v):
         J = self._jac(q)
         if self._bias_fn is not None:
             bias = np.asarray(self._bias_fn(q, v), dtype=float).reshape(self.size)

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..exceptions import CoordinateError
-from ..robot import Robot
+from ..model import Robot
 from .base import CoordinateState, OperationalCoordinates
 
 
@@ -25,14 +25,14 @@ class JointCoordinates(OperationalCoordinates):
             raise CoordinateError("JointCoordinates needs at least one joint name")
         self.robot = robot
         self.names = tuple(joints)
-        self._iv = np.array([robot.joint_index(j) for j in joints], dtype=int)
+        self.v_indices = np.array([robot.joint_index(j) for j in joints], dtype=int)
         m = robot.model
-        self._q_slices = []
+        self.q_slices = []
         for j in joints:
             jm = m.joints[m.getJointId(j)]
-            self._q_slices.append((jm.idx_q, jm.nq))
+            self.q_slices.append((jm.idx_q, jm.nq))
         self._J = np.zeros((len(joints), robot.nv))
-        self._J[np.arange(len(joints)), self._iv] = 1.0
+        self._J[np.arange(len(joints)), self.v_indices] = 1.0
         self._J.setflags(write=False)
         self._zero = np.zeros(len(joints))
         self._zero.setflags(write=False)
@@ -41,18 +41,18 @@ class JointCoordinates(OperationalCoordinates):
         """Joint positions need no kinematics pass."""
         q = self.robot.check_q(q)
         v = self.robot.check_v(v)
-        value, J, bias = self._read(None, q, v)
-        return CoordinateState(value, v[self._iv].copy(), J, bias)
+        value, J, bias = self.read(None, q, v)
+        return CoordinateState(value, v[self.v_indices].copy(), J, bias)
 
     def error(self, desired, value):
         e = np.asarray(desired, dtype=float) - np.asarray(value, dtype=float)
-        for k, (_, nq) in enumerate(self._q_slices):
+        for k, (_, nq) in enumerate(self.q_slices):
             if nq == 2:  # continuous joint: the angle wraps
                 e[k] = (e[k] + np.pi) % (2 * np.pi) - np.pi
         return e
 
-    def _read(self, data, q, v):
-        out = np.empty(len(self._q_slices))
-        for k, (iq, nq) in enumerate(self._q_slices):
+    def read(self, data, q, v):
+        out = np.empty(len(self.q_slices))
+        for k, (iq, nq) in enumerate(self.q_slices):
             out[k] = q[iq] if nq == 1 else np.arctan2(q[iq + 1], q[iq])
         return out, self._J.copy(), self._zero.copy()

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..robot import Robot
+from ..model import Robot
 from .base import OperationalCoordinates
 
 
@@ -31,14 +31,14 @@ class Orientation(OperationalCoordinates):
     def __init__(self, robot: Robot, frame: str | None = None, prefix: str = "r"):
         self.robot = robot
         self.frame = robot.tip if frame is None else frame
-        self._fid = robot.frame_id(self.frame)
+        self.frame_id = robot.frame_id(self.frame)
         self.names = (f"{prefix}x", f"{prefix}y", f"{prefix}z")
 
-    def _read(self, data, q, v):
+    def read(self, data, q, v):
         m = self.robot.model
-        R = data.oMf[self._fid].rotation
-        J = pin.getFrameJacobian(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED)[3:]
-        bias = pin.getFrameClassicalAcceleration(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED).angular
+        R = data.oMf[self.frame_id].rotation
+        J = pin.getFrameJacobian(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)[3:]
+        bias = pin.getFrameClassicalAcceleration(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED).angular
         return pin.log3(R), J, bias.copy()
 
     def error(self, desired, value):

@@ -11,14 +11,18 @@ With :math:`q(\theta)` the frame's Cartesian position (:math:`J_2 = \partial q /
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import numpy as np
 import pinocchio as pin
 
 from ..exceptions import CoordinateError
+from ..model import Robot
 from ..paths.base import Path
-from ..robot import Robot
 from .base import OperationalCoordinates
 
+_LWA = pin.LOCAL_WORLD_ALIGNED
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -39,24 +43,34 @@ class PathCoordinates(OperationalCoordinates):
         self.robot = robot
         self.path = path
         self.frame = robot.tip if frame is None else frame
-        self._fid = robot.frame_id(self.frame)
-        self._rows = np.array([_AXES[a] for a in axes], dtype=int)
+        self.frame_id = robot.frame_id(self.frame)
+        self.axis_indices = np.array([_AXES[a] for a in axes], dtype=int)
         self.names = path.names
-        self._s_hint: float | None = None
+        self.hint: float | None = None
+        """The arc length [m] of the last evaluation, which picks the branch of the inverse map (None: none yet)."""
 
-    def _read(self, data, q, v):
+    def read(self, data, q, v):
         m = self.robot.model
-        pos = data.oMf[self._fid].translation[self._rows]
-        J2 = pin.getFrameJacobian(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED)[self._rows]
-        b2 = pin.getFrameClassicalAcceleration(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED).linear[self._rows]
-        p = self.path.from_operational(pos, self._s_hint)
-        self._s_hint = float(p[-1])
+        pos = data.oMf[self.frame_id].translation[self.axis_indices]
+        J2 = pin.getFrameJacobian(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)[self.axis_indices]
+        b2 = pin.getFrameClassicalAcceleration(m, data, self.frame_id, _LWA).linear[self.axis_indices]
+        p = self.path.from_operational(pos, self.hint)
+        self.hint = float(p[-1])
         J1 = self.path.jacobian(p)
         J = np.linalg.solve(J1, J2)
         pdot = J @ v
         bias = np.linalg.solve(J1, b2 - self.path.second_order(p, pdot))
         return p, J, bias
 
+    @contextlib.contextmanager
+    def hinted(self, s: float | None) -> Iterator[PathCoordinates]:
+        """Evaluate with the arc-length hint ``s`` [m] inside the block, then restore the hint it had."""
+        saved, self.hint = self.hint, s
+        try:
+            yield self
+        finally:
+            self.hint = saved
+
     def reset_hint(self) -> None:
         """Forget the last arc length (used to pick the right branch of the inverse map)."""
-        self._s_hint = None
+        self.hint = None

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import CoordinateError, KinematicSingularityError
-from ..robot import Robot
+from ..model import Robot
 from .base import OperationalCoordinates
 
 
@@ -38,7 +38,7 @@ class Polar(OperationalCoordinates):
     def __init__(self, robot: Robot, frame: str | None = None, with_axial: bool = False):
         self.robot = robot
         self.frame = robot.tip if frame is None else frame
-        self._fid = robot.frame_id(self.frame)
+        self.frame_id = robot.frame_id(self.frame)
         m = robot.model
         if not m.joints[1].shortname().startswith(("JointModelR", "JointModelRevolute")):
             raise CoordinateError(f"Polar coordinates need a revolute first joint, {m.names[1]!r} is not")
@@ -61,10 +61,10 @@ class Polar(OperationalCoordinates):
         e[1] = (e[1] + np.pi) % (2 * np.pi) - np.pi  # phi is an angle
         return e
 
-    def _read(self, data, q, v):
+    def read(self, data, q, v):
         m = self.robot.model
         a = self._axis
-        d = data.oMf[self._fid].translation - self._origin
+        d = data.oMf[self.frame_id].translation - self._origin
         d_perp = d - d.dot(a) * a
         r = float(np.linalg.norm(d_perp))
         if r < 1e-12:
@@ -73,8 +73,8 @@ class Polar(OperationalCoordinates):
             )
         u = d_perp / r
         t = np.cross(a, u)
-        Jp = pin.getFrameJacobian(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED)[:3]
-        acc = pin.getFrameClassicalAcceleration(m, data, self._fid, pin.LOCAL_WORLD_ALIGNED).linear
+        Jp = pin.getFrameJacobian(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)[:3]
+        acc = pin.getFrameClassicalAcceleration(m, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED).linear
         pdot = Jp @ v
         pdot_perp = pdot - pdot.dot(a) * a
         rdot = u.dot(pdot)

@@ -20,7 +20,7 @@ from ..controllers.operational_space import OperationalSpaceController
 from ..controllers.supervisor import Supervisor, TrackingSupervisor
 from ..exceptions import DynamicSingularityError, SimulationError, UnderactuatedError
 from ..kinematics import Launch
-from ..robot import Robot
+from ..model import Robot
 from .log import SimulationLog
 
 __all__ = ["Brakes", "Sensor", "control_step", "prepare_run", "simulate"]
@@ -333,7 +333,7 @@ def simulate(
             ``switch_to``); see :class:`~underactuated_os.controllers.supervisor.TrackingSupervisor`.
         switch_to: the components the ``"switch"`` policy makes active.
         plant_backend: ``"pinocchio"`` (RK4 on ``pin.aba``) or ``"compiled"``: the plant's free control period
-            generated to C by :func:`underactuated_os.compiled.compile_plant` (CasADi and a C compiler needed;
+            generated to C by :func:`underactuated_os.engines.compiled.compile_plant` (CasADi and a C compiler needed;
             compiled once and cached), several times faster and equal to round-off; braked periods stay in Python.
 
     Returns:
@@ -370,7 +370,7 @@ def simulate(
     # the free plant's control period, chosen once: generated C, the matrix form of RK4, or (continuous joints)
     # the stage-by-stage RK4 below
     if plant_backend == "compiled":
-        from ..compiled import compile_plant
+        from ..engines.compiled import compile_plant
 
         free_period = compile_plant(plant, control_dt, substeps).period
     elif plant_backend != "pinocchio":

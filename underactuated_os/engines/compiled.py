@@ -39,17 +39,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .coordinates import Cartesian, JointCoordinates, Stack
-from .exceptions import UnderactuatedError
-from .robot import Robot
-from .simulation.log import SimulationLog
-from .simulation.simulator import rk4_step
+from ..coordinates import Cartesian, JointCoordinates, Stack
+from ..exceptions import CompiledBackendError
+from ..model import Robot
+from ..simulation.log import SimulationLog
+from ..simulation.simulator import rk4_step
 
 __all__ = ["CompiledBackendError", "CompiledLoop", "CompiledPlant", "compile_loop", "compile_plant", "symbolic_terms"]
-
-
-class CompiledBackendError(UnderactuatedError, RuntimeError):
-    """The compiled backend cannot handle this robot or coordinate set, or no compiler is available."""
 
 
 def _casadi():
@@ -177,13 +173,13 @@ def _coordinates(ca, coords, q, v):
         parts = [_coordinates(ca, c, q, v) for c in coords.parts]
         return tuple(ca.vertcat(*[p[k] for p in parts]) for k in range(3))
     if isinstance(coords, JointCoordinates):
-        value = ca.vertcat(*[q[i] for i in coords._iv])
+        value = ca.vertcat(*[q[i] for i in coords.v_indices])
     elif isinstance(coords, Cartesian):
         world, _ = _kinematics(ca, robot, q)
-        f = robot.model.frames[coords._fid]
+        f = robot.model.frames[coords.frame_id]
         R, p = world[f.parentJoint]
         pos = p + R @ ca.SX(np.array(f.placement.translation))
-        value = ca.vertcat(*[pos[int(k)] for k in coords._rows])
+        value = ca.vertcat(*[pos[int(k)] for k in coords.axis_indices])
     else:
         raise CompiledBackendError(
             f"the compiled backend handles Cartesian and joint coordinates (and stacks), not {type(coords).__name__}")
@@ -233,12 +229,12 @@ class CompiledLoop:
         ins["x"][:] = x_des
         ins["xd"][:] = 0.0 if xd_des is None else xd_des
         ins["xdd"][:] = 0.0 if xdd_des is None else xdd_des
-        ins["integral"][:] = self.controller._integral
+        ins["integral"][:] = self.controller.pid.integral
         p = self._ptr
         self.lib.uos_step(p["in", "q"], p["in", "v"], p["in", "x"], p["in", "xd"], p["in", "xdd"],
                           p["in", "integral"], p["out", "tau"], p["out", "integral"], p["out", "p"],
                           p["out", "measure"])
-        self.controller._integral[:] = self._out["integral"]
+        self.controller.pid.integral[:] = self._out["integral"]
         return self._out["tau"].copy()
 
     def step_into(self, q, v, x_des, xd_des, xdd_des, tau_out) -> float:
@@ -251,7 +247,7 @@ class CompiledLoop:
         if self.extension is None:
             tau_out[:] = self.step(q, v, x_des, xd_des, xdd_des)
             return float(self._out["measure"][0])
-        return self.extension.step(q, v, x_des, xd_des, xdd_des, self.controller._integral, tau_out)
+        return self.extension.step(q, v, x_des, xd_des, xdd_des, self.controller.pid.integral, tau_out)
 
     def run(self, q0, v0, duration: float, reference) -> SimulationLog:
         """Simulate ``duration`` seconds from (q0, v0) following ``reference(t) -> (x, xd, xdd)``, in one C call."""
@@ -267,7 +263,7 @@ class CompiledLoop:
         p = np.zeros((N, k))
         err = np.zeros((N, r))
         meas = np.zeros(N)
-        integral = np.array(self.controller._integral, dtype=float)
+        integral = np.array(self.controller.pid.integral, dtype=float)
         P = ctypes.POINTER(ctypes.c_double)
         args = [np.ascontiguousarray(a) for a in (np.asarray(q0, float), np.zeros(nv) if v0 is None else
                                                   np.asarray(v0, float), x, xd, xdd, integral)]
@@ -275,7 +271,7 @@ class CompiledLoop:
         rc = self.lib.uos_run(N, *[a.ctypes.data_as(P) for a in args + outs])
         if rc != 0:
             raise CompiledBackendError(f"the compiled loop failed (code {rc})")
-        self.controller._integral[:] = args[5]
+        self.controller.pid.integral[:] = args[5]
         c = self.controller
         return SimulationLog(
             t=t, q=q, v=v, tau=tau, p=p, x_des=x, xd_des=xd, error=err, measure=meas,
@@ -573,7 +569,7 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
         raise CompiledBackendError("the compiled backend does not handle continuous joints (nq > nv)")
     dt = controller.dt if control_dt is None else float(control_dt)
     nv, r = model_robot.nv, model_robot.n_active
-    kp, kv, ki = (ca.SX(g) for g in (controller._kp, controller._kv, controller._ki))
+    kp, kv, ki = (ca.SX(g) for g in (controller.pid.kp, controller.pid.kv, controller.pid.ki))
     q, v = ca.SX.sym("q", nv), ca.SX.sym("v", nv)
     x_d, xd_d, xdd_d, integ = (ca.SX.sym(n, r) for n in ("x", "xd", "xdd", "integral"))
     value, J, bias = _coordinates(ca, controller.coords, q, v)

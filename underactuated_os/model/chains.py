@@ -1,7 +1,7 @@
 """Generated arm models: n-link planar chains of uniform rods, written as URDF with yourdfpy.
 
 The bundled arms in ``urdf/`` (``arai2dof``, ``planar3``, ``vertical2``) were written by
-:func:`write_bundled_models`; ``python -m underactuated_os.models`` rewrites them. Scaling studies use
+:func:`write_bundled_models`; ``uos models --out urdf`` rewrites them. Scaling studies use
 :func:`planar_chain`, which writes a chain of any length to a temporary directory and loads it.
 """
 
@@ -166,9 +166,9 @@ def planar_chain(n: int, *, passive: Sequence[str] | None = None, directory: str
     Keyword arguments go to :func:`write_planar_chain`; ``passive`` defaults to the last joint.
 
     Returns:
-        The loaded :class:`~underactuated_os.robot.Robot`.
+        The loaded :class:`~underactuated_os.model.robot.Robot`.
     """
-    from .robot import load_robot
+    from .loading import load_robot
 
     directory = Path(directory) if directory is not None else Path(tempfile.mkdtemp(prefix="uos_chain_"))
     path = write_planar_chain(directory / f"chain{n}.urdf", n, passive=passive, **kwargs)
@@ -196,14 +196,3 @@ def write_bundled_models(directory: str | os.PathLike) -> list[Path]:
         ),
     ]
 
-
-if __name__ == "__main__":  # pragma: no cover
-    import sys
-
-    if any(a in ("-h", "--help") for a in sys.argv[1:]):
-        print("usage: python -m underactuated_os.models [DIR]: write the bundled arms' URDF and sidecar specs into "
-              "DIR (default: the package's urdf/)")
-        sys.exit(0)
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent.parent / "urdf"
-    for p in write_bundled_models(out):
-        print("wrote", p)

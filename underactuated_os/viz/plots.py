@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import save_figure
-from .robot import Robot
-from .simulation.log import SimulationLog
+from ..io import save_figure
+from ..model import Robot
+from ..simulation.log import SimulationLog
 
 __all__ = ["plot_response", "plot_stick_diagram"]
 

@@ -1,4 +1,4 @@
-r"""Robot models with passive joints: loading, validation and the dynamics terms of eq. (1).
+r"""The robot with passive joints and the dynamics terms of eq. (1); loading lives in :mod:`.loading`.
 
 One :class:`Robot` owns a Pinocchio model and data. It knows which joints are passive (a holding brake and an
 encoder, no motor), the rotor inertia (armature) and viscous friction of every joint, and the default end-effector
@@ -16,35 +16,23 @@ Pinocchio's RNEA and ABA include the armature but ignore ``model.damping``; the 
 is added here and in every simulation.
 """
 
+
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
-import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Mapping, Sequence
+import hashlib
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import tomllib
 
-from .exceptions import (
-    ActuationError,
-    FrameNotFound,
-    JointNotFound,
-    NonPhysicalModel,
-    RobotNotFound,
-    SpecError,
-    UnsupportedJoint,
-    URDFError,
-)
+from ..exceptions import ActuationError, FrameNotFound, JointNotFound, NonPhysicalModel
+from .validation import check_inertia_tensor
 
-__all__ = ["Payload", "Robot", "Terms", "bundled_robots", "load_robot", "urdf_dir"]
+__all__ = ["SUPPORTED_JOINTS", "Payload", "Robot", "Terms", "merge_payload"]
 
-# Movable joint types in scope: revolute (any axis), prismatic (any axis) and continuous (unbounded revolute).
-_SUPPORTED_JOINTS = (
+SUPPORTED_JOINTS = (
     "JointModelRX",
     "JointModelRY",
     "JointModelRZ",
@@ -59,50 +47,7 @@ _SUPPORTED_JOINTS = (
     "JointModelRevoluteUnboundedUnaligned",
 )
 
-_PRISMATIC_JOINTS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
-
-# Defaults for example-robot-data arms: joints to lock (grippers) and the end-effector frame.
-_ERD_DEFAULTS: dict[str, dict] = {
-    "ur3": {"tip": "tool0"},
-    "ur5": {"tip": "tool0"},
-    "ur10": {"tip": "tool0"},
-    "panda": {"tip": "panda_hand_tcp", "lock": ["panda_finger_joint1", "panda_finger_joint2"]},
-    "kinova": {"tip": "j2s6s200_end_effector"},
-    "z1": {"tip": "gripperStator", "lock": ["jointGripper"]},
-    "so101": {"tip": "gripper_frame_link", "lock": ["gripper"]},
-    "so100": {"tip": "gripper_frame_link", "lock": ["gripper"]},
-    "xarm7": {"tip": "link7"},
-    "double_pendulum": {},
-}
-
-
-def urdf_dir() -> Path:
-    """Directory of the bundled URDF models and their sidecar specs (``NAME.urdf`` + ``NAME.toml``)."""
-    try:
-        from importlib.resources import files
-
-        path = Path(str(files("underactuated_os.urdf")))
-        if (path / "arai2dof.urdf").exists():
-            return path
-    except (ModuleNotFoundError, TypeError):  # pragma: no cover - source checkout without install
-        pass
-    return Path(__file__).resolve().parent.parent / "urdf"
-
-
-def bundled_robots() -> list[str]:
-    """Names of the bundled arms (those with a URDF and a sidecar spec in :func:`urdf_dir`)."""
-    d = urdf_dir()
-    return sorted(p.stem for p in d.glob("*.urdf") if (d / f"{p.stem}.toml").exists())
-
-
-def _erd_names() -> list[str]:
-    try:
-        import example_robot_data
-
-        return sorted(example_robot_data.ROBOTS)
-    except ImportError:  # pragma: no cover - dependency always installed
-        return []
-
+PRISMATIC_JOINTS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
 @dataclass(frozen=True)
 class Payload:
@@ -127,7 +72,7 @@ class Payload:
             raise ValueError(f"Payload mass must be a positive number of kg, got {self.mass!r}.")
         com = np.asarray(self.com, dtype=float).reshape(3)
         inertia = np.zeros((3, 3)) if self.inertia is None else np.asarray(self.inertia, dtype=float).reshape(3, 3)
-        _check_inertia_tensor(f"payload on {self.frame!r}", self.mass, inertia)
+        check_inertia_tensor(f"payload on {self.frame!r}", self.mass, inertia)
         return pin.Inertia(float(self.mass), com, inertia)
 
 
@@ -168,101 +113,6 @@ class Terms:
         return self.b[self.passive_idx]
 
 
-def _check_inertia_tensor(where: str, mass: float, inertia: np.ndarray) -> None:
-    if not np.all(np.isfinite(inertia)) or not np.isfinite(mass):
-        raise NonPhysicalModel(where, "non-finite mass or inertia")
-    if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-12 * max(1.0, np.abs(inertia).max())):
-        raise NonPhysicalModel(where, "inertia tensor is not symmetric")
-    ev = np.linalg.eigvalsh(inertia)
-    scale = max(abs(ev).max(), 1e-300)
-    if ev[0] < -1e-9 * scale:
-        raise NonPhysicalModel(where, f"inertia tensor is not positive (principal moments {ev})")
-    if ev[0] + ev[1] < ev[2] * (1 - 1e-9) - 1e-15:
-        raise NonPhysicalModel(
-            where, f"principal moments {ev} break the triangle inequality I1 + I2 >= I3"
-        )
-
-
-def _parse_urdf_checked(path: Path) -> ET.Element:
-    """Parse the URDF as XML and check what Pinocchio does not: the reason of a failure and physical inertials."""
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as e:
-        raise URDFError(str(path), f"XML error: {e}") from e
-    if root.tag != "robot":
-        raise URDFError(str(path), f"the root element is <{root.tag}>, a URDF's is <robot>")
-    for link in root.iter("link"):
-        name = link.get("name", "?")
-        inertial = link.find("inertial")
-        if inertial is None:
-            continue
-        mass_el = inertial.find("mass")
-        inertia_el = inertial.find("inertia")
-        try:
-            mass = float(mass_el.get("value")) if mass_el is not None else 0.0
-            a = {k: float(inertia_el.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")} if (
-                inertia_el is not None
-            ) else dict.fromkeys(("ixx", "ixy", "ixz", "iyy", "iyz", "izz"), 0.0)
-        except (TypeError, ValueError) as e:
-            raise URDFError(str(path), f"link {name!r}: inertial values are not numbers ({e})") from e
-        inertia = np.array(
-            [[a["ixx"], a["ixy"], a["ixz"]], [a["ixy"], a["iyy"], a["iyz"]], [a["ixz"], a["iyz"], a["izz"]]]
-        )
-        if mass < 0 or not np.isfinite(mass):
-            raise NonPhysicalModel(name, f"mass {mass} kg is not positive")
-        if mass == 0:
-            # A massless link is how URDF writes a plain frame (ur5's tool0, panda's hand_tcp): allowed only
-            # when it carries no inertia at all.
-            if np.any(inertia != 0):
-                raise NonPhysicalModel(name, "mass 0 kg with a non-zero inertia tensor")
-            continue
-        _check_inertia_tensor(name, mass, inertia)
-    for joint in root.iter("joint"):
-        if joint.get("type") in ("floating", "planar"):
-            raise UnsupportedJoint(
-                f"Joint {joint.get('name')!r} of {path} is of type {joint.get('type')!r}: floating bases and "
-                "planar joints are out of scope. underactuated_os controls fixed-base arms with revolute, "
-                "prismatic and continuous joints; fix the base (make the joint 'fixed')."
-            )
-    return root
-
-
-@contextlib.contextmanager
-def _captured_stderr():
-    """Capture what C++ code writes to file descriptor 2 (Pinocchio prints URDF errors there)."""
-    buf = tempfile.TemporaryFile(mode="w+b")
-    try:
-        saved = os.dup(2)
-    except OSError:  # pragma: no cover - no stderr at all
-        yield lambda: ""
-        return
-    os.dup2(buf.fileno(), 2)
-    out = {"text": ""}
-    try:
-        yield lambda: out["text"]
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        buf.seek(0)
-        out["text"] = buf.read().decode(errors="replace")
-        buf.close()
-
-
-def _build_model(path: Path) -> pin.Model:
-    _parse_urdf_checked(path)
-    text = ""
-    with _captured_stderr() as captured:
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-            err = None
-        except (ValueError, RuntimeError) as e:
-            err = e
-    text = captured()
-    if err is not None:
-        raise URDFError(str(path), text or str(err)) from err
-    return model
-
-
 def _find_frame(model: pin.Model, name: str) -> int:
     """Index of a frame by name; where a link and a joint share the name, the link (BODY) frame."""
     try:
@@ -271,61 +121,21 @@ def _find_frame(model: pin.Model, name: str) -> int:
         return model.getFrameId(name, pin.BODY)
 
 
-_SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock"}
+def merge_payload(model: pin.Model, frame: str, payload: Payload) -> None:
+    """Add ``payload``'s spatial inertia, rigidly attached at ``frame``, to the inertia of the frame's parent body
+    of ``model`` (a model the caller owns: load_robot's new model, or a copy in :meth:`Robot.with_payload`).
 
-
-def _read_spec(path: Path) -> dict:
-    """Read and check a sidecar spec (TOML): known keys, a list of passive joints, numbers per joint."""
-    try:
-        with open(path, "rb") as f:
-            spec = tomllib.load(f)
-    except tomllib.TOMLDecodeError as e:
-        raise SpecError(str(path), f"it is not valid TOML ({e})") from e
-    unknown = sorted(set(spec) - _SPEC_KEYS)
-    if unknown:
-        raise SpecError(str(path), f"unknown key(s) {unknown}; the keys are {sorted(_SPEC_KEYS)}")
-    if isinstance(spec.get("passive"), str):
-        spec["passive"] = [spec["passive"]]
-    for key in ("armature", "damping"):
-        table = spec.get(key, {})
-        if not isinstance(table, dict):
-            raise SpecError(str(path), f"[{key}] must be a table of joint = number")
-        for j, val in table.items():
-            if isinstance(val, bool) or not isinstance(val, int | float):
-                raise SpecError(str(path), f"{key}.{j} = {val!r} is not a number")
-    spec["_path"] = str(path)
-    return spec
-
-
-def _resolve_source(source: str | os.PathLike) -> tuple[Path, list[str], dict, str]:
-    """Return (urdf path, package dirs, spec defaults, name) for a bundled name, a URDF path or an ERD name."""
-    s = str(source)
-    bundled = bundled_robots()
-    if s in bundled:
-        d = urdf_dir()
-        return d / f"{s}.urdf", [str(d)], _read_spec(d / f"{s}.toml"), s
-    p = Path(s).expanduser()
-    if not p.is_file() and (s.endswith((".urdf", ".xml")) or os.sep in s):
-        raise RobotNotFound(s, bundled, [], reason=f"no such file: {p}")
-    if p.is_file():
-        spec_path = p.with_suffix(".toml")
-        spec = _read_spec(spec_path) if spec_path.is_file() and p.suffix == ".urdf" else {}
-        return p, [str(p.parent)], spec, p.stem
-    erd = _erd_names()
-    if s in erd:
-        from example_robot_data import robots_loader
-
-        loader_cls = robots_loader.ROBOTS[s] if hasattr(robots_loader, "ROBOTS") else None
-        with _captured_stderr():
-            inst = robots_loader.loader(s) if loader_cls is None else loader_cls()
-        if not getattr(inst, "urdf_filename", ""):
-            raise RobotNotFound(s, bundled, [n for n in erd if n != s])
-        if getattr(inst, "free_flyer", False) and s not in _ERD_DEFAULTS:
-            raise UnsupportedJoint(
-                f"example-robot-data's {s!r} is a floating-base robot (legged, humanoid or flying): out of scope. "
-                f"underactuated_os controls fixed-base arms; the arms it knows: {sorted(_ERD_DEFAULTS)}")
-        return Path(inst.df_path), [str(Path(inst.model_path).parent.parent)], dict(_ERD_DEFAULTS.get(s, {})), s
-    raise RobotNotFound(s, bundled, erd)
+    Raises:
+        FrameNotFound: no such frame.
+        NonPhysicalModel: the payload is not physical, or the frame is fixed to the base (no effect there).
+    """
+    if not model.existFrame(frame):
+        raise FrameNotFound(frame, [f.name for f in model.frames], " (the payload's frame)")
+    f = model.frames[_find_frame(model, frame)]
+    if f.parentJoint == 0:
+        raise NonPhysicalModel(f"payload on {frame!r}", "the frame is fixed to the base, so a payload there has no "
+                               "effect; attach it to a frame of a moving link")
+    model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(payload.spatial_inertia())
 
 
 class Robot:
@@ -394,6 +204,70 @@ class Robot:
             raise FrameNotFound(tip, self.frame_names, " Choose the tip frame among these.")
         self.tip = tip
         self._frame_ids: dict[str, int] = {}
+
+    # ------------------------------------------------------------------ copies (a Robot is never changed in place)
+    def copy(self, *, name: str | None = None, model: pin.Model | None = None, damping: np.ndarray | None = None,
+             payloads: Sequence[Payload] | None = None) -> Robot:
+        """A Robot with its own copy of the Pinocchio model (or ``model``), the same joints, passive joints and tip.
+
+        Args:
+            name: the copy's name (default: the same).
+            model: a model to use instead of a copy of ``self.model`` (the copy takes ownership).
+            damping: viscous friction per joint [N m s/rad or N s/m], shape (nv,) (default: the same).
+            payloads: the payloads it is said to carry (default: the same; the model holds their inertia).
+        """
+        return Robot(pin.Model(self.model) if model is None else model, name=self.name if name is None else name,
+                     passive=self.passive_joints, damping=self.damping.copy() if damping is None else damping,
+                     tip=self.tip, urdf_path=self.urdf_path, package_dirs=self.package_dirs, locked=self.locked,
+                     payloads=self.payloads if payloads is None else payloads)
+
+    def with_payload(self, payload: Payload | Sequence[Payload], *, name: str | None = None) -> Robot:
+        """A copy carrying one or several more :class:`Payload` (``frame="tip"`` means the robot's tip frame)."""
+        new = [payload] if isinstance(payload, Payload) else list(payload)
+        model = pin.Model(self.model)
+        for p in new:
+            if not isinstance(p, Payload):
+                raise TypeError(f"payload must be a Payload (or a list of them), got {type(p).__name__}")
+            merge_payload(model, self.tip if p.frame == "tip" and not model.existFrame("tip") else p.frame, p)
+        return self.copy(name=name, model=model, payloads=[*self.payloads, *new])
+
+    def perturbed(self, *, mass_scale=1.0, inertia_scale=1.0, com_scale=1.0, armature_scale=1.0,
+                  damping: np.ndarray | None = None, name: str | None = None) -> Robot:
+        """A copy whose bodies' inertial parameters are scaled (the robustness campaign's perturbed plants).
+
+        Per body i (a number, or an array over the model's ``njoints`` bodies; massless bodies are left alone):
+        the mass by ``mass_scale[i]``, the rotational inertia about the centre of mass by
+        ``mass_scale[i] * inertia_scale[i]`` (a denser body), the centre of mass's lever by ``com_scale[i]``.
+        Positive factors keep the tensor positive and its triangle inequality. The armature is scaled per joint by
+        ``armature_scale`` (shape (nv,) or a number); ``damping`` replaces the viscous friction.
+        """
+        model = pin.Model(self.model)
+        nb = model.njoints
+        k_mass, k_inertia, k_com = (np.broadcast_to(np.asarray(k, dtype=float), (nb,))
+                                    for k in (mass_scale, inertia_scale, com_scale))
+        for i in range(1, nb):
+            Y = model.inertias[i]
+            if Y.mass <= 0:
+                continue
+            model.inertias[i] = pin.Inertia(Y.mass * k_mass[i], Y.lever * k_com[i],
+                                            Y.inertia * (k_mass[i] * k_inertia[i]))
+        model.armature = np.asarray(model.armature) * armature_scale
+        return self.copy(name=name, model=model, damping=damping)
+
+    def fingerprint(self) -> str:
+        """A hash (hex) of everything the dynamics depend on: joint kinds and placements, inertias, armature,
+        friction, gravity, which joints are passive and the tip. Equal robots give equal fingerprints.
+        """
+        m = self.model
+        h = hashlib.sha256()
+        h.update(repr((self.joint_names, self.passive_joints, self.tip,
+                       tuple(m.joints[i].shortname() for i in range(m.njoints)), tuple(m.parents))).encode())
+        for i in range(m.njoints):
+            h.update(np.asarray(m.inertias[i].toDynamicParameters(), dtype=float).tobytes())
+            h.update(np.asarray(m.jointPlacements[i].homogeneous, dtype=float).tobytes())
+        for a in (m.armature, self.damping, m.gravity.linear):
+            h.update(np.asarray(a, dtype=float).tobytes())
+        return h.hexdigest()
 
     # ------------------------------------------------------------------ sizes and names
     @property
@@ -495,20 +369,19 @@ class Robot:
         return v
 
     # ------------------------------------------------------------------ dynamics
-    def terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+    def terms(self, q: np.ndarray, v: np.ndarray, *, check: bool = True) -> Terms:
         r"""Inertia matrix M (CRBA, armature included) and bias b (RNEA at zero acceleration + friction), eq. (1).
 
         Args:
             q: configuration, shape (nq,).
             v: joint velocities [rad/s or m/s], shape (nv,).
+            check: validate q and v (shapes, finiteness); callers that validated them already pass False.
 
         Returns:
             :class:`Terms` with ``M``, ``b`` and their active/passive partitions.
         """
-        return self._terms(self.check_q(q), self.check_v(v))
-
-    def _terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
-        """:meth:`terms` without the input checks (for callers that validated q and v already)."""
+        if check:
+            q, v = self.check_q(q), self.check_v(v)
         M = pin.crba(self.model, self.data, q).copy()
         b = pin.nonLinearEffects(self.model, self.data, q, v) + self.damping * v
         M.setflags(write=False)
@@ -574,14 +447,14 @@ class Robot:
     def prismatic(self) -> np.ndarray:
         """Per joint, in ``joint_names`` order: whether it is prismatic (bool array)."""
         m = self.model
-        return np.array([m.joints[i].shortname() in _PRISMATIC_JOINTS for i in range(1, m.njoints)], dtype=bool)
+        return np.array([m.joints[i].shortname() in PRISMATIC_JOINTS for i in range(1, m.njoints)], dtype=bool)
 
     def prismatic_limits(self) -> list[tuple[str, int, int, float, float]]:
         """``(name, idx_q, idx_v, lower, upper)`` of each prismatic joint [m]; +-inf where the URDF sets none."""
         m = self.model
         return [(m.names[i], m.joints[i].idx_q, m.joints[i].idx_v, float(m.lowerPositionLimit[m.joints[i].idx_q]),
                  float(m.upperPositionLimit[m.joints[i].idx_q]))
-                for i in range(1, m.njoints) if m.joints[i].shortname() in _PRISMATIC_JOINTS]
+                for i in range(1, m.njoints) if m.joints[i].shortname() in PRISMATIC_JOINTS]
 
     def first_joint_axis(self) -> tuple[np.ndarray, np.ndarray]:
         """(unit axis, a point on it) of the first joint in the world [m]; fixed, as its parent is the base."""
@@ -637,134 +510,3 @@ class Robot:
                 f"tip={self.tip!r})")
 
 
-def _per_joint(
-    values: Mapping[str, float] | None, joint_names: Sequence[str], what: str, unit: str
-) -> dict[str, float]:
-    if values is None:
-        return {}
-    if not isinstance(values, Mapping):
-        raise TypeError(f"{what} must be a dict {{joint name: value [{unit}]}}, got {type(values).__name__}")
-    out = {}
-    for jname, val in values.items():
-        if jname not in joint_names:
-            raise JointNotFound(jname, joint_names, f" ({what} is given per joint name)")
-        val = float(val)
-        if not np.isfinite(val) or val < 0:
-            raise ValueError(f"{what} of joint {jname!r} must be a finite number >= 0 [{unit}], got {val}")
-        out[jname] = val
-    return out
-
-
-def load_robot(
-    source: str | os.PathLike = "arai2dof",
-    *,
-    passive: Iterable[str] | None = None,
-    armature: Mapping[str, float] | None = None,
-    damping: Mapping[str, float] | None = None,
-    payload: Payload | Sequence[Payload] | None = None,
-    tip: str | None = None,
-    lock: Mapping[str, float] | Iterable[str] | None = None,
-) -> Robot:
-    """Load an arm from a URDF and declare its passive joints.
-
-    Args:
-        source: a bundled arm (see :func:`bundled_robots`; default ``"arai2dof"``, the paper's arm), the path of a
-            URDF file (a ``.toml`` sidecar beside it is read when present), or an example-robot-data name
-            (``"ur5"``, ``"panda"`` with its fingers locked, ...).
-        passive: names of the joints without motor; overrides the sidecar.
-        armature: rotor inertia per joint name [kg m^2 (kg for prismatic)]; overrides the sidecar.
-        damping: viscous friction per joint name [N m s/rad (N s/m)]; overrides the URDF's ``<dynamics damping>``
-            and the sidecar.
-        payload: one or several :class:`Payload` rigidly attached to frames (merged into the model's inertias).
-        tip: the default end-effector frame; overrides the sidecar.
-        lock: joints to remove from the model, as names (locked at 0) or ``{name: position}``; overrides the
-            sidecar (panda's fingers are locked by default).
-
-    Returns:
-        A validated :class:`Robot`.
-
-    Raises:
-        RobotNotFound: the source is unknown (the valid names are listed).
-        URDFError: the URDF does not parse (the parser's reason is given).
-        NonPhysicalModel: an inertial is not physical.
-        UnsupportedJoint: a floating, planar or spherical joint.
-        JointNotFound, FrameNotFound: an unknown name (the valid ones are listed).
-        ActuationError: no passive joint, or no active joint.
-    """
-    path, package_dirs, spec, name = _resolve_source(source)
-    model = _build_model(path)
-
-    # Lock joints (grippers) at fixed positions.
-    lock_spec = spec.get("lock", {}) if lock is None else lock
-    if not isinstance(lock_spec, Mapping):
-        lock_spec = dict.fromkeys(lock_spec, 0.0)
-    all_names = list(model.names[1:])
-    if lock_spec:
-        q_ref = pin.neutral(model)
-        ids = []
-        for jname, val in lock_spec.items():
-            if jname not in all_names:
-                raise JointNotFound(jname, all_names, " (in 'lock')")
-            jid = model.getJointId(jname)
-            if model.joints[jid].nq != 1:
-                raise UnsupportedJoint(f"Only one-coordinate joints can be locked, {jname!r} has nq > 1.")
-            q_ref[model.joints[jid].idx_q] = float(val)
-            ids.append(jid)
-        model = pin.buildReducedModel(model, ids, q_ref)
-
-    for i in range(1, model.njoints):
-        short = model.joints[i].shortname()
-        if short not in _SUPPORTED_JOINTS:
-            raise UnsupportedJoint(
-                f"Joint {model.names[i]!r} is a {short}: only revolute, prismatic and continuous joints are "
-                "supported (a floating base is out of scope). Lock it with lock=[...] or fix it in the URDF."
-            )
-    joint_names = list(model.names[1:])
-
-    # Armature (rotor inertia) and damping (viscous friction).
-    arm = _per_joint(spec.get("armature"), joint_names, "armature", "kg m^2")
-    arm.update(_per_joint(armature, joint_names, "armature", "kg m^2"))
-    model.armature = np.array(model.armature)  # own copy
-    for jname, val in arm.items():
-        model.armature[model.joints[model.getJointId(jname)].idx_v] = val
-    damp = np.array(model.damping, dtype=float)  # parsed from <dynamics damping=...>
-    spec_damp = _per_joint(spec.get("damping"), joint_names, "damping", "N m s/rad")
-    spec_damp.update(_per_joint(damping, joint_names, "damping", "N m s/rad"))
-    for jname, val in spec_damp.items():
-        damp[model.joints[model.getJointId(jname)].idx_v] = val
-
-    # Payloads.
-    payloads: list[Payload] = []
-    if payload is not None:
-        payloads = [payload] if isinstance(payload, Payload) else list(payload)
-    tip_name = tip if tip is not None else spec.get("tip")
-    if tip_name is None:
-        tip_name = model.frames[len(model.frames) - 1].name
-    for p in payloads:
-        if not isinstance(p, Payload):
-            raise TypeError(f"payload must be a Payload (or a list of them), got {type(p).__name__}")
-        frame = tip_name if p.frame == "tip" and not model.existFrame("tip") else p.frame
-        if not model.existFrame(frame):
-            raise FrameNotFound(frame, [f.name for f in model.frames], " (the payload's frame)")
-        f = model.frames[_find_frame(model, frame)]
-        if f.parentJoint == 0:
-            raise ValueError(f"Payload frame {frame!r} is fixed to the base: a payload there has no effect.")
-        model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(p.spatial_inertia())
-
-    passive_names = list(spec.get("passive", [])) if passive is None else (
-        [passive] if isinstance(passive, str) else list(passive))
-    if passive is None and "_path" in spec:
-        unknown = [j for j in passive_names if j not in joint_names]
-        if unknown:
-            raise JointNotFound(unknown[0], joint_names, f" (in 'passive' of {spec['_path']})")
-    return Robot(
-        model,
-        name=name,
-        passive=passive_names,
-        damping=damp,
-        tip=tip_name,
-        urdf_path=path,
-        package_dirs=package_dirs,
-        locked={k: float(v) for k, v in lock_spec.items()},
-        payloads=payloads,
-    )

@@ -39,7 +39,7 @@ from ..exceptions import (
     UnsupportedJoint,
     URDFError,
 )
-from ..robot import Robot
+from ..model import Robot
 from ..simulation.log import SimulationLog
 from ..simulation.simulator import control_step, prepare_run
 

@@ -64,14 +64,17 @@ class LeanLaw:
     """The controller's law for position and joint components, evaluated with few calls (see the module doc).
 
     Built by :meth:`build`, which returns None for the coordinates it does not handle. Calling it returns the
-    tuple ``(tau, qdd, xdd_cmd, p, error, measure, new_integral)`` or None when the general path must decide.
+    fields of a :class:`~.operational_space.ControlCommand`, ``(tau, qdd, xdd_cmd, p, error, measure)``, after
+    advancing the controller's integral (``ctrl.pid.integral``), or None (nothing changed) when the general path
+    must decide. It evaluates the equations of :func:`.law.pid_acceleration` and :func:`.law.square_system` (the
+    tests hold the two to 1e-12).
     """
 
     @classmethod
     def build(cls, ctrl) -> LeanLaw | None:
         """The lean law of an :class:`OperationalSpaceController`, or None when its coordinates are not handled."""
         robot, coords = ctrl.robot, ctrl.coords
-        if ctrl._row_scale is None or robot.n_passive == 0:
+        if ctrl.row_scale is None or robot.n_passive == 0:
             return None
         cart_axes: list[int] = []  # per component: axis or -1
         joint_iq: list[int] = []  # per component: q index or -1
@@ -79,15 +82,15 @@ class LeanLaw:
         fid = None
         for part in _parts(coords):
             if isinstance(part, Cartesian):
-                if fid is not None and part._fid != fid:
+                if fid is not None and part.frame_id != fid:
                     return None
-                fid = part._fid
-                for a in part._rows:
+                fid = part.frame_id
+                for a in part.axis_indices:
                     cart_axes.append(int(a))
                     joint_iq.append(-1)
                     joint_iv.append(-1)
             elif isinstance(part, JointCoordinates):
-                for (iq, nq), iv in zip(part._q_slices, part._iv, strict=True):
+                for (iq, nq), iv in zip(part.q_slices, part.v_indices, strict=True):
                     if nq != 1:  # a continuous joint's angle wraps: the general path handles it
                         return None
                     cart_axes.append(-1)
@@ -128,7 +131,7 @@ class LeanLaw:
         self.two_joints = n == 2 and ctrl.n_active == 1
         # row scales of the QR: the active rows by their typical norm, the passive ones per step by their norm
         self.scale = np.ones((n, 1))
-        self.scale[:r, 0] = 1.0 / ctrl._row_scale
+        self.scale[:r, 0] = 1.0 / ctrl.row_scale
         self.scale_p = self.scale[r:, 0]
         self.Ahat = np.empty((n, n))
         self.G = np.empty((r, r))  # Gram matrix of the scaled active rows, and a view of its diagonal
@@ -145,7 +148,7 @@ class LeanLaw:
         # the PID of eq. (9) as one product: xdd = K z + xdd_d with z = [e; ed; integral + e dt]
         self.K = np.zeros((r, 3 * r))
         i = np.arange(r)
-        self.K[i, i], self.K[i, r + i], self.K[i, 2 * r + i] = ctrl._kp, ctrl._kv, ctrl._ki
+        self.K[i, i], self.K[i, r + i], self.K[i, 2 * r + i] = ctrl.pid.kp, ctrl.pid.kv, ctrl.pid.ki
         self.z = np.zeros(3 * r)
         self.z_e, self.z_ed, self.z_i = self.z[:r], self.z[r:2 * r], self.z[2 * r:]
         self.q_shape, self.v_shape, self.x_shape = (robot.nq,), (n,), (r,)
@@ -202,7 +205,7 @@ class LeanLaw:
         np.subtract(xd_des, self.A_x @ v, out=self.z_ed)
         z_i = self.z_i
         np.multiply(z_e, ctrl.dt, out=z_i)
-        z_i += ctrl._integral
+        z_i += ctrl.pid.integral
         xdd = self.K @ z
         if xdd_des is not None:
             xdd += xdd_des
@@ -232,7 +235,8 @@ class LeanLaw:
             qdd = _dgesv(A, rhs)[2]
         tau = M[active] @ qdd
         tau += b[active]
-        return tau, qdd, xdd, p, z_e.copy(), measure, z_i.copy()
+        ctrl.pid.integral[:] = z_i  # the command is issued: the integral advances
+        return tau, qdd, xdd, p, z_e.copy(), measure
 
     def measures(self, kinematic_threshold: float) -> tuple[float, float]:
         """(a lower bound of the kinematic measure that reaches ``kinematic_threshold`` exactly when the measure

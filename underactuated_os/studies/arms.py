@@ -14,7 +14,7 @@ import numpy as np
 
 from ..controllers import OperationalSpaceController, PIDGains
 from ..coordinates import Cartesian, JointCoordinates, Orientation, Stack
-from ..robot import Robot, load_robot
+from ..model import Robot, load_robot
 from ..simulation import MinimumJerk, SimulationLog, simulate
 
 __all__ = ["ARM_SCENARIOS", "ArmScenario", "arm_coordinates", "run_arm_scenario"]
@@ -76,7 +76,7 @@ def example_main(name: str, argv: list[str] | None = None, description: str | No
     import argparse
     from pathlib import Path
 
-    from ..plotting import plot_response
+    from ..viz.plots import plot_response
 
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--out", type=Path, default=Path("results") / "examples", help="output directory")

@@ -16,17 +16,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers.gains import PIDGains
-from ..controllers.path_tracking import (
+from ...controllers.gains import PIDGains
+from ...controllers.path_tracking import (
     PathTrackingController,
     minimum_initial_speed,
     velocity_along_path,
 )
-from ..paths import ArcPath, CompositePath, LinePath
-from ..plotting import plot_path_run
-from ..robot import Robot, load_robot
-from ..simulation import SimulationLog, simulate
-from .paper import write_html
+from ...model import Robot, load_robot
+from ...paths import ArcPath, CompositePath, LinePath
+from ...simulation import SimulationLog, simulate
+from ...viz.plots import plot_path_run
+from .experiments import write_html
 
 __all__ = ["PATH_EXPERIMENTS", "path_paths", "run_path_experiment", "run_path_experiments"]
 
@@ -76,7 +76,7 @@ def _travel(log: SimulationLog, tracker: PathTrackingController, t_release: floa
         return float("inf"), 0.0
     a_idx, b_idx = rel[int(i[0]) - 1], rel[int(i[0])]
     a = (length - log.p[a_idx, -1]) / (log.p[b_idx, -1] - log.p[a_idx, -1])
-    tracker.coords._s_hint = float(log.p[a_idx, -1])
+    tracker.coords.hint = float(log.p[a_idx, -1])
     va = tracker.coords.evaluate(log.q[a_idx], log.v[a_idx]).velocity[-1]
     vb = tracker.coords.evaluate(log.q[b_idx], log.v[b_idx]).velocity[-1]
     t = log.t[a_idx] + a * (log.t[b_idx] - log.t[a_idx])

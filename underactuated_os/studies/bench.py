@@ -15,9 +15,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dgesv as _dgesv
 
-from .controllers import OperationalSpaceController, PIDGains
-from .coordinates import Cartesian
-from .robot import Robot, load_robot
+from ..controllers import OperationalSpaceController, PIDGains
+from ..coordinates import Cartesian
+from ..model import Robot, load_robot
 
 __all__ = [
     "BENCH_ROBOTS",
@@ -99,12 +99,12 @@ def control_step_case(label: str, robot: Robot) -> StepCase:
     """A well-conditioned state and controller for ``robot`` (planar arms: tip x, y; 3-D arms: the arm scenario's
     coordinates).
     """
-    from .experiments.arms import arm_coordinates
+    from .arms import arm_coordinates
 
     planar = robot.name in ("arai2dof", "planar3") or robot.name.startswith("chain")
     coords = Cartesian(robot, axes="xy"[: min(2, robot.n_active)]) if planar else arm_coordinates(robot)
     if planar and robot.n_active > coords.size:
-        from .coordinates import JointCoordinates, Stack
+        from ..coordinates import JointCoordinates, Stack
 
         coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[-(robot.n_active - 2):])))
     ctrl = OperationalSpaceController(robot, coords, list(coords.names[: robot.n_active]), PIDGains.triple_pole(10.0),
@@ -120,7 +120,7 @@ def control_step_case(label: str, robot: Robot) -> StepCase:
 
 def ratio_table(chains: range = range(2, 13)) -> list[dict]:
     """Time the control step of every robot of :data:`BENCH_ROBOTS` and of n-link chains against the baseline."""
-    from .models import planar_chain
+    from ..model.chains import planar_chain
 
     cases = [control_step_case(label, load_robot(src, passive=p)) for label, (src, p) in BENCH_ROBOTS.items()]
     for n in chains:
@@ -140,7 +140,7 @@ def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
     seconds per wall-clock second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded),
     the best of ``repeats`` runs, with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
     """
-    from .experiments.paper import setup_experiment
+    from .paper.experiments import setup_experiment
 
     s = setup_experiment("fig6a")
     walls = []
@@ -154,7 +154,7 @@ def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
 
 def singularity_map_time(source: str, passive: list[str] | None = None, n: int = 200) -> float:
     """Time [s] of an n x n dynamic-singularity map over the first two joints of a robot (median of 5)."""
-    from .singularity import singularity_map
+    from ..singularity import singularity_map
 
     robot = load_robot(source, passive=passive)
     coords = Cartesian(robot, axes="xy")
@@ -162,7 +162,7 @@ def singularity_map_time(source: str, passive: list[str] | None = None, n: int =
     grid = {robot.joint_names[0]: th, robot.joint_names[1]: th}
     active = list(coords.names[: robot.n_active]) if robot.n_active <= 2 else None
     if active is None:
-        from .coordinates import JointCoordinates, Stack
+        from ..coordinates import JointCoordinates, Stack
 
         coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[2:])))
         active = list(coords.names[: robot.n_active])
@@ -172,7 +172,7 @@ def singularity_map_time(source: str, passive: list[str] | None = None, n: int =
 def compiled_rows(labels=("arai2dof", "planar3 (2 passive)", "ur5 (1 passive)")) -> dict[str, float]:
     """Ratio of the compiled control step to ``pin.computeAllTerms``, per robot (empty without CasADi)."""
     try:
-        from .compiled import compile_loop
+        from ..engines.compiled import compile_loop
     except ImportError:  # pragma: no cover
         return {}
     out = {}
@@ -190,10 +190,10 @@ def compiled_rows(labels=("arai2dof", "planar3 (2 passive)", "ur5 (1 passive)"))
 
 def compiled_simulator_speed() -> float:
     """Real-time factor of the compiled loop on arai2dof (the Fig. 6(a) step, 3 s)."""
-    from .compiled import compile_loop
-    from .experiments.paper import ELBOW_GUESS, START_XY_M
-    from .kinematics import inverse_kinematics
-    from .simulation import Step
+    from ..engines.compiled import compile_loop
+    from ..kinematics import inverse_kinematics
+    from ..simulation import Step
+    from .paper.experiments import ELBOW_GUESS, START_XY_M
 
     r = load_robot("arai2dof")
     c = Cartesian(r)
@@ -227,7 +227,7 @@ def update_readme(readme_path, text: str) -> None:
     """Replace the block between ``<!-- bench:start -->`` and ``<!-- bench:end -->`` in the README."""
     from pathlib import Path
 
-    from .io import atomic_write_text
+    from ..io import atomic_write_text
 
     p = Path(readme_path)
     src = p.read_text()

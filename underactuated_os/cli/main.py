@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import UnderactuatedError
+from ..exceptions import UnderactuatedError
 
 __all__ = ["main"]
 
@@ -25,8 +25,8 @@ def _add_robot_args(p: argparse.ArgumentParser) -> None:
 
 
 def _load(args):
-    from .experiments.arms import ARM_SCENARIOS
-    from .robot import Payload, load_robot
+    from ..model import Payload, load_robot
+    from ..studies.arms import ARM_SCENARIOS
 
     scenario = ARM_SCENARIOS.get(args.robot)
     if scenario is not None and args.passive is None:
@@ -48,15 +48,15 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_list(args) -> int:
-    from .robot import _erd_names, bundled_robots
+    from ..model import bundled_robots, erd_names
 
     print("bundled arms:", ", ".join(bundled_robots()))
-    print("example-robot-data:", ", ".join(_erd_names()))
+    print("example-robot-data:", ", ".join(erd_names()))
     return 0
 
 
 def _cmd_reproduce(args) -> int:
-    from .experiments.paper import all_keys, reproduce
+    from ..studies.paper.experiments import all_keys, reproduce
 
     keys = args.only or None
     if keys:
@@ -74,12 +74,12 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from .controllers import OperationalSpaceController, PIDGains
-    from .coordinates import Cartesian, JointCoordinates, Stack
-    from .experiments.arms import ARM_SCENARIOS, arm_coordinates
-    from .plotting import plot_response
-    from .simulation import MinimumJerk, simulate
-    from .singularity import typical_row_scale
+    from ..controllers import OperationalSpaceController, PIDGains
+    from ..coordinates import Cartesian, JointCoordinates, Stack
+    from ..simulation import MinimumJerk, simulate
+    from ..singularity import typical_row_scale
+    from ..studies.arms import ARM_SCENARIOS, arm_coordinates
+    from ..viz.plots import plot_response
 
     scenario = ARM_SCENARIOS.get(args.robot)
     robot = _load(args)
@@ -114,7 +114,7 @@ def _cmd_simulate(args) -> int:
     goal[0] += args.step
     reference = MinimumJerk(x0, goal, min(0.5, args.duration))
     if args.engine == "mujoco":
-        from .engines import simulate_mujoco
+        from ..engines import simulate_mujoco
 
         log = simulate_mujoco(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
                               switch_to=args.switch_to)
@@ -131,7 +131,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from . import bench, opcount
+    from ..studies import bench, opcount
 
     if args.table:
         print(opcount.format_table(opcount.table()))
@@ -211,8 +211,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--timing", action="store_true", help="time the control step, simulator and maps")
     s.add_argument("--readme", metavar="README", help="time them and rewrite the README's speed table")
     s.set_defaults(func=_cmd_bench)
-    from .robustness import add_robustness_command
-    from .visualization import add_view_command
+    from ..studies.robustness import add_robustness_command
+    from ..viz.playback import add_view_command
 
     add_view_command(sub)
     add_robustness_command(sub)

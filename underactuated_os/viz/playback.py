@@ -56,10 +56,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import UnderactuatedError
-from .io import atomic_path
-from .robot import Robot
-from .simulation.log import SimulationLog
+from ..exceptions import ViewerServerError, VisualizationError
+from ..io import atomic_path
+from ..model import Robot
+from ..simulation.log import SimulationLog
 
 if TYPE_CHECKING:  # pragma: no cover
     import meshcat
@@ -108,14 +108,6 @@ _MESH_SUFFIXES = (".dae", ".stl", ".obj")
 _INSTALL_HINT = "pip install meshcat"
 
 
-class VisualizationError(UnderactuatedError, ValueError):
-    """The inputs of a view are inconsistent (log and robot do not match, malformed path points, no URDF)."""
-
-
-class ViewerServerError(UnderactuatedError, RuntimeError):
-    """The local meshcat server could not be started or does not answer."""
-
-
 # ---------------------------------------------------------------------------------------------------- meshcat import
 def _meshcat():
     """Import meshcat (lazily) or raise an ImportError saying how to install it."""
@@ -127,7 +119,7 @@ def _meshcat():
         import umsgpack  # noqa: F401  (meshcat's own dependency, used to pack commands)
     except ImportError as e:
         raise ImportError(
-            f"underactuated_os.visualization needs meshcat (and its dependencies): {_INSTALL_HINT}. "
+            f"underactuated_os.viz.playback needs meshcat (and its dependencies): {_INSTALL_HINT}. "
             f"Importing it failed with: {e}"
         ) from e
     return meshcat
@@ -879,7 +871,7 @@ def record_experiment_html(robot: Robot, log: SimulationLog, path: str | os.Path
 
 
 # ---------------------------------------------------------------------------------------------------- the server
-_SERVER_BOOT = "from underactuated_os.visualization import _server_main; _server_main()"
+_SERVER_BOOT = "from underactuated_os.viz.playback import _server_main; _server_main()"
 
 
 def _server_main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover - runs in the child process
@@ -1188,12 +1180,12 @@ def add_view_command(subparsers) -> argparse.ArgumentParser:
 
 
 def _robot_for_log(log: SimulationLog, name: str | None, passive: Sequence[str] | None) -> Robot:
-    from .robot import load_robot
+    from ..model import load_robot
 
     source = name or log.meta.get("plant") or "arai2dof"
     urdf = log.meta.get("plant_urdf")
     if name is None and urdf and Path(urdf).is_file():
-        from .robot import bundled_robots
+        from ..model import bundled_robots
 
         if source not in bundled_robots():  # a robot loaded from a file path: load that file again
             source = urdf

@@ -1,6 +1,6 @@
 r"""Robustness campaigns: a scenario run many times on perturbed plants while the controller keeps the nominal model.
 
-A campaign takes a nominal :class:`~underactuated_os.robot.Robot` (the controller's model), a :class:`Scenario`
+A campaign takes a nominal :class:`~underactuated_os.model.robot.Robot` (the controller's model), a :class:`Scenario`
 (the paper's Fig. 6(a) step, Fig. 7(a) ramp or Fig. 10(a) line tracking) and a list of :class:`Perturbation`\ s,
 one axis and one size each. Every perturbation is run ``n`` times (once when its axis has no randomness) on a plant
 that differs from the model along that axis only, and every run is recorded: success (target reached within the
@@ -61,18 +61,18 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .controllers.adaptive import PayloadEstimatingController
-from .controllers.gains import PIDGains
-from .controllers.operational_space import OperationalSpaceController
-from .controllers.path_tracking import PathTrackingController
-from .controllers.supervisor import StepOutput, Supervisor, TrackingSupervisor
-from .coordinates import Cartesian
-from .exceptions import UnderactuatedError
-from .io import atomic_write_text, save_figure
-from .kinematics import inverse_kinematics
-from .paths import LinePath
-from .robot import Payload, Robot, load_robot
-from .simulation import Ramp, Sensor, SimulationLog, Step, simulate
+from ..controllers.adaptive import PayloadEstimatingController
+from ..controllers.gains import PIDGains
+from ..controllers.operational_space import OperationalSpaceController
+from ..controllers.path_tracking import PathTrackingController
+from ..controllers.supervisor import StepOutput, Supervisor, TrackingSupervisor
+from ..coordinates import Cartesian
+from ..exceptions import CampaignError, CampaignMismatch, PerturbationError, UnderactuatedError
+from ..io import atomic_write_text, save_figure
+from ..kinematics import inverse_kinematics
+from ..model import Payload, Robot, load_robot
+from ..paths import LinePath
+from ..simulation import Ramp, Sensor, SimulationLog, Step, simulate
 
 __all__ = [
     "AXES",
@@ -103,27 +103,6 @@ FORMAT_VERSION = 1
 """Version of the on-disk result format (part of the campaign fingerprint)."""
 
 
-# ============================================================================ errors
-class PerturbationError(UnderactuatedError, ValueError):
-    """A perturbation axis is unknown or its size is out of range."""
-
-
-class CampaignError(UnderactuatedError, RuntimeError):
-    """A campaign could not run (bad arguments, a failing task, an unreadable results directory)."""
-
-
-class CampaignMismatch(CampaignError):
-    """``results_path`` holds the results of another campaign (other robot, scenario, perturbations, n or seed)."""
-
-    def __init__(self, path: Path, expected: str, found: str):
-        self.path = path
-        self.expected = expected
-        self.found = found
-        super().__init__(
-            f"{path} holds the results of another campaign (fingerprint {found[:12]}, this one is "
-            f"{expected[:12]}): the robot, scenario, perturbations, n or seed differ. Resume with the same "
-            "arguments, or give another results directory."
-        )
 
 
 # ============================================================================ axes and perturbations
@@ -586,7 +565,7 @@ class RampScenario(StepScenario):
 class PathScenario(Scenario):
     """Path tracking after a braked launch (default: the paper's Fig. 10(a), the line x = 0.4 m at 0.7 m/s).
 
-    As :func:`underactuated_os.experiments.paths.run_path_experiment`, with the plant apart from the model: the
+    As :func:`underactuated_os.studies.paper.paths.run_path_experiment`, with the plant apart from the model: the
     launch is planned on the model, the brake is released at ``launch_s``, the run stops when lambda > 1.
     Success: the end of the path is reached and the normal deviation after release (``max_error_m``) stays below
     ``tolerance_m``. The other metrics are taken after release too.
@@ -1014,7 +993,7 @@ def robustness_campaign(
     """Run a scenario on perturbed plants, the controller keeping the nominal model.
 
     Args:
-        robot: the nominal arm (or a name for :func:`~underactuated_os.robot.load_robot`).
+        robot: the nominal arm (or a name for :func:`~underactuated_os.model.robot.load_robot`).
         scenario: a :class:`Scenario` or a name of :data:`SCENARIOS`.
         perturbations: :class:`Perturbation` s (or ``(axis, size[, controller])`` tuples), or ``{axis: sizes}``.
         n: replicates of each perturbation whose axis is random (>= 1).
@@ -1301,7 +1280,7 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
                    help=f"perturbation axes (default: all of {', '.join(AXES)})")
     s.add_argument("--size", action="append", metavar="AXIS=V1,V2,...",
                    help="sizes of one axis in its unit (repeatable), e.g. --size mass=0.1,0.3; default: each axis's "
-                        "sizes in underactuated_os.robustness.DEFAULT_SIZES")
+                        "sizes in underactuated_os.studies.robustness.DEFAULT_SIZES")
     s.add_argument("--n", type=int, default=8, help="runs per size of a random axis (default 8)")
     s.add_argument("--seed", type=int, default=0, help="seed of the campaign (default 0)")
     s.add_argument("--no-adaptive", action="store_true",
@@ -1320,8 +1299,8 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``robustness`` alone: ``python -m underactuated_os.robustness [args]`` (same as ``uos robustness``)."""
-    from .cli import main as uos_main
+    """Run ``robustness`` alone: ``python -m underactuated_os.studies.robustness [args]`` (same as ``uos robustness``)."""
+    from ..cli.main import main as uos_main
 
     return uos_main(["robustness", *(sys.argv[1:] if argv is None else argv)])
 

@@ -25,13 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers import OperationalSpaceController, PIDGains
-from ..coordinates import Cartesian
-from ..io import atomic_write_text
-from ..kinematics import inverse_kinematics, plan_launch
-from ..plotting import plot_response, plot_stick_diagram
-from ..robot import Payload, Robot, load_robot
-from ..simulation import Ramp, SimulationLog, Step, simulate
+from ...controllers import OperationalSpaceController, PIDGains
+from ...coordinates import Cartesian
+from ...io import atomic_write_text
+from ...kinematics import inverse_kinematics, plan_launch
+from ...model import Payload, Robot, load_robot
+from ...simulation import Ramp, SimulationLog, Step, simulate
+from ...viz.plots import plot_response, plot_stick_diagram
 
 __all__ = [
     "EXPERIMENTS",
@@ -197,8 +197,8 @@ P2P_TARGETS_M = ((0.2, 0.35), (0.4, 0.0))
 
 def fig9_singularity_map(out: Path, model: Robot) -> dict:
     """Fig. 9: the dynamic-singular curves for y active and for x active, on one plot."""
-    from ..plotting import plot_singularity_curves
-    from ..singularity import singularity_map
+    from ...singularity import singularity_map
+    from ...viz.plots import plot_singularity_curves
 
     coords = Cartesian(model, axes="xy")
     th = np.linspace(-np.pi, np.pi, FIG9_GRID)
@@ -217,10 +217,10 @@ def fig9_singularity_map(out: Path, model: Robot) -> dict:
 
 def point_to_point(out: Path, model: Robot) -> tuple[dict, SimulationLog]:
     """Sec. II-C: point-to-point positioning out to (0.2, 0.35) m and back with one motor and the brake."""
-    from ..controllers.point_to_point import PointToPointSupervisor
-    from ..coordinates import Polar
-    from ..plotting import plot_modes
-    from ..simulation import Brakes
+    from ...controllers.point_to_point import PointToPointSupervisor
+    from ...coordinates import Polar
+    from ...simulation import Brakes
+    from ...viz.plots import plot_modes
 
     coords = Cartesian(model, axes="xy")
     q0 = inverse_kinematics(coords, START_XY_M, ELBOW_GUESS)
@@ -249,7 +249,7 @@ def point_to_point(out: Path, model: Robot) -> tuple[dict, SimulationLog]:
 def write_html(robot: Robot, log: SimulationLog, path: Path, **kwargs) -> str | None:
     """The run's self-contained 3-D playback (meshcat) beside its plot; None when meshcat is not installed."""
     try:
-        from ..visualization import record_experiment_html
+        from ...viz.playback import record_experiment_html
     except ImportError:  # pragma: no cover - meshcat is a dependency
         return None
     record_experiment_html(robot, log, path, **kwargs)

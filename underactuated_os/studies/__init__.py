@@ -1,0 +1,1 @@
+"""Studies built on the package: the paper's experiments, robustness campaigns, operation counts, speed."""
