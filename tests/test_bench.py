@@ -11,8 +11,8 @@ from underactuated_os.studies import bench
 
 def test_step_case_runs_the_lean_law_and_the_floor():
     case = bench.control_step_case("arai2dof", uos.load_robot("arai2dof"))
-    assert case.controller._lean is not None
-    assert case.controller._lean(case.controller, case.q, case.v, case.x_des, None, None) is not None
+    assert case.controller.fast is not None
+    assert case.controller.fast(case.controller, case.q, case.v, case.x_des, None, None) is not None
     cmd = case.step()
     assert np.isfinite(cmd.tau).all() and cmd.measure > 0.05
     lu, piv, x, info = case.floor()
@@ -46,4 +46,4 @@ def test_benchmarked_steps_take_the_lean_path(label):
         src, passive = bench.BENCH_ROBOTS[label]
         robot = uos.load_robot(src, passive=passive)
     case = bench.control_step_case(label, robot)
-    assert case.controller._lean(case.controller, case.q, case.v, case.x_des, None, None) is not None
+    assert case.controller.fast(case.controller, case.q, case.v, case.x_des, None, None) is not None

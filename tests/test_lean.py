@@ -108,7 +108,7 @@ def test_pinocchio_facts_the_lean_path_reads(case):
 def test_lean_equals_general_path(case, qs, vs, xs):
     """Three steps of the lean law and of the general one give the same command, measure and integral."""
     robot, lean, general = _pair(case, singularity_threshold=1e-3)
-    assert lean._lean is not None
+    assert lean.fast is not None
     q = robot.configuration(np.array(qs[: robot.nv]))
     v = np.array(vs[: robot.nv])
     assume(min(general.measures(q)) > 3e-3)  # the lean kinematic bound is >= exact / sqrt(r) > 1e-3 for r <= 8
@@ -117,13 +117,15 @@ def test_lean_equals_general_path(case, qs, vs, xs):
     for k in range(3):
         x_des = x0 + np.array(xs[k * r:(k + 1) * r]) * 0.05
         xd, xdd = np.array(xs[5:5 + r]), np.array(xs[10:10 + r])
-        out = lean._lean(lean, q, v, x_des, xd, xdd)
+        saved = lean.integral
+        out = lean.fast(lean, q, v, x_des, xd, xdd)
         assert out is not None  # the lean path decided
+        lean.pid.integral[:] = saved  # the probe advanced the integral: undo it
         a = lean.command(q, v, x_des, xd, xdd)
         b = general._command(q, v, x_des, xd, xdd, None)
         _same(a, b)
         np.testing.assert_allclose(lean.integral, general.integral, rtol=1e-12, atol=1e-15)
-        lean._integral = general.integral  # the probe call above does not advance the integral: realign
+        lean.pid.integral[:] = general.integral  # equal to round-off: realign so no drift accumulates
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -132,7 +134,7 @@ def test_lean_measures_against_singularity_measures(case):
     kinematic value is exact for one motor, and for more a lower bound that reaches a threshold exactly when the
     SVD measure does (thresholds 1e-6 below and above it)."""
     robot, lean, _ = _pair(case, singularity_threshold=0.0, kinematic_threshold=0.0)
-    law = lean._lean
+    law = lean.fast
     rng = np.random.default_rng(3)
     r = robot.n_active
     checked = 0
@@ -170,7 +172,7 @@ def test_lean_decides_the_kinematic_threshold_like_the_general_path():
         if dyn < 1e-5 or abs(kin - 0.2) < 1e-9:
             continue
         x = coords.value(q)[ctrl.active_rows]
-        probe = ctrl._lean(ctrl, q, np.zeros(3), x, None, None)
+        probe = ctrl.fast(ctrl, q, np.zeros(3), x, None, None)
         ctrl.reset()
         if kin < 0.2:
             assert probe is None
@@ -189,7 +191,7 @@ def test_lean_decides_the_kinematic_threshold_like_the_general_path():
 
 def test_lean_inputs_are_checked_like_the_general_path(arai):
     ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
-    assert ctrl._lean is not None
+    assert ctrl.fast is not None
     q, v = np.array([-0.84, 1.68]), np.zeros(2)
     with pytest.raises(ValueError, match="x_des must be finite"):
         ctrl.command(q, v, np.array([np.nan]))
@@ -206,7 +208,7 @@ def test_lean_inputs_are_checked_like_the_general_path(arai):
     with pytest.raises(ValueError, match="xd_des must be finite"):
         ctrl.command(q, v, np.array([0.1]), np.array([np.nan]))
     np.testing.assert_array_equal(ctrl.integral, [0.0])  # refused commands do not integrate
-    assert ctrl._lean(ctrl, q, v, np.array([0.1]), None, None) is not None
+    assert ctrl.fast(ctrl, q, v, np.array([0.1]), None, None) is not None
     # lists and arrays give the same command (the list through the general path)
     a = ctrl.command(q, v, np.array([0.1]))
     ctrl.reset()
@@ -221,7 +223,7 @@ def test_lean_other_dtypes_and_kept_commands(arai):
     ref = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains(ki=50.0))
     q, v = np.array([-0.84, 1.68]), np.array([0.3, -0.2])
     for qq, vv in ((q.astype(">f8"), v), (q, v.astype(">f8")), (q.astype(np.float32), v), (q, np.array([0, 1]))):
-        assert ctrl._lean(ctrl, qq, vv, np.array([0.1]), None, None) is None
+        assert ctrl.fast(ctrl, qq, vv, np.array([0.1]), None, None) is None
         a = ctrl.command(qq, vv, np.array([0.1]))
         b = ref._command(np.asarray(qq, float), np.asarray(vv, float), np.array([0.1]), None, None, None)
         _same(a, b, 1e-13)
@@ -248,7 +250,7 @@ def test_lean_on_a_robot_with_continuous_joints(tmp_path):
     assert r.nq == 4 and r.nv == 2
     ctrl = uos.OperationalSpaceController(r, uos.Cartesian(r), ["y"])
     q, v = r.configuration(np.array([-0.84, 1.68])), np.array([0.3, -0.2])
-    assert ctrl._lean(ctrl, q, v, np.array([0.1]), None, None) is not None
+    assert ctrl.fast(ctrl, q, v, np.array([0.1]), None, None) is not None
     a = ctrl.command(q, v, np.array([0.1]))
     ctrl.reset()
     _same(a, ctrl._command(q, v, np.array([0.1]), None, None, None))
@@ -256,7 +258,7 @@ def test_lean_on_a_robot_with_continuous_joints(tmp_path):
     with pytest.raises(ValueError, match="unit norm"):
         ctrl.command(2.0 * q, v, np.array([0.1]))
     joint = uos.Stack(uos.Cartesian(r), uos.JointCoordinates(r, ["joint2"]))
-    assert uos.OperationalSpaceController(r, joint, ["y"])._lean is None
+    assert uos.OperationalSpaceController(r, joint, ["y"]).fast is None
 
 
 def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
@@ -270,7 +272,7 @@ def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
         q = np.array([*rng.uniform(-np.pi, np.pi, 2), rng.uniform(-0.2, 0.2)])
         v = rng.uniform(-1, 1, 3)
         x = coords.value(q)[lean.active_rows] + 0.01
-        out = lean._lean(lean, q, v, x, None, None)
+        out = lean.fast(lean, q, v, x, None, None)
         if out is None:
             continue
         decided += 1
@@ -287,7 +289,7 @@ def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
     ctrl = uos.OperationalSpaceController(p3, c3, ["x", "joint1"], singularity_threshold=0.0, kinematic_threshold=0.0)
     q = np.array([0.7, -0.7, 1e-9])
     x = c3.value(q)
-    assert ctrl._lean(ctrl, q, np.zeros(3), x, None, None) is None
+    assert ctrl.fast(ctrl, q, np.zeros(3), x, None, None) is None
     with pytest.raises(uos.KinematicSingularityError):
         ctrl.command(q, np.zeros(3), x)
 
@@ -309,7 +311,7 @@ def test_lean_raises_at_a_dynamic_singularity(arai):
     k = int(np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0])
     q = np.array([brentq(signed, grid[k], grid[k + 1], xtol=1e-15), 1.2])
     y = ctrl.coords.value(q)[[1]]
-    assert ctrl._lean(ctrl, q, np.zeros(2), y, None, None) is None
+    assert ctrl.fast(ctrl, q, np.zeros(2), y, None, None) is None
     with pytest.raises(uos.DynamicSingularityError) as e:
         ctrl.command(q, np.zeros(2), y)
     assert e.value.measure < 1e-9
@@ -320,45 +322,40 @@ def test_lean_applies_where_expected():
     """Handled: tip position and revolute/prismatic joint components, tip components first among the active
     ones. Not handled (general path): polar, orientation, a joint active before a tip component."""
     arai, p3 = get_robot("arai2dof"), get_robot("planar3")
-    assert uos.OperationalSpaceController(arai, uos.Polar(arai), ["r"])._lean is None
+    assert uos.OperationalSpaceController(arai, uos.Polar(arai), ["r"]).fast is None
     joint_first = uos.Stack(uos.JointCoordinates(p3, ["joint1"]), uos.Cartesian(p3))
-    assert uos.OperationalSpaceController(p3, joint_first, ["joint1", "x"])._lean is None
-    assert uos.OperationalSpaceController(p3, joint_first, ["x", "joint1"])._lean is not None
+    assert uos.OperationalSpaceController(p3, joint_first, ["joint1", "x"]).fast is None
+    assert uos.OperationalSpaceController(p3, joint_first, ["x", "joint1"]).fast is not None
     ur5 = get_robot("ur5")
     pose = uos.Stack(uos.Cartesian(ur5, axes="xyz"), uos.Orientation(ur5))
-    assert uos.OperationalSpaceController(ur5, pose, ["x", "y", "z", "rx", "ry"])._lean is None
+    assert uos.OperationalSpaceController(ur5, pose, ["x", "y", "z", "rx", "ry"]).fast is None
 
 
-def test_adaptive_controller_uses_the_updated_model():
-    """The payload estimator writes its estimate into robot.model in place: its lean commands equal the general
-    path's on the updated model over a closed-loop run with a payload on the plant."""
+def test_payload_estimator_terms_are_the_merged_model():
+    """The estimator never modifies its robot: its law's terms, nominal + m * unit point mass, equal those of the
+    model with the estimated mass merged into the tip body (Robot.with_payload) to 1e-12; it takes the general path."""
     from underactuated_os.controllers.adaptive import PayloadEstimatingController
 
     robot = uos.load_robot("arai2dof")
-    plant = uos.load_robot("arai2dof", payload=uos.Payload(0.5))
     coords = uos.Cartesian(robot)
     ctrl = PayloadEstimatingController(robot, coords, ["y"], uos.PIDGains.triple_pole(10.0))
-    assert ctrl._lean is not None
+    assert ctrl.fast is None
+    fingerprint = robot.fingerprint()
+    rng = np.random.default_rng(5)
+    for mass in (0.0, 0.37, 2.5):
+        ctrl.mass = mass
+        merged = robot.with_payload(uos.Payload(mass)) if mass else robot
+        for _ in range(5):
+            q, v = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-2, 2, 2)
+            a, b = ctrl.model_terms(q, v), merged.terms(q, v)
+            np.testing.assert_allclose(a.M, b.M, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(a.b, b.b, rtol=1e-12, atol=1e-12)
+    plant = uos.load_robot("arai2dof", payload=uos.Payload(0.5))
     q0 = uos.inverse_kinematics(coords, (0.4, 0.0), np.array([-0.84, 1.68]))
-    calls = {"lean": 0, "checked": 0}
-    original = ctrl._lean.__call__.__func__
-
-    class Probe(type(ctrl._lean)):
-        def __call__(self, c, q, v, x, xd, xdd):
-            out = original(self, c, q, v, x, xd, xdd)
-            if out is not None:
-                calls["lean"] += 1
-                saved = c._integral.copy()
-                ref = c._command(q, v, x, xd, xdd, None)
-                c._integral = saved
-                np.testing.assert_allclose(out[0], ref.tau, rtol=1e-12, atol=1e-12)
-                calls["checked"] += 1
-            return out
-
-    ctrl._lean.__class__ = Probe
-    log = uos.simulate(plant, ctrl, q0, None, 0.6, reference=uos.Step([0.05]))
-    assert calls["lean"] == calls["checked"] == len(log.t)
-    assert ctrl.mass > 0.1  # the estimate moved, so the model the lean path reads changed
+    ctrl.reset_estimate()
+    uos.simulate(plant, ctrl, q0, None, 0.6, reference=uos.Step([0.05]))
+    assert ctrl.mass > 0.1  # the estimate moved
+    assert robot.fingerprint() == fingerprint  # and the robot did not
 
 
 @pytest.mark.parametrize("case", ["arai2dof", "planar3", "planar3_two_passive", "ur5", "panda"])

@@ -32,6 +32,7 @@ from ...kinematics import inverse_kinematics, plan_launch
 from ...model import Payload, Robot, load_robot
 from ...simulation import Ramp, SimulationLog, Step, simulate
 from ...viz.plots import plot_response, plot_stick_diagram
+from .common import CONTROL_DT_S, ELBOW_GUESS, LAUNCH_S, PAYLOAD_KG, POLE_RAD_S, START_XY_M, write_html
 
 __all__ = [
     "EXPERIMENTS",
@@ -43,16 +44,6 @@ __all__ = [
     "setup_experiment",
 ]
 
-POLE_RAD_S = 10.0
-"""Triple pole of the active components' error dynamics [rad/s] (not given in the paper)."""
-CONTROL_DT_S = 0.002
-"""Sampling interval, as in the paper [s]."""
-START_XY_M = (0.4, 0.0)
-"""Initial tip position of Fig. 6 [m]."""
-ELBOW_GUESS = np.array([-0.84, 1.68])
-"""Initial guess that picks the elbow branch (theta2 > 0) of the inverse kinematics."""
-PAYLOAD_KG = 0.5
-"""The unmodeled tip weight of Sec. V-D [kg]."""
 STEADY_WINDOW_S = 0.2
 """Window at the end of a run over which the steady error is taken [s]."""
 
@@ -89,8 +80,6 @@ EXPERIMENTS: dict[str, Experiment] = {
 STEP_TARGETS_M = {"y": 0.05, "x": 0.45}
 RAMP_VELOCITY_M_S = 0.1
 RAMP_RISE_S = 0.5
-LAUNCH_S = 0.3
-"""Braked acceleration phase of Fig. 8 [s]."""
 LAUNCH_SPEED_M_S = 0.2
 """Speed of y at release and during the constant-velocity phase of Fig. 8 [m/s]."""
 
@@ -244,16 +233,6 @@ def point_to_point(out: Path, model: Robot) -> tuple[dict, SimulationLog]:
         "paper_steady_error_m": None,
     }
     return entry, log
-
-
-def write_html(robot: Robot, log: SimulationLog, path: Path, **kwargs) -> str | None:
-    """The run's self-contained 3-D playback (meshcat) beside its plot; None when meshcat is not installed."""
-    try:
-        from ...viz.playback import record_experiment_html
-    except ImportError:  # pragma: no cover - meshcat is a dependency
-        return None
-    record_experiment_html(robot, log, path, **kwargs)
-    return path.name
 
 
 def _fmt_mm(x: float | None) -> str:

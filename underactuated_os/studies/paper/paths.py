@@ -26,17 +26,14 @@ from ...model import Robot, load_robot
 from ...paths import ArcPath, CompositePath, LinePath
 from ...simulation import SimulationLog, simulate
 from ...viz.plots import plot_path_run
-from .experiments import write_html
+from .common import ELBOW_GUESS, LAUNCH_S, PATH_SPEED_M_S, write_html
 
 __all__ = ["PATH_EXPERIMENTS", "path_paths", "run_path_experiment", "run_path_experiments"]
 
-LAUNCH_S = 0.3
-"""Braked acceleration before the path starts [s]."""
-SPEED_M_S = 0.7
-"""Initial speed along the path, as in the paper (y0' = 0.7 m/s) [m/s]."""
+SPEED_M_S = PATH_SPEED_M_S
 OFFSET_M = 0.01
 """Initial normal offset of Fig. 11 [m]."""
-ELBOW = np.array([-0.84, 1.68])
+ELBOW = ELBOW_GUESS
 VERTICAL_ELBOW = np.array([0.84, -1.68])
 PLANAR3_GUESS = np.array([-0.9, 1.4, 0.4])
 """Initial guess of the planar3 release configuration (picks the redundant arm's posture) [rad]."""
