@@ -13,6 +13,14 @@ import underactuated_os as uos
 from underactuated_os.simulation.simulator import _FreeRK4, _rk4
 
 
+
+def _probe(ctrl, q, v, x, xd, xdd):
+    """The fast path's answer without issuing the command (a decided call advances the integral: undo it)."""
+    saved = ctrl.integral
+    out = ctrl.fast(ctrl, q, v, x, xd, xdd)
+    ctrl.pid.integral[:] = saved
+    return out
+
 def _chain(n, passive):
     key = (n, tuple(passive))
     if key not in _CHAINS:
@@ -117,10 +125,8 @@ def test_lean_equals_general_path(case, qs, vs, xs):
     for k in range(3):
         x_des = x0 + np.array(xs[k * r:(k + 1) * r]) * 0.05
         xd, xdd = np.array(xs[5:5 + r]), np.array(xs[10:10 + r])
-        saved = lean.integral
-        out = lean.fast(lean, q, v, x_des, xd, xdd)
+        out = _probe(lean, q, v, x_des, xd, xdd)
         assert out is not None  # the lean path decided
-        lean.pid.integral[:] = saved  # the probe advanced the integral: undo it
         a = lean.command(q, v, x_des, xd, xdd)
         b = general._command(q, v, x_des, xd, xdd, None)
         _same(a, b)
@@ -172,7 +178,7 @@ def test_lean_decides_the_kinematic_threshold_like_the_general_path():
         if dyn < 1e-5 or abs(kin - 0.2) < 1e-9:
             continue
         x = coords.value(q)[ctrl.active_rows]
-        probe = ctrl.fast(ctrl, q, np.zeros(3), x, None, None)
+        probe = _probe(ctrl, q, np.zeros(3), x, None, None)
         ctrl.reset()
         if kin < 0.2:
             assert probe is None
@@ -208,7 +214,7 @@ def test_lean_inputs_are_checked_like_the_general_path(arai):
     with pytest.raises(ValueError, match="xd_des must be finite"):
         ctrl.command(q, v, np.array([0.1]), np.array([np.nan]))
     np.testing.assert_array_equal(ctrl.integral, [0.0])  # refused commands do not integrate
-    assert ctrl.fast(ctrl, q, v, np.array([0.1]), None, None) is not None
+    assert _probe(ctrl, q, v, np.array([0.1]), None, None) is not None
     # lists and arrays give the same command (the list through the general path)
     a = ctrl.command(q, v, np.array([0.1]))
     ctrl.reset()
@@ -223,7 +229,7 @@ def test_lean_other_dtypes_and_kept_commands(arai):
     ref = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains(ki=50.0))
     q, v = np.array([-0.84, 1.68]), np.array([0.3, -0.2])
     for qq, vv in ((q.astype(">f8"), v), (q, v.astype(">f8")), (q.astype(np.float32), v), (q, np.array([0, 1]))):
-        assert ctrl.fast(ctrl, qq, vv, np.array([0.1]), None, None) is None
+        assert _probe(ctrl, qq, vv, np.array([0.1]), None, None) is None
         a = ctrl.command(qq, vv, np.array([0.1]))
         b = ref._command(np.asarray(qq, float), np.asarray(vv, float), np.array([0.1]), None, None, None)
         _same(a, b, 1e-13)
@@ -250,7 +256,7 @@ def test_lean_on_a_robot_with_continuous_joints(tmp_path):
     assert r.nq == 4 and r.nv == 2
     ctrl = uos.OperationalSpaceController(r, uos.Cartesian(r), ["y"])
     q, v = r.configuration(np.array([-0.84, 1.68])), np.array([0.3, -0.2])
-    assert ctrl.fast(ctrl, q, v, np.array([0.1]), None, None) is not None
+    assert _probe(ctrl, q, v, np.array([0.1]), None, None) is not None
     a = ctrl.command(q, v, np.array([0.1]))
     ctrl.reset()
     _same(a, ctrl._command(q, v, np.array([0.1]), None, None, None))
@@ -272,7 +278,7 @@ def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
         q = np.array([*rng.uniform(-np.pi, np.pi, 2), rng.uniform(-0.2, 0.2)])
         v = rng.uniform(-1, 1, 3)
         x = coords.value(q)[lean.active_rows] + 0.01
-        out = lean.fast(lean, q, v, x, None, None)
+        out = _probe(lean, q, v, x, None, None)
         if out is None:
             continue
         decided += 1
@@ -289,7 +295,7 @@ def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
     ctrl = uos.OperationalSpaceController(p3, c3, ["x", "joint1"], singularity_threshold=0.0, kinematic_threshold=0.0)
     q = np.array([0.7, -0.7, 1e-9])
     x = c3.value(q)
-    assert ctrl.fast(ctrl, q, np.zeros(3), x, None, None) is None
+    assert _probe(ctrl, q, np.zeros(3), x, None, None) is None
     with pytest.raises(uos.KinematicSingularityError):
         ctrl.command(q, np.zeros(3), x)
 
@@ -311,7 +317,7 @@ def test_lean_raises_at_a_dynamic_singularity(arai):
     k = int(np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0])
     q = np.array([brentq(signed, grid[k], grid[k + 1], xtol=1e-15), 1.2])
     y = ctrl.coords.value(q)[[1]]
-    assert ctrl.fast(ctrl, q, np.zeros(2), y, None, None) is None
+    assert _probe(ctrl, q, np.zeros(2), y, None, None) is None
     with pytest.raises(uos.DynamicSingularityError) as e:
         ctrl.command(q, np.zeros(2), y)
     assert e.value.measure < 1e-9

@@ -188,7 +188,7 @@ def test_no_passive_or_no_active():
 
 
 def _write_variant(tmp_path, old, new, name="bad.urdf"):
-    text = (uos.robot.urdf_dir() / "arai2dof.urdf").read_text()
+    text = (uos.model.urdf_dir() / "arai2dof.urdf").read_text()
     assert old in text
     p = tmp_path / name
     p.write_text(text.replace(old, new, 1))

@@ -156,10 +156,10 @@ def test_payload_estimator_converges_in_a_noiseless_fig6a_step(arai):
     assert abs(ctrl.mass - truth) / truth < 0.05
     t, m = np.array([h[0] for h in ctrl.history]), np.array([h[1] for h in ctrl.history])
     assert np.all(np.abs(m[t >= 0.05] - truth) / truth < 0.05)  # within 5 % after 50 ms of the step already
-    # the controller's model now carries the estimate at the tip: its M matches the plant's
-    assert model.model.inertias[2].mass == pytest.approx(nominal_mass + ctrl.mass)
+    # the controller's model now carries the estimate at the tip: its M matches the plant's; its robot is untouched
+    assert model.model.inertias[2].mass == nominal_mass
     q = log.q[-1]
-    np.testing.assert_allclose(model.terms(q, np.zeros(2)).M, plant.terms(q, np.zeros(2)).M, rtol=0.02)
+    np.testing.assert_allclose(ctrl.model_terms(q, np.zeros(2)).M, plant.terms(q, np.zeros(2)).M, rtol=0.02)
     ctrl.reset_estimate()
     assert ctrl.mass == 0.0 and model.model.inertias[2] == arai.model.inertias[2]
     with pytest.raises(EstimatorError):
