@@ -15,13 +15,13 @@ def test_simulator_real_time_factor(benchmark, record_ratio):
 
 
 def test_simulator_with_compiled_plant_real_time_factor(benchmark, record_ratio):
-    """The same call with ``plant_backend="compiled"``: the control loop in Python, the plant's period in C."""
+    """The same call with ``engine="compiled"``: the control loop in Python, the plant's period in C."""
     import pytest
 
     pytest.importorskip("casadi")
     s = setup_experiment("fig6a")
 
-    log = benchmark.pedantic(lambda: s.simulate(plant_backend="compiled"), rounds=5, warmup_rounds=1)
+    log = benchmark.pedantic(lambda: s.simulate(engine="compiled"), rounds=5, warmup_rounds=1)
     factor = float(log.t[-1]) / benchmark.stats.stats.median
     benchmark.extra_info.update({"real_time_factor": factor, "target": 50.0})
     record_ratio("simulator", "compiled plant x real time", factor)

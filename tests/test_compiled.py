@@ -114,11 +114,11 @@ def test_unsupported_coordinates_refused():
 def test_compiled_plant_period_equals_python_rk4(name, passive):
     """One compiled control period (4 RK4 substeps, friction included) equals the Python integrator to 1e-12."""
     from underactuated_os.engines.compiled import compile_plant
-    from underactuated_os.simulation.simulator import _FreeRK4
+    from underactuated_os.simulation.integrators import FreeRK4
 
     r = uos.load_robot(name, passive=passive)
     cp = compile_plant(r, 0.002, 4)
-    f = _FreeRK4(r, 0.0005, 4)
+    f = FreeRK4(r, 0.0005, 4)
     rng = np.random.default_rng(11)
     for _ in range(10):
         q, v, tau = rng.uniform(-2, 2, r.nv), rng.uniform(-2, 2, r.nv), rng.uniform(-5, 5, r.n_active)
@@ -131,15 +131,15 @@ def test_compiled_plant_period_equals_python_rk4(name, passive):
 
 @pytest.mark.parametrize("key", ["fig6a", "fig8"])
 def test_simulate_with_the_compiled_plant_equals_python(key):
-    """simulate(plant_backend="compiled") keeps brakes and launches (braked periods in Python) and equals the
+    """simulate(engine="compiled") keeps brakes and launches (braked periods in Python) and equals the
     default run to round-off."""
     from underactuated_os.studies.paper.experiments import setup_experiment
 
     s = setup_experiment(key)
-    logs = [s.simulate(duration=1.0, plant_backend=b) for b in ("pinocchio", "compiled")]
+    logs = [s.simulate(duration=1.0, engine=b) for b in ("pinocchio", "compiled")]
     assert logs[0].meta["engine"] == "pinocchio" and logs[1].meta["engine"] == "pinocchio, compiled plant"
     assert [e["kind"] for e in logs[0].events] == [e["kind"] for e in logs[1].events]
     np.testing.assert_allclose(logs[1].q, logs[0].q, rtol=0, atol=1e-11)
     np.testing.assert_allclose(logs[1].tau, logs[0].tau, rtol=0, atol=1e-9)
-    with pytest.raises(ValueError, match="plant_backend"):
-        s.simulate(duration=0.1, plant_backend="gpu")
+    with pytest.raises(uos.EngineError, match="unknown engine 'gpu'"):
+        s.simulate(duration=0.1, engine="gpu")

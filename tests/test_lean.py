@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import underactuated_os as uos
-from underactuated_os.simulation.simulator import _FreeRK4, _rk4
+from underactuated_os.simulation.integrators import FreeRK4, rk4
 
 
 
@@ -369,14 +369,14 @@ def test_free_rk4_equals_stagewise_rk4(case):
     """The matrix form of RK4 gives the stage-by-stage integrator's state to 1e-13 (friction included)."""
     robot = get_robot(case)
     rng = np.random.default_rng(7)
-    f = _FreeRK4(robot, 5e-4, 4)
+    f = FreeRK4(robot, 5e-4, 4)
     for _ in range(10):
         q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
         v, tau = rng.uniform(-2, 2, robot.nv), rng.uniform(-5, 5, robot.n_active)
         q1, v1 = f.period(q, v, tau)
         q2, v2 = q, v
         for _ in range(4):
-            q2, v2 = _rk4(robot, q2, v2, robot.actuate(tau), 5e-4, False)
+            q2, v2 = rk4(robot, q2, v2, robot.actuate(tau), 5e-4, False)
         np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-13)
         np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-13 * max(1.0, np.abs(v2).max()))
     assert f.period(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.n_active)) is None

@@ -266,10 +266,14 @@ def test_refuses_brakes(arai, kwargs):
         simulate_mujoco(arai, ctrl, np.array([-0.84, 1.68]), duration=0.01, reference=uos.Step([0.0]), **kwargs)
 
 
-def test_refuses_sensor_and_missing_reference(arai):
+def test_sensors_apply_and_missing_reference_is_refused(arai):
+    """The sensors belong to the loop, so they work with every engine: encoders change what the controller sees."""
     ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
-    with pytest.raises(ValueError, match="sensor"):
-        simulate_mujoco(arai, ctrl, np.array([-0.84, 1.68]), reference=uos.Step([0.0]), sensor=uos.Sensor())
+    q0 = np.array([-0.84, 1.68])
+    exact = simulate_mujoco(arai, ctrl, q0, duration=0.1, reference=uos.Step([0.01]))
+    coarse = simulate_mujoco(arai, ctrl, q0, duration=0.1, reference=uos.Step([0.01]),
+                             sensor=uos.Sensor(counts_per_rev=2**10))
+    assert coarse.meta["engine"] == "mujoco" and not np.array_equal(exact.tau, coarse.tau)
     with pytest.raises(ValueError, match="reference"):
         simulate_mujoco(arai, ctrl, np.array([-0.84, 1.68]))
 

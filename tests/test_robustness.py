@@ -327,7 +327,7 @@ def test_momentum_terms_obey_the_passive_rows(arai):
     """d/dt (M v)_p = (C^T v - g - D v)_p on a free trajectory (u_p = 0), by central differences of the simulated
     momentum: the identity Mdot = C + C^T the momentum form rests on (and the unit point-mass model's terms equal
     the difference of a 1 kg payload's)."""
-    from underactuated_os.simulation.simulator import _FreeRK4
+    from underactuated_os.simulation.integrators import FreeRK4
 
     model = copy_robot(arai)
     ctrl = PayloadEstimatingController(model, uos.Cartesian(model), ["y"], method="momentum")
@@ -337,8 +337,8 @@ def test_momentum_terms_obey_the_passive_rows(arai):
     for _ in range(5):
         q, v = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
         tau = np.array([rng.uniform(-3, 3)])  # any motor torque, none on the passive joint
-        qf, vf = _FreeRK4(arai, h, 1).period(q, v, tau)
-        qb, vb = _FreeRK4(arai, -h, 1).period(q, v, tau)
+        qf, vf = FreeRK4(arai, h, 1).period(q, v, tau)
+        qb, vb = FreeRK4(arai, -h, 1).period(q, v, tau)
         P_n, B_n, P_u, B_u = ctrl.momentum_terms(q, v)
         dP = (ctrl.momentum_terms(qf, vf)[0] - ctrl.momentum_terms(qb, vb)[0]) / (2 * h)
         np.testing.assert_allclose(dP, B_n, rtol=0, atol=1e-6)

@@ -245,9 +245,9 @@ def test_brake_commands_supersede_each_other(arai, q_start):
 
 def test_encoder_velocity_of_continuous_joint_does_not_jump():
     r = uos.load_robot("kinova", passive=["j2s6s200_joint_6"])
-    from underactuated_os.simulation.simulator import _SensorState
+    from underactuated_os.simulation.sensors import SensorState
 
-    sensor = _SensorState(uos.Sensor(counts_per_rev=2**16), r, 0.002)
+    sensor = SensorState(uos.Sensor(counts_per_rev=2**16), r, 0.002)
     ang = np.zeros(r.nv)
     ang[0] = np.pi - 0.001
     sensor.measure(r.configuration(ang), np.zeros(r.nv))

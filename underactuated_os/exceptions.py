@@ -174,6 +174,10 @@ class SimulationError(UnderactuatedError, RuntimeError):
     """The simulation could not go on (non-finite state, failed integration)."""
 
 
+class EngineError(UnderactuatedError, ValueError):
+    """A simulation engine cannot run what was asked: an unknown engine, or brakes it does not model."""
+
+
 class CompiledBackendError(UnderactuatedError, RuntimeError):
     """The compiled backend cannot handle this robot or coordinate set, or no compiler is available."""
 

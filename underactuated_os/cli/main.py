@@ -113,15 +113,9 @@ def _cmd_simulate(args) -> int:
     goal = x0.copy()
     goal[0] += args.step
     reference = MinimumJerk(x0, goal, min(0.5, args.duration))
-    if args.engine == "mujoco":
-        from ..engines import simulate_mujoco
-
-        log = simulate_mujoco(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
-                              switch_to=args.switch_to)
-    else:  # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
-        log = simulate(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
-                       switch_to=args.switch_to,
-                       plant_backend="compiled" if args.engine == "compiled" else "pinocchio")
+    # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
+    log = simulate(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
+                   switch_to=args.switch_to, engine=args.engine)
     out = Path(args.out)
     log.save(out / "simulate")
     plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {active[0]} moves {args.step}")
@@ -143,7 +137,7 @@ def _cmd_bench(args) -> int:
         maps = {n: bench.singularity_map_time(n) for n in ("arai2dof", "planar3", "vertical2")}
         try:
             compiled, compiled_sim = bench.compiled_rows(), bench.compiled_simulator_speed()
-            plant_sim = bench.simulator_speed(plant_backend="compiled")
+            plant_sim = bench.simulator_speed(engine="compiled")
         except ImportError:
             compiled, compiled_sim, plant_sim = {}, None, None
         text = bench.markdown(rows, sim, maps, compiled, compiled_sim, plant_sim)

@@ -24,16 +24,12 @@ The holding brakes of the passive joints are not modelled here: they are never e
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..controllers.operational_space import OperationalSpaceController
-from ..controllers.supervisor import Supervisor
 from ..exceptions import (
-    DynamicSingularityError,
     FrameNotFound,
     SimulationError,
     UnsupportedJoint,
@@ -41,12 +37,13 @@ from ..exceptions import (
 )
 from ..model import Robot
 from ..simulation.log import SimulationLog
-from ..simulation.simulator import control_step, prepare_run
+from ..simulation.plant import register_engine
+from ..simulation.simulator import simulate
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import mujoco
 
-__all__ = ["MujocoJointMap", "build_mujoco_model", "compare_dynamics", "mujoco_urdf", "simulate_mujoco"]
+__all__ = ["MujocoJointMap", "MujocoPlant", "build_mujoco_model", "compare_dynamics", "mujoco_urdf", "simulate_mujoco"]
 
 _REVOLUTE = ("RX", "RY", "RZ", "RevoluteUnaligned", "RUBX", "RUBY", "RUBZ", "RevoluteUnboundedUnaligned")
 _PRISMATIC = ("PX", "PY", "PZ", "PrismaticUnaligned")
@@ -357,126 +354,62 @@ def compare_dynamics(
     return ours, jmap.generalized(data.qacc)
 
 
-# ---------------------------------------------------------------------------------------------------- simulation
-def _no_brakes(what: str) -> ValueError:
-    return ValueError(
-        f"simulate_mujoco does not model the passive joints' holding brakes, so it takes no {what}: the brakes are "
-        "never engaged in this engine. Use underactuated_os.simulate for runs with brakes or a braked launch."
-    )
-
-
+# ---------------------------------------------------------------------------------------------------- the plant
 def _mujoco_warnings(mujoco, data) -> list[str]:
     names = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL", "mjWARN_INERTIA")
     return [n for n in names if data.warning[getattr(mujoco.mjtWarning, n)].number > 0]
 
 
-def simulate_mujoco(
-    plant: Robot,
-    controller: OperationalSpaceController | Supervisor,
-    q0: np.ndarray,
-    v0: np.ndarray | None = None,
-    duration: float = 1.0,
-    control_dt: float = 0.002,
-    *,
-    reference: Callable | None = None,
-    substeps: int = 4,
-    torque_limit: float | Sequence[float] | None = None,
-    stop_when: Callable | None = None,
-    policy: str = "raise",
-    switch_to: Sequence[str] | None = None,
-    brakes: Any = None,
-    launch: Any = None,
-    sensor: Any = None,
-) -> SimulationLog:
-    """Run a closed loop of our controller against a MuJoCo plant and return its log.
+class MujocoPlant:
+    """The MuJoCo plant of a run: ``simulate(..., engine="mujoco")``.
 
-    The counterpart of :func:`underactuated_os.simulate` with MuJoCo as the plant (see the module docstring for
-    the model): same arguments, same log fields and names, and ``meta["engine"] == "mujoco"``. The controller
-    reads the exact MuJoCo state, converted to Pinocchio's (q, v), once per control period; its torque is held
-    over the period (``substeps`` RK4 steps of ``control_dt / substeps``).
-
-    The passive joints' brakes are never engaged in this engine (``log.brake`` is all False): ``brakes`` and
-    ``launch`` are refused, as are a supervisor with a launch phase, the ``"brake"`` policy and any brake
-    command of the supervisor. Sensors are not modelled (``sensor`` is refused).
+    The torque of the active joints is held over each control period (``substeps`` calls of ``mj_step`` with the
+    same ``ctrl``), integrated by MuJoCo's classical RK4 at ``control_dt / substeps``. It has no brakes.
 
     Args:
-        plant: the simulated arm (it may carry a payload the controller does not know).
-        controller: an :class:`OperationalSpaceController` (with ``reference``) or a supervisor.
-        q0: initial configuration, shape (nq,); v0: initial velocities [rad/s or m/s] (default zero), shape (nv,).
-        duration: simulated time [s].
-        control_dt: control period, zero-order hold [s]; the controller's integrator uses it.
-        reference: ``reference(t) -> (x_d, xd_d, xdd_d)`` when ``controller`` is an operational-space controller.
-        substeps: MuJoCo RK4 steps per control period.
-        torque_limit: symmetric limit on each active torque [N m], a number or shape (r,).
-        stop_when: ``stop_when(t, q, v, output) -> str | None`` that ends the run early with a reason.
-        policy: ``"raise"`` or ``"switch"`` near a dynamic singularity (``"brake"`` needs brakes).
-        switch_to: the components the ``"switch"`` policy makes active.
-        brakes, launch, sensor: refused (must be None).
-
-    Returns:
-        The :class:`~underactuated_os.SimulationLog`.
-
-    Raises:
-        ValueError: a brake, launch or sensor argument, or bad sizes and periods.
-        ImportError: mujoco is not installed (``pip install mujoco``).
-        DynamicSingularityError: the controller met a singularity (its ``log`` attribute holds the run so far).
-        SimulationError: MuJoCo found a non-finite or diverging state, or the supervisor commanded the brakes
-            (its ``log`` attribute holds the run so far).
+        robot: the simulated arm (the model is built from its URDF, see :func:`build_mujoco_model`).
+        control_dt: control period [s]; substeps: MuJoCo steps per period.
     """
-    for what, value in (("brakes", brakes), ("launch", launch)):
-        if value is not None:
-            raise _no_brakes(f"{what} argument")
-    if sensor is not None:
-        raise ValueError("simulate_mujoco gives the controller the exact state and takes no sensor; use "
-                         "underactuated_os.simulate for encoders and noise")
-    if policy == "brake":
-        raise _no_brakes("'brake' policy")
-    mujoco = _import_mujoco()
-    if not isinstance(controller, OperationalSpaceController) and getattr(controller, "launch", None) is not None:
-        raise _no_brakes("supervisor with a braked launch phase")
-    sup, q, v, limit, n_steps, substeps = prepare_run(
-        plant, controller, q0, v0, duration, control_dt, substeps, reference=reference, stop_when=stop_when,
-        policy=policy, switch_to=switch_to, torque_limit=torque_limit)
 
-    h = control_dt / substeps
-    model, jmap = build_mujoco_model(plant, timestep=h)
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = jmap.to_mujoco(q, v)
+    engine = "mujoco"
+    has_brakes = False
 
-    N = n_steps + 1
-    log = SimulationLog.empty(plant, sup, N, {
-        "control_dt_s": control_dt, "substeps": substeps, "duration_s": duration, "engine": "mujoco",
-        "mujoco_version": mujoco.__version__, "integrator": "RK4", "timestep_s": h})
-    sup.reset()
-    count = 0
-    i = 0
-    try:
-        for i in range(N):
-            t = i * control_dt
-            out, tau = control_step(sup, log, i, t, q, v, q, v, False, limit)  # exact sensors, never braked
-            count = i + 1
-            if i == n_steps:
-                break
-            if out.brake_command:
-                raise SimulationError(
-                    f"the supervisor commanded the brakes at t = {t:.4f} s, and simulate_mujoco has no brakes; "
-                    "use underactuated_os.simulate for this run")
-            if out.stop:
-                log.events.append({"t": t, "kind": "stop", "reason": out.stop})
-                break
-            data.ctrl[jmap.actuator_idx] = tau
-            for _ in range(substeps):
-                mujoco.mj_step(model, data)
-                # Stop before MuJoCo's own check (|x| > 1e10) resets the state and writes MUJOCO_LOG.TXT.
-                diverged = not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE))
-                warnings = _mujoco_warnings(mujoco, data)
-                if diverged or warnings:
-                    raise SimulationError(
-                        f"MuJoCo's state became non-finite or diverged at t = {t + control_dt:.4f} s (warnings: "
-                        f"{warnings or 'none'})")
-            q, v = jmap.from_mujoco(data.qpos, data.qvel)
-    except (DynamicSingularityError, SimulationError) as e:
-        log.attach_to(e, float(i * control_dt), count)
-        raise
-    return log.truncated(count) if count < N else log
+    def __init__(self, robot: Robot, control_dt: float, substeps: int):
+        self._mujoco = _import_mujoco()
+        self.robot = robot
+        self.substeps = int(substeps)
+        h = control_dt / self.substeps
+        self.model, self.jmap = build_mujoco_model(robot, timestep=h)
+        self.data = self._mujoco.MjData(self.model)
+        self.meta = {"mujoco_version": self._mujoco.__version__, "integrator": "RK4", "timestep_s": h}
 
+    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        self.data.qpos[:], self.data.qvel[:] = self.jmap.to_mujoco(q, v)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.jmap.from_mujoco(self.data.qpos, self.data.qvel)
+
+    def lock(self) -> None:  # pragma: no cover - simulate refuses brakes for this engine
+        raise SimulationError("the MuJoCo engine has no brakes")
+
+    def advance(self, tau: np.ndarray, engaged: bool) -> None:
+        if engaged:  # pragma: no cover - simulate refuses brakes for this engine
+            raise SimulationError("the MuJoCo engine has no brakes")
+        mujoco, model, data = self._mujoco, self.model, self.data
+        data.ctrl[self.jmap.actuator_idx] = tau
+        for _ in range(self.substeps):
+            mujoco.mj_step(model, data)
+            # Stop before MuJoCo's own check (|x| > 1e10) resets the state and writes MUJOCO_LOG.TXT.
+            diverged = not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE))
+            warnings = _mujoco_warnings(mujoco, data)
+            if diverged or warnings:
+                raise SimulationError(f"MuJoCo's state became non-finite or diverged (warnings: {warnings or 'none'})")
+
+
+register_engine("mujoco", MujocoPlant)
+
+
+def simulate_mujoco(plant: Robot, controller, q0: np.ndarray, v0: np.ndarray | None = None, duration: float = 1.0,
+                    control_dt: float = 0.002, **kwargs) -> SimulationLog:
+    """``simulate(..., engine="mujoco")``: the closed loop of our controller against a MuJoCo plant."""
+    return simulate(plant, controller, q0, v0, duration, control_dt, engine="mujoco", **kwargs)

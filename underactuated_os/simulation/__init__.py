@@ -1,21 +1,27 @@
-"""Closed-loop simulation, references and logs."""
+"""Closed-loop simulation: one loop for every engine, its plant protocol, sensors, references and logs."""
 
+from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
+from .plant import Plant, engine_names, register_engine
 from .references import Constant, MinimumJerk, Ramp, Step
-from .simulator import Brakes, Sensor, lock_impact, simulate
+from .sensors import Sensor
+from .simulator import Brakes, simulate
 
 __all__ = [
     "Brakes",
     "Constant",
     "LookAhead",
     "MinimumJerk",
+    "Plant",
     "Ramp",
     "Sensor",
     "SimulationLog",
     "SingularityWarning",
     "Step",
+    "engine_names",
     "lock_impact",
     "look_ahead",
+    "register_engine",
     "simulate",
 ]

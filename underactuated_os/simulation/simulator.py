@@ -1,11 +1,10 @@
-r"""Closed-loop simulation of an arm with passive joints and holding brakes.
+r"""Closed-loop simulation of an arm with passive joints and holding brakes: one loop for every engine.
 
 The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every joint. The controller's torque is
-held constant over each control period (zero-order hold) and the state is integrated by classical RK4 at
-``control_dt / substeps``. A passive joint whose brake is engaged is locked: its velocity is zero and the other
-joints obey the reduced dynamics :math:`M_{ff}\ddot q_f + b_f = u_f`. Engaging a brake on a moving joint is an
-inelastic impact that conserves the generalized momentum of the free joints,
-:math:`v^+ = v - M^{-1}S^T(S M^{-1} S^T)^{-1} S v` with S selecting the passive joints.
+held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
+period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`). The loop
+here is the same for every engine: the brake schedule and its delays, the sensors, the supervisor and its
+singularity policies, the torque limit, the events and the log.
 """
 
 from __future__ import annotations
@@ -14,16 +13,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from ..controllers.operational_space import OperationalSpaceController
 from ..controllers.supervisor import Supervisor, TrackingSupervisor
-from ..exceptions import DynamicSingularityError, SimulationError, UnderactuatedError
+from ..exceptions import DynamicSingularityError, EngineError, SimulationError, UnderactuatedError
 from ..kinematics import Launch
 from ..model import Robot
 from .log import SimulationLog
+from .plant import Plant, make_plant
+from .sensors import Sensor, SensorState
 
-__all__ = ["Brakes", "Sensor", "control_step", "prepare_run", "simulate"]
+__all__ = ["Brakes", "control_step", "prepare_run", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -43,196 +43,6 @@ class Brakes:
     engage_at: float | None = None
     release_delay: float = 0.0
     engage_delay: float = 0.0
-
-
-@dataclass(frozen=True)
-class Sensor:
-    """Encoders and noise between the plant and the controller.
-
-    Attributes:
-        counts_per_rev: encoder resolution (counts per revolution, or per metre for prismatic joints); None for
-            exact positions. With encoders the velocity is the backward difference of the quantized positions.
-        position_noise_std: Gaussian noise on each joint position [rad or m].
-        velocity_noise_std: Gaussian noise on each joint velocity [rad/s or m/s].
-        seed: seed of the noise generator (runs are reproducible).
-    """
-
-    counts_per_rev: int | None = None
-    position_noise_std: float = 0.0
-    velocity_noise_std: float = 0.0
-    seed: int = 0
-
-
-class _SensorState:
-    def __init__(self, sensor: Sensor | None, robot: Robot, dt: float):
-        self.sensor = sensor
-        self.robot = robot
-        self.dt = dt
-        self.rng = np.random.default_rng(None if sensor is None else sensor.seed)
-        self.prev: np.ndarray | None = None
-        m = robot.model
-        self._prismatic = robot.prismatic
-        self._continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
-
-    def _steps(self, counts: float) -> np.ndarray:
-        """Encoder resolution per joint: 2 pi / counts [rad] for revolute joints, 1 / counts [m] for prismatic."""
-        return np.where(self._prismatic, 1.0 / counts, 2 * np.pi / counts)
-
-    def measure(self, q, v):
-        s = self.sensor
-        if s is None or (s.counts_per_rev is None and s.position_noise_std == 0 and s.velocity_noise_std == 0):
-            return q, v
-        r = self.robot
-        ang = r.angles(q)
-        vm = np.array(v, dtype=float)
-        if s.position_noise_std:
-            ang = ang + self.rng.normal(0.0, s.position_noise_std, ang.shape)
-        if s.counts_per_rev is not None:
-            step = self._steps(s.counts_per_rev)
-            ang = np.round(ang / step) * step
-            if self.prev is not None:
-                d = ang - self.prev
-                d[self._continuous] = (d[self._continuous] + np.pi) % (2 * np.pi) - np.pi  # no jump across pi
-                vm = d / self.dt
-            self.prev = ang.copy()
-        if s.velocity_noise_std:
-            vm = vm + self.rng.normal(0.0, s.velocity_noise_std, vm.shape)
-        return r.configuration(ang), vm
-
-
-def _locked_accelerations(robot: Robot, q, v, u):
-    """Joint accelerations with the passive joints locked: the free (active) rows of eq. (1), zero elsewhere."""
-    f = robot.active_idx
-    terms = robot.terms(q, v)
-    a = np.zeros(robot.nv)
-    a[f] = np.linalg.solve(terms.M[np.ix_(f, f)], u[f] - terms.b[f])
-    return a
-
-
-def _rk4(robot: Robot, q, v, u, h: float, locked: bool):
-    m = robot.model
-    if not locked:
-        # the free plant: ABA with the viscous friction moved to the right-hand side
-        data, D = robot.data, robot.damping
-
-        def acc(qq, vv):
-            return pin.aba(m, data, qq, vv, u - D * vv)
-    else:
-        def acc(qq, vv):
-            return _locked_accelerations(robot, qq, vv, u)
-    if robot.nq == robot.nv:  # revolute/prismatic joints: q integrates like a vector
-        def step(qq, dq):
-            return qq + dq
-    else:
-        def step(qq, dq):
-            return pin.integrate(m, qq, dq)
-    return rk4_step(acc, step, q, v, h)
-
-
-def rk4_step(acc, step, q, v, h: float):
-    """One classical RK4 step of q' = v, v' = acc(q, v); ``step(q, dq)`` moves q by dq (a sum, or
-    ``pin.integrate``). Only + and * on the values: numpy arrays and CasADi expressions alike.
-    """
-    k1v = acc(q, v)
-    v2 = v + 0.5 * h * k1v
-    k2v = acc(step(q, 0.5 * h * v), v2)
-    v3 = v + 0.5 * h * k2v
-    k3v = acc(step(q, 0.5 * h * v2), v3)
-    v4 = v + h * k3v
-    k4v = acc(step(q, h * v3), v4)
-    return step(q, (h / 6.0) * (v + 2 * v2 + 2 * v3 + v4)), v + (h / 6.0) * (k1v + 2 * k2v + 2 * k3v + k4v)
-
-
-class _FreeRK4:
-    r"""Classical RK4 of the free plant (every joint with nq = nv) over one control period in few calls: per RK4
-    step, 4 ABA calls and 5 matrix-vector products.
-
-    With :math:`S = [q; v; a_1; a_2; a_3; a_4; \tau]` (:math:`\tau` the r active torques), each stage's arguments
-    (q_s, v_s, u - D v_s) are a fixed linear combination of S, as is the result. The stage values are those of
-    :func:`_rk4` (``q_3 = q + h/2 v_2`` with ``v_2 = v + h/2 a_1`` is ``q + h/2 v + h^2/4 a_1``), the final ones
-    :math:`q^+ = q + h v + h^2/6 (a_1 + a_2 + a_3)` and :math:`v^+ = v + h/6 (a_1 + 2 a_2 + 2 a_3 + a_4)`. The
-    plant (its model and friction) is taken as it is when this is built, for the run.
-    """
-
-    def __init__(self, robot: Robot, h: float, substeps: int):
-        n, r = robot.nv, robot.n_active
-        self.model, self.data, self.n, self.substeps = robot.model, robot.data, n, int(substeps)
-        eye, minus_d = np.eye(n), -np.diag(np.array(robot.damping, dtype=float))
-        select = np.zeros((n, r))
-        select[robot.active_idx, np.arange(r)] = 1.0
-        q_, v_, a1, a2, a3, a4 = range(6)
-        width = 6 * n + r
-
-        def block(W, rows, slot, c):
-            W[rows, slot * n:(slot + 1) * n] += c
-
-        def stage(cq: dict, cv: dict) -> np.ndarray:
-            W = np.zeros((3 * n, width))
-            for slot, c in cq.items():
-                block(W, slice(0, n), slot, c * eye)
-            for slot, c in cv.items():
-                block(W, slice(n, 2 * n), slot, c * eye)
-                block(W, slice(2 * n, 3 * n), slot, c * minus_d)
-            W[2 * n:, 6 * n:] = select
-            return W
-
-        hh = 0.5 * h
-        self.stages = [stage({q_: 1.0}, {v_: 1.0}),
-                       stage({q_: 1.0, v_: hh}, {v_: 1.0, a1: hh}),
-                       stage({q_: 1.0, v_: hh, a1: hh * hh}, {v_: 1.0, a2: hh}),
-                       stage({q_: 1.0, v_: h, a2: h * hh}, {v_: 1.0, a3: h})]
-        W = np.zeros((2 * n, width))
-        block(W, slice(0, n), q_, eye)
-        block(W, slice(0, n), v_, h * eye)
-        for slot in (a1, a2, a3):
-            block(W, slice(0, n), slot, h * h / 6.0 * eye)
-        block(W, slice(n, 2 * n), v_, eye)
-        for slot, c in ((a1, 1.0), (a2, 2.0), (a3, 2.0), (a4, 1.0)):
-            block(W, slice(n, 2 * n), slot, h / 6.0 * c * eye)
-        self.final = W
-        self.S = np.zeros(width)
-        self.q, self.v, self.tau = self.S[:n], self.S[n:2 * n], self.S[6 * n:]
-        self.qv = self.S[:2 * n]
-        self.acc = [self.S[(2 + k) * n:(3 + k) * n] for k in range(4)]
-        self.Y = np.zeros(3 * n)
-        self.args = (self.Y[:n], self.Y[n:2 * n], self.Y[2 * n:])
-        self.out = np.zeros(2 * n)
-
-    def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
-        """The state one control period later under the active torques tau (r,); None when it is not finite."""
-        m, data, S, Y, out, qv = self.model, self.data, self.S, self.Y, self.out, self.qv
-        self.q[:] = q
-        self.v[:] = v
-        self.tau[:] = tau
-        aba, dot = pin.aba, np.dot
-        yq, yv, yu = self.args
-        (W1, W2, W3, W4), (a1, a2, a3, a4), final = self.stages, self.acc, self.final
-        for _ in range(self.substeps):
-            dot(W1, S, out=Y)
-            a1[:] = aba(m, data, yq, yv, yu)
-            dot(W2, S, out=Y)
-            a2[:] = aba(m, data, yq, yv, yu)
-            dot(W3, S, out=Y)
-            a3[:] = aba(m, data, yq, yv, yu)
-            dot(W4, S, out=Y)
-            a4[:] = aba(m, data, yq, yv, yu)
-            dot(final, S, out=out)
-            qv[:] = out
-        if not np.isfinite(out).all():
-            return None
-        n = self.n
-        return out[:n].copy(), out[n:].copy()
-
-
-def lock_impact(robot: Robot, q, v) -> np.ndarray:
-    r"""Velocities just after the passive joints lock: :math:`v^+ = v - M^{-1}S^T(SM^{-1}S^T)^{-1}Sv`."""
-    M = robot.terms(q, np.zeros(robot.nv)).M
-    S = np.zeros((robot.n_passive, robot.nv))
-    S[np.arange(robot.n_passive), robot.passive_idx] = 1.0
-    Minv_St = np.linalg.solve(M, S.T)
-    v_new = v - Minv_St @ np.linalg.solve(S @ Minv_St, S @ v)
-    v_new[robot.passive_idx] = 0.0
-    return v_new
 
 
 def _check_compatible(plant: Robot, model: Robot) -> None:
@@ -311,7 +121,7 @@ def simulate(
     stop_when: Callable | None = None,
     policy: str = "raise",
     switch_to: Sequence[str] | None = None,
-    plant_backend: str = "pinocchio",
+    engine: str | Plant = "pinocchio",
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -320,9 +130,11 @@ def simulate(
         controller: an :class:`OperationalSpaceController` (with ``reference``) or a supervisor.
         q0: initial configuration, shape (nq,); v0: initial velocities (default zero), shape (nv,).
         duration: simulated time [s].
-        control_dt: control period, zero-order hold [s]; the controller's integrator uses it.
+        control_dt: control period, zero-order hold [s]; the controller's integrator uses it (the run sets the
+            controllers' ``dt`` to it).
         reference: ``reference(t) -> (x_d, xd_d, xdd_d)`` when ``controller`` is an operational-space controller.
-        substeps: RK4 steps per control period.
+        substeps: integration steps per control period (RK4 steps for the Pinocchio and compiled engines, MuJoCo
+            steps for MuJoCo).
         brakes: brake state and schedule (default: released; with a launch, here or in the supervisor: engaged,
             released at its end).
         launch: a braked acceleration phase (Sec. II-C); ``q0`` should then be ``launch.q_start``.
@@ -332,31 +144,38 @@ def simulate(
         policy: what to do near a dynamic singularity: ``"raise"``, ``"brake"`` or ``"switch"`` (to the components
             ``switch_to``); see :class:`~underactuated_os.controllers.supervisor.TrackingSupervisor`.
         switch_to: the components the ``"switch"`` policy makes active.
-        plant_backend: ``"pinocchio"`` (RK4 on ``pin.aba``) or ``"compiled"``: the plant's free control period
-            generated to C by :func:`underactuated_os.engines.compiled.compile_plant` (CasADi and a C compiler needed;
-            compiled once and cached), several times faster and equal to round-off; braked periods stay in Python.
+        engine: the plant's physics: ``"pinocchio"`` (RK4 on ``pin.aba``), ``"compiled"`` (the same RK4 period
+            generated to C by :func:`underactuated_os.engines.compiled.compile_plant`: CasADi and a C compiler
+            needed, compiled once and cached; braked periods stay in Python), ``"mujoco"`` (MuJoCo built from the
+            same URDF, :mod:`underactuated_os.engines.mujoco`; no brakes), another registered engine's name, or a
+            :class:`~underactuated_os.simulation.plant.Plant` object.
 
     Returns:
-        The :class:`SimulationLog`.
+        The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine.
 
     Raises:
         DynamicSingularityError: the controller met a singularity (its ``log`` attribute holds the run so far).
-        SimulationError: the state became non-finite (its ``log`` attribute holds the run so far).
+        SimulationError: the state became non-finite or diverged, or a supervisor commanded brakes an engine does
+            not model (its ``log`` attribute holds the run so far).
+        EngineError: an unknown engine, or a brake schedule, braked launch or 'brake' policy for an engine
+            without brakes.
     """
     sup, q, v, limit, n_steps, substeps = prepare_run(
         plant, controller, q0, v0, duration, control_dt, substeps, reference=reference, launch=launch,
         stop_when=stop_when, policy=policy, switch_to=switch_to, torque_limit=torque_limit)
+    physics = make_plant(engine, plant, control_dt, substeps)
+    if not physics.has_brakes:
+        _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
     if brakes is None:
         plan = launch if launch is not None else getattr(sup, "launch", None)
         brakes = Brakes(engaged=True, release_at=plan.t_release) if plan is not None else Brakes()
     N = n_steps + 1
     log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
-                                              "duration_s": duration,
-                                              "engine": "pinocchio" if plant_backend == "pinocchio" else
-                                              "pinocchio, compiled plant"})
+                                              "duration_s": duration, "engine": physics.engine, **physics.meta})
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
+    physics.reset(q, v)
     pending: list[tuple[float, bool]] = []  # (effective time, engaged)
     commands: list[tuple[float, bool]] = []
     if brakes.release_at is not None:
@@ -364,19 +183,8 @@ def simulate(
     if brakes.engage_at is not None:
         commands.append((float(brakes.engage_at), True))
     commands.sort()
-    sensor_state = _SensorState(sensor, plant, control_dt)
+    sensor_state = SensorState(sensor, plant, control_dt)
     sup.reset()
-    h = control_dt / substeps
-    # the free plant's control period, chosen once: generated C, the matrix form of RK4, or (continuous joints)
-    # the stage-by-stage RK4 below
-    if plant_backend == "compiled":
-        from ..engines.compiled import compile_plant
-
-        free_period = compile_plant(plant, control_dt, substeps).period
-    elif plant_backend != "pinocchio":
-        raise ValueError(f"plant_backend must be 'pinocchio' or 'compiled', got {plant_backend!r}")
-    else:
-        free_period = _FreeRK4(plant, h, substeps).period if plant.nq == plant.nv else None
     eps = 1e-9 * control_dt
     count = 0
 
@@ -387,6 +195,7 @@ def simulate(
         pending.append((t_cmd + delay, engage))
         log.events.append({"t": t_cmd, "kind": "brake_command", "engage": engage, "source": source})
 
+    i = 0
     try:
         for i in range(N):
             t = i * control_dt
@@ -399,11 +208,16 @@ def simulate(
                     if item[1] != engaged:
                         engaged = item[1]
                         if engaged:
-                            v = lock_impact(plant, q, v)
+                            physics.lock()
                         log.events.append({"t": t, "kind": "brake", "engaged": engaged})
+            q, v = physics.state()
             q_m, v_m = sensor_state.measure(q, v)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
             out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
+            if out.brake_command and not physics.has_brakes:
+                raise SimulationError(
+                    f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has no "
+                    "brakes; use engine='pinocchio' for this run")
             if out.brake_command is not None and i < n_steps:
                 _command(t, bool(out.brake_command), "controller")
             count = i + 1
@@ -412,17 +226,22 @@ def simulate(
             if out.stop:
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
-            if free_period is not None and not engaged:
-                state = free_period(q, v, tau)
-            else:
-                u = plant.actuate(tau)
-                for _ in range(substeps):
-                    q, v = _rk4(plant, q, v, u, h, engaged)
-                state = (q, v) if np.isfinite(q).all() and np.isfinite(v).all() else None
-            if state is None:
-                raise SimulationError(f"the state became non-finite at t = {t + control_dt:.4f} s")
-            q, v = state
+            try:
+                physics.advance(tau, engaged)
+            except SimulationError as e:
+                raise SimulationError(f"{e} at t = {t + control_dt:.4f} s") from e
     except (DynamicSingularityError, SimulationError) as e:
         log.attach_to(e, float(i * control_dt), count)
         raise
     return log.truncated(count) if count < N else log
+
+
+def _refuse_brakes(engine: str, brakes: Brakes | None, launch, policy: str) -> None:
+    """An engine without brakes takes no brake schedule, no braked launch and no 'brake' policy."""
+    asked = [what for what, given in (("a brake schedule (brakes=...)", brakes is not None),
+                                      ("a braked launch", launch is not None),
+                                      ("the 'brake' policy", policy == "brake")) if given]
+    if asked:
+        raise EngineError(
+            f"the {engine} engine does not model the passive joints' holding brakes, so it cannot run {asked[0]}: "
+            "the brakes are never engaged there. Use engine='pinocchio' for runs with brakes or a braked launch.")

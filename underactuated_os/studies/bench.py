@@ -135,7 +135,7 @@ def ratio_table(chains: range = range(2, 13)) -> list[dict]:
     return rows
 
 
-def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
+def simulator_speed(repeats: int = 5, engine: str = "pinocchio") -> dict:
     """Real-time factor of ``simulate`` on arai2dof (2 ms hold, RK4 at 0.5 ms) for the Fig. 6(a) step: simulated
     seconds per wall-clock second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded),
     the best of ``repeats`` runs, with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
@@ -146,7 +146,7 @@ def simulator_speed(repeats: int = 5, plant_backend: str = "pinocchio") -> dict:
     walls = []
     for _ in range(repeats + 1):  # the first is a warm-up (and compiles the plant)
         t0 = time.perf_counter()
-        log = s.simulate(plant_backend=plant_backend)
+        log = s.simulate(engine=engine)
         walls.append(time.perf_counter() - t0)
     wall = min(walls[1:])
     return {"simulated_s": float(log.t[-1]), "wall_s": wall, "real_time_factor": float(log.t[-1]) / wall}
@@ -212,7 +212,7 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
         comp = f"{compiled[r['robot']]:.1f}" if r["robot"] in compiled else "-"
         lines.append(f"| {r['robot']} | {r['nv']} | {r['r']} | {r['baseline_us']:.2f} | {r['step_us']:.1f} | "
                      f"{r['ratio']:.1f} | {r['floor_ratio']:.1f} | {comp} |")
-    plant = (f", {compiled_plant_sim['real_time_factor']:.1f} x with the compiled plant (`plant_backend=\"compiled\"`"
+    plant = (f", {compiled_plant_sim['real_time_factor']:.1f} x with the compiled plant (`engine=\"compiled\"`"
              ": the control loop, brakes and logs in Python)" if compiled_plant_sim else "")
     lines += ["", f"Simulator (arai2dof, Fig. 6(a), 2 ms hold, RK4 at 0.5 ms, the `simulate` call): "
               f"{sim['real_time_factor']:.1f} x real time in Python (target >= 50){plant}"

@@ -123,7 +123,7 @@ class ExperimentSetup:
     t_start_s: float
 
     def simulate(self, **kwargs) -> SimulationLog:
-        """The experiment's run (``kwargs`` go to :func:`simulate`, e.g. ``duration`` or ``plant_backend``)."""
+        """The experiment's run (``kwargs`` go to :func:`simulate`, e.g. ``duration`` or ``engine``)."""
         kwargs.setdefault("duration", self.experiment.duration_s)
         return simulate(self.plant, self.controller, self.q0, None, control_dt=self.controller.dt,
                         reference=self.reference, launch=self.launch, **kwargs)

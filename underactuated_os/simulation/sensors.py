@@ -1,0 +1,69 @@
+"""Sensors between the plant and the controller: encoder quantization, velocity by differences, noise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Robot
+
+__all__ = ["Sensor", "SensorState"]
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """Encoders and noise between the plant and the controller.
+
+    Attributes:
+        counts_per_rev: encoder resolution (counts per revolution, or per metre for prismatic joints); None for
+            exact positions. With encoders the velocity is the backward difference of the quantized positions.
+        position_noise_std: Gaussian noise on each joint position [rad or m].
+        velocity_noise_std: Gaussian noise on each joint velocity [rad/s or m/s].
+        seed: seed of the noise generator (runs are reproducible).
+    """
+
+    counts_per_rev: int | None = None
+    position_noise_std: float = 0.0
+    velocity_noise_std: float = 0.0
+    seed: int = 0
+
+
+class SensorState:
+    """A :class:`Sensor` in a run: its noise generator and the last quantized angles (for the velocity)."""
+
+    def __init__(self, sensor: Sensor | None, robot: Robot, dt: float):
+        self.sensor = sensor
+        self.robot = robot
+        self.dt = dt
+        self.rng = np.random.default_rng(None if sensor is None else sensor.seed)
+        self.prev: np.ndarray | None = None
+        m = robot.model
+        self._prismatic = robot.prismatic
+        self._continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
+
+    def _steps(self, counts: float) -> np.ndarray:
+        """Encoder resolution per joint: 2 pi / counts [rad] for revolute joints, 1 / counts [m] for prismatic."""
+        return np.where(self._prismatic, 1.0 / counts, 2 * np.pi / counts)
+
+    def measure(self, q, v):
+        """The measured (q, v) of the true state (q, v); exact when there is no sensor."""
+        s = self.sensor
+        if s is None or (s.counts_per_rev is None and s.position_noise_std == 0 and s.velocity_noise_std == 0):
+            return q, v
+        r = self.robot
+        ang = r.angles(q)
+        vm = np.array(v, dtype=float)
+        if s.position_noise_std:
+            ang = ang + self.rng.normal(0.0, s.position_noise_std, ang.shape)
+        if s.counts_per_rev is not None:
+            step = self._steps(s.counts_per_rev)
+            ang = np.round(ang / step) * step
+            if self.prev is not None:
+                d = ang - self.prev
+                d[self._continuous] = (d[self._continuous] + np.pi) % (2 * np.pi) - np.pi  # no jump across pi
+                vm = d / self.dt
+            self.prev = ang.copy()
+        if s.velocity_noise_std:
+            vm = vm + self.rng.normal(0.0, s.velocity_noise_std, vm.shape)
+        return r.configuration(ang), vm
