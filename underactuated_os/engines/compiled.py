@@ -43,7 +43,7 @@ from ..coordinates import Cartesian, JointCoordinates, Stack
 from ..exceptions import CompiledBackendError
 from ..model import Robot
 from ..simulation.log import SimulationLog
-from ..simulation.simulator import rk4_step
+from ..simulation.integrators import rk4_step
 
 __all__ = ["CompiledBackendError", "CompiledLoop", "CompiledPlant", "compile_loop", "compile_plant", "symbolic_terms"]
 

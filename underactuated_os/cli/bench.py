@@ -1,0 +1,44 @@
+"""``uos bench``: multiplication counts against the paper's, speed ratios, the README's speed table."""
+
+from __future__ import annotations
+
+import sys
+
+__all__ = ["add_bench_command"]
+
+
+def _cmd_bench(args) -> int:
+    from ..studies import bench, opcount
+
+    if args.table:
+        print(opcount.format_table(opcount.table()))
+    if args.plot:
+        print("wrote", opcount.plot_counts(args.plot))
+    if args.readme or args.timing:
+        rows = bench.ratio_table()
+        sim = bench.simulator_speed()
+        maps = {n: bench.singularity_map_time(n) for n in ("arai2dof", "planar3", "vertical2")}
+        try:
+            compiled, compiled_sim = bench.compiled_rows(), bench.compiled_simulator_speed()
+            plant_sim = bench.simulator_speed(engine="compiled")
+        except ImportError:
+            compiled, compiled_sim, plant_sim = {}, None, None
+        text = bench.markdown(rows, sim, maps, compiled, compiled_sim, plant_sim)
+        print(text)
+        if args.readme:
+            bench.update_readme(args.readme, text)
+            print("updated", args.readme)
+    if not (args.table or args.plot or args.readme or args.timing):
+        print("nothing to do: pass --table, --plot PATH, --timing or --readme README.md", file=sys.stderr)
+        return 2
+    return 0
+
+
+def add_bench_command(sub) -> None:
+    """Register ``bench``."""
+    s = sub.add_parser("bench", help="multiplication counts against the paper, and speed ratios")
+    s.add_argument("--table", action="store_true", help="print the multiplication-count table (n = 2..12)")
+    s.add_argument("--plot", metavar="PNG", help="plot ours and the paper's count against n")
+    s.add_argument("--timing", action="store_true", help="time the control step, simulator and maps")
+    s.add_argument("--readme", metavar="README", help="time them and rewrite the README's speed table")
+    s.set_defaults(func=_cmd_bench)

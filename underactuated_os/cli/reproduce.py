@@ -1,0 +1,39 @@
+"""``uos reproduce``: the paper's experiments into a folder (what ``make demo`` runs)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from .common import positive
+
+__all__ = ["add_reproduce_command"]
+
+
+def _cmd_reproduce(args) -> int:
+    from ..studies.paper import all_keys, reproduce
+
+    keys = args.only or None
+    if keys:
+        unknown = [k for k in keys if k not in all_keys()]
+        if unknown:
+            print(f"unknown experiment(s) {unknown}; choose among {all_keys()}", file=sys.stderr)
+            return 2
+    t0 = time.perf_counter()
+    print(f"reproducing Arai, Tanie & Tachi (1993) Sec. V on arai2dof into {args.out}/ "
+          f"(triple pole at -{args.pole:g} rad/s)")
+    reproduce(args.out, pole_rad_s=args.pole, keys=keys)
+    print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'} "
+          f"in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def add_reproduce_command(sub) -> None:
+    """Register ``reproduce``."""
+    s = sub.add_parser("reproduce", help="reproduce the paper's experiments (Fig. 6-12, payload, positioning, "
+                                         "two passive joints, minimum speed) with plots and playbacks")
+    s.add_argument("--out", default="results", help="output directory (default: results)")
+    s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
+    s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
+    s.set_defaults(func=_cmd_reproduce)
