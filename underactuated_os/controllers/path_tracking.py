@@ -29,11 +29,11 @@ from ..exceptions import CoordinateError, KinematicSingularityError, PathError
 from ..kinematics import Launch, inverse_kinematics, launch_from_release
 from ..model import Robot
 from ..paths.base import Path
-from ..simulation.references import Constant
 from ..singularity import damped_pinv
 from .gains import PIDGains
 from .law import square_system
 from .operational_space import OperationalSpaceController
+from .references import Constant
 from .supervisor import TrackingSupervisor
 
 __all__ = ["PathTrackingController", "SpeedProfile", "minimum_initial_speed", "velocity_along_path"]

@@ -42,8 +42,8 @@ import numpy as np
 from ..coordinates import Cartesian, JointCoordinates, Stack
 from ..exceptions import CompiledBackendError
 from ..model import Robot
-from ..simulation.log import SimulationLog
 from ..simulation.integrators import rk4_step
+from ..simulation.log import SimulationLog
 
 __all__ = ["CompiledBackendError", "CompiledLoop", "CompiledPlant", "compile_loop", "compile_plant", "symbolic_terms"]
 

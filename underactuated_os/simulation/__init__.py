@@ -1,10 +1,10 @@
 """Closed-loop simulation: one loop for every engine, its plant protocol, sensors, references and logs."""
 
+from ..controllers.references import Constant, MinimumJerk, Ramp, Step
 from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
-from .references import Constant, MinimumJerk, Ramp, Step
 from .sensors import Sensor
 from .simulator import Brakes, simulate
 
