@@ -28,3 +28,25 @@ def test_every_subpackage_is_packaged():
     listed = set(tomllib.loads((root.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {".".join(("underactuated_os", *p.parent.relative_to(root).parts)) for p in root.rglob("__init__.py")}
     assert found <= listed, sorted(found - listed)
+
+
+# The public names of version 0.1 (before the package was re-laid in sub-packages): all are kept.
+NAMES_0_1 = (
+    "ActuationError", "ArcPath", "BrakedJointControl", "Brakes", "Cartesian", "ComponentNotFound", "CompositePath",
+    "Constant", "ControlCommand", "CoordinateError", "CoordinateState", "CurvePath", "DynamicSingularityError",
+    "FrameNotFound", "FramedPath", "FunctionCoordinates", "JointCoordinates", "JointNotFound",
+    "KinematicSingularityError", "Launch", "LinePath", "LookAhead", "MinimumJerk", "NameNotFound",
+    "NonPhysicalModel", "OperationalCoordinates", "OperationalSpaceController", "Orientation", "PIDGains", "Path",
+    "PathCoordinates", "PathError", "PathTrackingController", "Payload", "PointToPointSupervisor",
+    "PointToPointTimes", "Polar", "Ramp", "Robot", "RobotNotFound", "Sensor", "SimulationError", "SimulationLog",
+    "SingularityWarning", "SpecError", "SpeedProfile", "Stack", "Step", "StepOutput", "Supervisor", "Terms",
+    "TrackingSupervisor", "URDFError", "UnderactuatedError", "UnsupportedJoint", "__version__", "bundled_robots",
+    "coupling_measure", "damped_pinv", "dynamic_singularity", "eq11_torque", "initial_speed_for",
+    "inverse_kinematics", "kinematic_conditioning", "load_robot", "lock_impact", "look_ahead",
+    "minimum_initial_speed", "plan_launch", "planar_chain", "scaled_jacobian", "simulate", "singularity_map",
+    "square_system_torque", "velocity_along_path", "write_planar_chain",
+)
+
+
+def test_public_names_of_0_1_are_kept():
+    assert not [n for n in NAMES_0_1 if n not in uos.__all__]
