@@ -78,6 +78,34 @@ def test_compiled_step_equals_command():
         np.testing.assert_allclose(a.integral, b.integral, atol=1e-15)
 
 
+@pytest.mark.parametrize("name,passive,axes,active", [("arai2dof", None, "xy", ["y"]),
+                                                     ("planar3", ["joint2", "joint3"], "x", ["x"])])
+def test_compiled_step_is_the_law_module(name, passive, axes, active):
+    """The generated law is controllers.law: pid_acceleration then square_system on the same terms, Jacobian and
+    integral (advanced by e dt before use), over a sequence of 20 random states and references."""
+    from underactuated_os.controllers.law import pid_acceleration, square_system
+
+    r = uos.load_robot(name, passive=passive)
+    c = uos.Cartesian(r, axes=axes)
+    ctrl = uos.OperationalSpaceController(r, c, active, uos.PIDGains.triple_pole(10.0))
+    loop = compile_loop(ctrl)
+    pid, rows, dt = ctrl.pid, ctrl.active_rows, loop.control_dt
+    integral = np.zeros(r.n_active)
+    rng = np.random.default_rng(52)
+    for _ in range(20):
+        q, v = rng.uniform(-2, 2, r.nv), rng.normal(size=r.nv)
+        x, xd, xdd = (rng.normal(size=r.n_active) for _ in range(3))
+        tau = loop.step(q, v, x, xd, xdd)
+        state, terms = c.evaluate(q, v), r.terms(q, v)
+        e = x - state.value[rows]
+        integral = integral + e * dt
+        xdd_c = pid_acceleration(xdd, e, xd - state.velocity[rows], integral, pid.kp, pid.kv, pid.ki)
+        ref, _ = square_system(state.jacobian[rows], state.bias[rows], terms.M_a, terms.b_a, terms.M_p, terms.b_p,
+                               xdd_c)
+        np.testing.assert_allclose(tau, ref, rtol=0, atol=1e-10 * max(1.0, np.abs(ref).max()))
+        np.testing.assert_allclose(pid.integral, integral, rtol=0, atol=1e-15)
+
+
 def test_extension_step_equals_command():
     """The CPython-extension step (no ctypes) gives the same torque and integrator as the Python command."""
     r = uos.load_robot("ur5", passive=["wrist_3_joint"])

@@ -1,0 +1,83 @@
+"""From CasADi functions to loaded machine code: C generation, the C compiler, the on-disk cache of shared
+libraries, and the CPython extension of the control law.
+
+Libraries are cached under ``$UOS_CACHE_DIR/compiled`` (default ``$XDG_CACHE_HOME/uos/compiled``, else
+``~/.cache/uos/compiled``), named by a hash of their source, so a given source is compiled once per machine.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from collections.abc import Sequence
+from pathlib import Path
+
+from ...exceptions import CompiledBackendError
+from .templates import EXTENSION
+
+__all__ = ["build_extension", "build_library", "cache_dir", "compiler", "generate"]
+
+
+def cache_dir() -> Path:
+    """The directory of the compiled libraries (created if needed)."""
+    base = os.environ.get("UOS_CACHE_DIR") or os.path.join(os.environ.get("XDG_CACHE_HOME", str(Path.home() /
+                                                                                               ".cache")), "uos")
+    d = Path(base) / "compiled"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def compiler() -> str:
+    """Path of the C compiler (``cc``, else ``gcc``); :class:`CompiledBackendError` when there is none."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        raise CompiledBackendError("no C compiler found (cc or gcc): install gcc to use the compiled backend")
+    return cc
+
+
+def generate(ca, tmp: Path, *functions) -> str:
+    """The C source of the CasADi ``functions`` (one file, no header), generated in the directory ``tmp``."""
+    cg = ca.CodeGenerator("uos_gen.c", {"with_header": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(tmp) + os.sep)
+    return (tmp / "uos_gen.c").read_text()
+
+
+def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence[str] = (),
+                  suffix: str = ".so") -> Path:
+    """Compile ``source`` to the shared library ``name + suffix`` in the cache (once: the name carries its hash);
+    written under a temporary name and renamed, so a concurrent or interrupted build never leaves a broken one.
+    """
+    lib = cache_dir() / f"{name}{suffix}"
+    if not lib.exists():
+        src = tmp / f"{name}.c"
+        src.write_text(source)
+        part = lib.with_name(f"{name}.{os.getpid()}.tmp")
+        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
+        os.replace(part, lib)
+    return lib
+
+
+def build_extension(cc: str, source: str, digest: str, tmp: Path):
+    """Compile the law as a CPython extension module (no ctypes overhead); None without Python headers."""
+    import importlib.util
+    import sysconfig
+
+    include = sysconfig.get_paths().get("include")
+    if not include or not (Path(include) / "Python.h").exists():
+        return None
+    name = f"uos_ext_{digest}"
+    try:
+        path = build_library(cc, source + "\n" + EXTENSION.replace("@MOD@", name), name, tmp,
+                             flags=(f"-I{include}",), suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+    except CompiledBackendError:
+        return None
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

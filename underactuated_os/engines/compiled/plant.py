@@ -1,0 +1,84 @@
+"""The compiled plant: one control period of a robot (zero-order-hold torque, RK4 substeps) in C, which
+``simulate(..., plant_backend="compiled")`` calls from the Python loop (brakes, launches, sensors and singularity
+policies all still apply).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ...exceptions import CompiledBackendError
+from ...model import Robot
+from .build import build_library, compiler, generate
+from .symbolic import casadi_module, check_no_continuous_joints, plant_period
+from .templates import PLANT_DRIVER
+
+__all__ = ["CompiledPlant", "compile_plant"]
+
+
+class CompiledPlant:
+    """One control period of a plant (zero-order-hold torque, RK4 substeps) compiled to C; built by
+    :func:`compile_plant` and used by ``simulate(..., plant_backend="compiled")``.
+    """
+
+    def __init__(self, lib_path: Path, nv: int, r: int):
+        self.lib = ctypes.CDLL(str(lib_path))
+        self.lib_path = lib_path
+        P = ctypes.POINTER(ctypes.c_double)
+        self.lib.uos_period.argtypes = [P] * 5
+        self.lib.uos_period.restype = ctypes.c_int
+        self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
+        self._out = np.zeros(2 * nv)
+        self._q_out, self._v_out = self._out[:nv], self._out[nv:]
+        self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
+        self._call = self.lib.uos_period
+
+    def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
+        """The state one control period later under the active torques tau (r,); None when it is not finite."""
+        self._q[:] = q
+        self._v[:] = v
+        self._tau[:] = tau
+        if self._call(*self._args) != 0:
+            raise CompiledBackendError("the compiled plant failed")
+        if not np.isfinite(self._out).all():
+            return None
+        return self._q_out.copy(), self._v_out.copy()
+
+
+_PLANTS: dict[tuple[str, float, int], CompiledPlant] = {}
+"""Compiled plants of this process, by ``(plant.fingerprint(), control_dt, substeps)`` (building the symbolic
+model again for every run costs more than the run on large arms)."""
+
+
+def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> CompiledPlant:
+    """Generate, compile (once, cached on disk by a hash of the code) and load one control period of ``plant``;
+    a plant with the same dynamics (the same :meth:`~underactuated_os.model.Robot.fingerprint`) is reused within
+    the process.
+
+    Raises:
+        CompiledBackendError: continuous joints, or no C compiler.
+        ImportError: CasADi is not installed.
+    """
+    ca = casadi_module()
+    check_no_continuous_joints(plant)
+    key = (plant.fingerprint(), float(control_dt), int(substeps))
+    if key in _PLANTS:
+        return _PLANTS[key]
+    period_f = plant_period(ca, plant, float(control_dt), int(substeps))
+    cc = compiler()
+    tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
+    try:
+        driver = PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace("@WP@", str(int(period_f.sz_w())))
+        source = generate(ca, tmp, period_f) + "\n" + driver
+        digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+        lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
+    return out
