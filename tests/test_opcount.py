@@ -7,9 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from underactuated_os.studies import opcount
+from underactuated_os.cli.main import main as uos_main
 from underactuated_os.controllers import square_system_torque
 from underactuated_os.model import Terms
+from underactuated_os.studies import opcount
 
 CASES = [(n, r) for n in range(2, 13) for r in range(1, n)]
 
@@ -66,10 +67,10 @@ def test_every_output_split_is_exact_and_the_chosen_one_is_cheapest(n, r, monkey
     args = _problem(n, r, seed=5)
     ref = _reference(*args)
     best = opcount.fast_count(n, r).total
-    chosen = opcount._back_substituted(n - r, r)
+    chosen = opcount.back_substituted(n - r, r)
     totals = {}
     for j in range(n - r + 1):
-        monkeypatch.setattr(opcount, "_back_substituted", lambda m, r_, j=j: j)
+        monkeypatch.setattr(opcount.algorithms, "back_substituted", lambda m, r_, j=j: j)
         tau, count = opcount.instrumented_fast_torque(*args)
         _close(tau, ref)
         totals[j] = count.total
@@ -141,10 +142,10 @@ def test_table_markdown_cli_and_plot(tmp_path, capsys):
     lines = text.strip().splitlines()
     assert len(lines) == 2 + len(rows) and lines[0].startswith("| n | r | ours")
     assert lines[2] == "| 2 | 1 | 8 | 26 | 1 | 27 | 0.296 | 8 |"
-    assert opcount.main(["--table", "--n-max", "4"]) == 0
+    assert uos_main(["opcount", "--table", "--n-max", "4"]) == 0
     assert capsys.readouterr().out == text
     png, md = tmp_path / "c.png", tmp_path / "c.md"
-    assert opcount.main(["--plot", str(png), "--markdown", str(md), "--n-max", "5"]) == 0
+    assert uos_main(["opcount", "--plot", str(png), "--markdown", str(md), "--n-max", "5"]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert md.read_text().endswith(opcount.format_table(opcount.table(5)))
     assert capsys.readouterr().out == ""

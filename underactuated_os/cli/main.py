@@ -213,8 +213,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_bench)
     from ..studies.robustness import add_robustness_command
     from ..viz.playback import add_view_command
+    from .opcount import add_opcount_command
 
     add_view_command(sub)
+    add_opcount_command(sub)
     add_robustness_command(sub)
     return p
 
