@@ -13,7 +13,6 @@ import underactuated_os as uos
 from underactuated_os.simulation.integrators import FreeRK4, rk4
 
 
-
 def _probe(ctrl, q, v, x, xd, xdd):
     """The fast path's answer without issuing the command (a decided call advances the integral: undo it)."""
     saved = ctrl.integral

@@ -31,8 +31,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_models_command(sub)
     from ..studies.robustness import add_robustness_command
     from ..viz.playback import add_view_command
+    from .opcount import add_opcount_command
 
     add_view_command(sub)
+    add_opcount_command(sub)
     add_robustness_command(sub)
     return p
 
