@@ -19,6 +19,7 @@ import pinocchio as pin
 import pytest
 
 import underactuated_os as uos
+from underactuated_os.cli.robustness import add_robustness_command
 from underactuated_os.controllers.adaptive import EstimatorError, PayloadEstimatingController, payload_regressor
 from underactuated_os.controllers.supervisor import StepOutput, Supervisor
 from underactuated_os.studies.paper.experiments import ELBOW_GUESS
@@ -30,7 +31,6 @@ from underactuated_os.studies.robustness import (
     Perturbation,
     PerturbationError,
     SerialExecutor,
-    add_robustness_command,
     copy_robot,
     perturbed_robot,
     robustness_campaign,

@@ -1,0 +1,121 @@
+"""The ``uos robustness`` subcommand: a robustness campaign from the command line (parsing, executors, summary).
+
+:func:`add_robustness_command` registers it on ``uos``'s subparsers; the campaign itself is
+:func:`underactuated_os.studies.robustness.robustness_campaign`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+from collections.abc import Sequence
+from pathlib import Path
+
+from ..exceptions import CampaignError, PerturbationError
+from ..model import Payload, load_robot
+from ..studies.robustness import (
+    AXES,
+    SCENARIOS,
+    SerialExecutor,
+    default_perturbations,
+    format_number,
+    robustness_campaign,
+)
+
+__all__ = ["add_robustness_command"]
+
+
+def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
+    out: dict[str, list[float]] = {}
+    for item in items or ():
+        name, sep, values = item.partition("=")
+        if not sep or name not in AXES:
+            raise PerturbationError(f"--size takes AXIS=V1,V2,... with AXIS among {list(AXES)}, got {item!r}")
+        try:
+            out[name] = [float(v) for v in values.split(",") if v.strip()]
+        except ValueError:
+            raise PerturbationError(f"--size {item!r}: the sizes must be numbers") from None
+    return out
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    sizes = _parse_sizes(args.size)
+    axes = args.axes or list(AXES)
+    perts = default_perturbations(axes, adaptive=not args.no_adaptive, sizes=sizes)
+    payload = Payload(args.payload_kg, frame="tip") if args.payload_kg else None
+    robot = load_robot(args.robot, passive=args.passive, payload=payload)
+    out = Path(args.out)
+    results = Path(args.results) if args.results else out / "runs"
+    executor = None
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise CampaignError("--scheduler needs dask.distributed: pip install 'underactuated_os[distributed]' "
+                                "(or pip install dask distributed)") from None
+        client = Client(args.scheduler)
+        executor = client.get_executor(pure=False)
+    elif args.workers is not None:
+        executor = SerialExecutor() if args.workers <= 1 else cf.ProcessPoolExecutor(max_workers=args.workers)
+    print(f"robustness of '{args.scenario}' on {robot.name}: {len(perts)} perturbations, n = {args.n}, "
+          f"seed {args.seed}; results in {results}/")
+    try:
+        res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
+                                  chunk_size=args.chunk_size, progress=None if args.quiet else print)
+    finally:
+        if executor is not None and client is None:
+            executor.shutdown(wait=True)
+        if client is not None:
+            client.close()
+    paths = res.write(out)
+    scores = res.scores()
+    for name, c in scores["curves"].items():
+        rates = " ".join("-" if r is None else f"{r:.0%}" for r in c["success_rate"])
+        print(f"  {name:<24} sizes {', '.join(format(s, 'g') for s in c['sizes'])} [{c['unit']}]: success {rates}; "
+              f"tolerated {format_number(c['tolerated_size'], fmt='g')}")
+    for row in scores.get("payload_estimator", {}).get("rows", []):
+        print(f"  payload {row['payload_kg']:g} kg: deviation {format_number(row['deviation_nominal_m'], 1e3)} mm "
+              f"nominal, {format_number(row['deviation_adaptive_m'], 1e3)} mm with the estimator "
+              f"({format_number(row['error_removed'], 100, '.1f')}% removed; "
+              f"estimate {format_number(row['estimated_payload_kg'])} kg)")
+    t = res.timing
+    ov = "-" if t["overhead_fraction"] is None else f"{t['overhead_fraction']:.1%}"
+    workers = "no new runs" if t["workers"] is None else f"{t['workers']} workers, overhead {ov}"
+    print(f"{t['runs_executed']} runs executed, {t['runs_resumed']} resumed, in {t['wall_s']:.1f} s "
+          f"({workers}); wrote {paths['scores']}, {paths['markdown']}, {paths['plot']}")
+    return 0
+
+
+def add_robustness_command(subparsers) -> argparse.ArgumentParser:
+    """Register the ``robustness`` subcommand on ``uos``'s subparsers (it sets ``func``); return its parser."""
+    s = subparsers.add_parser(
+        "robustness", help="run a scenario on perturbed plants (model error, payload, sensors, limits, delay)",
+        description="Robustness campaign: the scenario is run on plants perturbed along each axis while the "
+                    "controller keeps the nominal model; writes scores.json, scores.md, records.jsonl and "
+                    "robustness.png. Interrupted, it resumes from --results.")
+    s.add_argument("robot", nargs="?", default="arai2dof", help="bundled arm, URDF path or example-robot-data name")
+    s.add_argument("--passive", nargs="+", metavar="JOINT", help="passive joints (overrides the sidecar spec)")
+    s.add_argument("--payload-kg", type=float, default=None, help="known payload in the nominal model [kg]")
+    s.add_argument("--scenario", choices=list(SCENARIOS), default="step",
+                   help="step = Fig. 6(a), ramp = Fig. 7(a), path = Fig. 10(a) (default: step)")
+    s.add_argument("--axes", nargs="+", metavar="AXIS", choices=list(AXES),
+                   help=f"perturbation axes (default: all of {', '.join(AXES)})")
+    s.add_argument("--size", action="append", metavar="AXIS=V1,V2,...",
+                   help="sizes of one axis in its unit (repeatable), e.g. --size mass=0.1,0.3; default: each axis's "
+                        "sizes in underactuated_os.studies.robustness.DEFAULT_SIZES")
+    s.add_argument("--n", type=int, default=8, help="runs per size of a random axis (default 8)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the campaign (default 0)")
+    s.add_argument("--no-adaptive", action="store_true",
+                   help="do not also run the payload sizes with on-line payload identification")
+    s.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default: one per CPU; 1 runs in this process)")
+    s.add_argument("--chunk-size", type=int, default=None,
+                   help="runs per task (default: about 32 tasks per worker, at most 8 runs)")
+    s.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on a Dask cluster at this scheduler address (needs dask.distributed)")
+    s.add_argument("--out", default="results/robustness", help="output directory (default results/robustness)")
+    s.add_argument("--results", default=None, help="resumable results directory (default OUT/runs)")
+    s.add_argument("--quiet", action="store_true", help="no progress line per chunk")
+    s.set_defaults(func=_cmd_robustness)
+    return s
