@@ -9,7 +9,9 @@ from ..exceptions import UnderactuatedError
 from .bench import add_bench_command
 from .info import add_info_commands
 from .models import add_models_command
+from .opcount import add_opcount_command
 from .reproduce import add_reproduce_command
+from .robustness import add_robustness_command
 from .simulate import add_simulate_command
 
 __all__ = ["build_parser", "main"]
@@ -29,13 +31,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_simulate_command(sub)
     add_bench_command(sub)
     add_models_command(sub)
-    from ..studies.robustness import add_robustness_command
-    from ..viz.playback import add_view_command
-    from .opcount import add_opcount_command
-
-    add_view_command(sub)
     add_opcount_command(sub)
     add_robustness_command(sub)
+    from ..viz.playback import add_view_command
+
+    add_view_command(sub)
     return p
 
 
