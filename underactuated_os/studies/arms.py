@@ -69,25 +69,3 @@ def run_arm_scenario(name: str, *, pole_rad_s: float = 10.0) -> tuple[Simulation
     log = simulate(robot, ctrl, q0, None, sc.duration_s, reference=MinimumJerk(x0, goal, sc.move_s))
     log.meta["scenario"] = name
     return log, robot, ctrl
-
-
-def example_main(name: str, argv: list[str] | None = None, description: str | None = None) -> int:
-    """The body of ``examples/<arm>_passive.py``: run the arm's scenario, print its numbers, write its plot."""
-    import argparse
-    from pathlib import Path
-
-    from ..viz.plots import plot_response
-
-    parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--out", type=Path, default=Path("results") / "examples", help="output directory")
-    parser.add_argument("--pole", type=float, default=10.0, help="triple pole [rad/s]")
-    args = parser.parse_args(argv)
-    scenario = ARM_SCENARIOS[name]
-    log, robot, ctrl = run_arm_scenario(name, pole_rad_s=args.pole)
-    print(robot.summary())
-    print(f"active components {list(ctrl.active)}; passive joint {list(scenario.passive)}")
-    print(f"final error {np.abs(log.error[-1]).max():.2e} (m or rad), peak torque {np.abs(log.tau).max():.1f} N m, "
-          f"smallest singularity measure {log.measure.min():.3f}")
-    png = plot_response(log, args.out / f"{name}_passive.png", title=f"{name}: passive {scenario.passive[0]}")
-    print("wrote", png)
-    return 0

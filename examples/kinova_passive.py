@@ -1,8 +1,0 @@
-"""Kinova Jaco 2 with a passive last wrist joint: a 1 cm tip move in closed loop, with a plot."""
-
-import sys
-
-from underactuated_os.studies.arms import example_main
-
-if __name__ == "__main__":
-    sys.exit(example_main("kinova", description=__doc__))
