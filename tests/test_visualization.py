@@ -25,18 +25,18 @@ import pytest
 from conftest import get_robot
 
 import underactuated_os as uos
+from underactuated_os.cli.view import add_view_command
 from underactuated_os.studies.paper.experiments import run_experiment
-from underactuated_os.viz.playback import (
-    DEFAULT_FPS,
+from underactuated_os.viz import (
     Actor,
     MeshcatServer,
     VisualizationError,
-    add_view_command,
     default_camera,
     play,
     record_html,
     scene_commands,
 )
+from underactuated_os.viz.scene import DEFAULT_FPS
 
 umsgpack = pytest.importorskip("umsgpack")
 pytest.importorskip("meshcat")
@@ -308,7 +308,8 @@ def test_default_camera_frames_a_planar_arm(arai):
 
 # ---------------------------------------------------------------------------------------------------- lazy import, CLI
 def test_meshcat_is_imported_lazily_and_its_absence_explained(monkeypatch, fig6a, tmp_path):
-    code = "import sys, underactuated_os.viz.playback; print('meshcat' in sys.modules)"
+    code = ("import sys, underactuated_os.viz, underactuated_os.viz.playback, underactuated_os.viz.html, "
+            "underactuated_os.viz.server, underactuated_os.cli.view; print('meshcat' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert out.stdout.strip() == "False"
     monkeypatch.setitem(sys.modules, "meshcat", None)
@@ -436,7 +437,7 @@ def test_play_several_robots_in_one_scene(server):
 
 CHILD = textwrap.dedent("""
     import sys, time
-    from underactuated_os.viz.playback import start_viewer, viewer_server
+    from underactuated_os.viz import start_viewer, viewer_server
     start_viewer()
     print(viewer_server().pid, flush=True)
     if sys.argv[1] != "exit":

@@ -212,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--readme", metavar="README", help="time them and rewrite the README's speed table")
     s.set_defaults(func=_cmd_bench)
     from ..studies.robustness import add_robustness_command
-    from ..viz.playback import add_view_command
+    from .view import add_view_command
 
     add_view_command(sub)
     add_robustness_command(sub)

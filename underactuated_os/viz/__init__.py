@@ -1,21 +1,21 @@
-"""What a reader sees: plots of logs and 3-D playback in meshcat (live or as a self-contained HTML file)."""
+"""What a reader sees: plots of logs and 3-D playback in meshcat (live or as a self-contained HTML file).
 
-from .playback import (
-    Actor,
-    MeshcatServer,
-    ViewerServerError,
-    VisualizationError,
-    default_camera,
-    play,
-    record_experiment_html,
-    record_html,
-    scene_commands,
-    set_camera,
-    start_viewer,
-    stop_viewer,
-    viewer_server,
-)
+- :mod:`.scene`: what a meshcat scene of a run holds (actors, colours, each robot's content), :mod:`.camera`: how
+  it is framed;
+- :mod:`.playback`: live playback in a meshcat window; :mod:`.html`: the self-contained HTML export;
+- :mod:`.server`: the local-only meshcat server in a child process;
+- :mod:`.plots`: matplotlib plots of logs.
+
+Meshcat is imported lazily: ``import underactuated_os.viz`` works without it.
+"""
+
+from ..exceptions import ViewerServerError, VisualizationError
+from .camera import default_camera, set_camera
+from .html import record_experiment_html, record_html, scene_commands
+from .playback import play
 from .plots import plot_modes, plot_path_run, plot_response, plot_singularity_curves, plot_stick_diagram
+from .scene import Actor, robot_for_log
+from .server import MeshcatServer, start_viewer, stop_viewer, viewer_server
 
 __all__ = [
     "Actor",
@@ -31,6 +31,7 @@ __all__ = [
     "plot_stick_diagram",
     "record_experiment_html",
     "record_html",
+    "robot_for_log",
     "scene_commands",
     "set_camera",
     "start_viewer",

@@ -1,0 +1,65 @@
+"""``uos view LOG``: play a saved run in a local meshcat viewer, or write it as a self-contained HTML file."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from ..exceptions import VisualizationError
+from ..simulation.log import SimulationLog
+from ..viz import play, record_html, robot_for_log, start_viewer, stop_viewer
+from ..viz.scene import DEFAULT_FPS, check_rate_fps
+
+__all__ = ["add_view_command"]
+
+
+def add_view_command(subparsers) -> argparse.ArgumentParser:
+    """Register ``uos view LOG`` on an argparse subparsers object; its ``func`` returns an exit code."""
+    p = subparsers.add_parser(
+        "view", help="play a saved run (.npz log) in meshcat, or export it to a self-contained HTML file",
+        description="Play a run saved by SimulationLog.save_npz in a local meshcat viewer (127.0.0.1 only), or "
+                    "write it as an HTML file that plays offline (--html).")
+    p.add_argument("log", help="the .npz log")
+    p.add_argument("--robot", default=None,
+                   help="bundled arm, URDF path or example-robot-data name (default: the log's meta['plant'], "
+                        "else arai2dof)")
+    p.add_argument("--passive", nargs="+", metavar="JOINT",
+                   help="passive joints (default: the log's joints without a motor)")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed, times real time (default 1)")
+    p.add_argument("--fps", type=float, default=DEFAULT_FPS, help=f"frames per simulated second (default "
+                                                                  f"{DEFAULT_FPS:g})")
+    p.add_argument("--html", metavar="OUT", help="write a self-contained HTML animation to OUT instead of serving")
+    p.add_argument("--open", action="store_true", help="open the viewer in the default web browser")
+    p.add_argument("--no-wait", action="store_true", help="play at once, without waiting for a browser")
+    p.add_argument("--loop", action="store_true", help="replay until Ctrl-C (HTML: loop the animation)")
+    p.set_defaults(func=_cmd_view)
+    return p
+
+
+def _cmd_view(args) -> int:
+    try:
+        log = SimulationLog.load(args.log)
+    except (OSError, KeyError, ValueError) as e:
+        raise VisualizationError(f"cannot read the log {args.log!r}: {e}. Give a .npz written by "
+                                 "SimulationLog.save_npz.") from e
+    robot = robot_for_log(log, args.robot, args.passive)
+    if args.html:
+        out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop)
+        print(f"wrote {out}")
+        return 0
+    check_rate_fps(args.rate, args.fps)
+    vis, url = start_viewer(open_browser=args.open)
+    print(f"meshcat viewer: {url}")
+    try:
+        if not args.no_wait:
+            print("waiting for a browser to open it (Ctrl-C to quit) ...")
+        play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, wait_for_browser=not args.no_wait)
+        while args.loop:
+            play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, camera=False)
+        print("done; the viewer stays up until Ctrl-C")
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        stop_viewer()
