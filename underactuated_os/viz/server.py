@@ -144,7 +144,7 @@ class MeshcatServer:
     def __init__(self, *, timeout_s: float = 30.0):
         import_meshcat()
         env = dict(os.environ)
-        package_parent = str(Path(__file__).resolve().parent.parent)
+        package_parent = str(Path(__file__).resolve().parents[2])  # the directory that holds underactuated_os/
         env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH", "")) if p)
         cmd = [sys.executable, "-u", "-c", _SERVER_BOOT, "--parent-pid", str(os.getpid())]
         if threading.current_thread() is threading.main_thread():
