@@ -13,6 +13,7 @@ from .opcount import add_opcount_command
 from .reproduce import add_reproduce_command
 from .robustness import add_robustness_command
 from .simulate import add_simulate_command
+from .view import add_view_command
 
 __all__ = ["build_parser", "main"]
 
@@ -33,8 +34,6 @@ def build_parser() -> argparse.ArgumentParser:
     add_models_command(sub)
     add_opcount_command(sub)
     add_robustness_command(sub)
-    from ..viz.playback import add_view_command
-
     add_view_command(sub)
     return p
 
