@@ -22,7 +22,10 @@ def test_every_subpackage_is_packaged():
     """pyproject lists its packages by hand: every directory with an __init__.py must be in the list."""
     from pathlib import Path
 
-    import tomllib
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10: the package depends on tomli there
+        import tomli as tomllib
 
     root = Path(uos.__file__).resolve().parent
     listed = set(tomllib.loads((root.parent / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
