@@ -17,7 +17,7 @@ def _cmd_simulate(args) -> int:
     from ..coordinates import Cartesian, JointCoordinates, Stack
     from ..simulation import MinimumJerk, simulate
     from ..singularity import typical_row_scale
-    from ..studies.arms import ARM_SCENARIOS, arm_coordinates
+    from ..studies.arms import ARM_SCENARIOS, arm_coordinates, with_orientation_components
     from ..viz import plot_response
 
     scenario = ARM_SCENARIOS.get(args.robot)
@@ -36,6 +36,8 @@ def _cmd_simulate(args) -> int:
     if extra > 0 and not args.active:
         # more motors than components: the last active joints join as joint coordinates
         coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[-extra:])))
+    if args.active:  # partial orientation by name (roll, pitch, yaw, xaxis_x, ...): coordinates, not rx, ry, rz
+        coords = with_orientation_components(robot, coords, list(args.active) + list(args.switch_to or []))
     active = args.active or list(coords.names[: robot.n_active])
     ctrl = OperationalSpaceController(robot, coords, active, PIDGains.triple_pole(args.pole))
     if args.policy == "switch" and not args.switch_to:
@@ -72,7 +74,10 @@ def add_simulate_command(sub) -> None:
     s.add_argument("--engine", choices=["pinocchio", "mujoco", "compiled"], default="pinocchio",
                    help="the simulated plant: our RK4 on Pinocchio, MuJoCo built from the same URDF, or our RK4 "
                         "generated to C by CasADi (needs casadi and a C compiler; same numbers, faster)")
-    s.add_argument("--active", nargs="+", help="active components (default: the first r of --axes)")
+    s.add_argument("--active", nargs="+",
+                   help="active components (default: the first r of --axes); besides the tip's x, y, z these may "
+                        "be partial orientation: roll, pitch, yaw (Euler angles) or <a>axis_<c>, the world "
+                        "component c of the tip's axis a (e.g. xaxis_x xaxis_y)")
     s.add_argument("--step", type=float, default=0.01, help="move of the first active component [m] (min. jerk)")
     s.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole [rad/s]")

@@ -78,8 +78,10 @@ class OperationalSpaceController:
 
     Raises:
         ComponentNotFound: an active name is not a component (the valid names are listed).
-        CoordinateError: the number of active components differs from the number of motors, or the coordinates
-            belong to another robot.
+        CoordinateError: the number of active components differs from the number of motors, the coordinates
+            belong to another robot, or the active components are not valid together
+            (:meth:`~underactuated_os.coordinates.OperationalCoordinates.check_active`: for instance a proper subset
+            of an :class:`~underactuated_os.coordinates.Orientation`'s ``rx, ry, rz``).
     """
 
     def __init__(
@@ -102,6 +104,7 @@ class OperationalSpaceController:
         self.coords = coords
         self.active = tuple(active)
         self.active_rows = coords.index(active)
+        coords.check_active(self.active)  # e.g. a subset of a rotation vector's components is refused
         r = robot.n_active
         if len(active) != r:
             raise CoordinateError(

@@ -87,6 +87,14 @@ class OperationalCoordinates(ABC):
         """
         return np.asarray(desired, dtype=float) - np.asarray(value, dtype=float)
 
+    def check_active(self, active: Sequence[str]) -> None:  # noqa: B027 - a deliberate no-op default
+        """Raise :class:`CoordinateError` when these components cannot be active together; a no-op here.
+
+        ``active`` may name components of other stacked coordinates too (they are ignored). Coordinates whose
+        components are valid only together (the rotation vector of
+        :class:`~underactuated_os.coordinates.Orientation`) override it; the controller calls it at construction.
+        """
+
     def reset_hint(self) -> None:  # noqa: B027 - a deliberate no-op default
         """Forget any state kept between evaluations (path coordinates keep the last arc length); a no-op here."""
 
@@ -127,6 +135,10 @@ class Stack(OperationalCoordinates):
     def reset_hint(self) -> None:
         for p in self.parts:
             p.reset_hint()
+
+    def check_active(self, active: Sequence[str]) -> None:
+        for p in self.parts:
+            p.check_active(active)
 
     def error(self, desired, value):
         out, k = [], 0

@@ -4,6 +4,8 @@ Each arm has one passive joint and as many active components as motors: the tip 
 motors) the tip orientation, else the angles of the last active joints. The scenario moves the tip 1 cm along x by
 a minimum-jerk reference in 0.5 s and holds it, from a posture where both singularity measures are well above
 their thresholds. The passive joint moves as the dynamics dictate (under gravity for these arms).
+:func:`with_orientation_components` adds, by name, partial-orientation components that are coordinates (Euler
+angles, the directions of the tip's axes).
 """
 
 from __future__ import annotations
@@ -13,11 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..controllers import OperationalSpaceController, PIDGains
-from ..coordinates import Cartesian, JointCoordinates, Orientation, Stack
+from ..coordinates import Cartesian, EulerAngles, JointCoordinates, Orientation, PointingDirection, Stack
 from ..model import Robot, load_robot
 from ..simulation import MinimumJerk, SimulationLog, simulate
 
-__all__ = ["ARM_SCENARIOS", "ArmScenario", "arm_coordinates", "run_arm_scenario"]
+__all__ = ["ARM_SCENARIOS", "ArmScenario", "arm_coordinates", "run_arm_scenario", "with_orientation_components"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,32 @@ def arm_coordinates(robot: Robot):
     if extra > 3:
         return Stack(c, Orientation(robot), JointCoordinates(robot, list(robot.active_joints[-(extra - 3):])))
     return Stack(c, JointCoordinates(robot, list(robot.active_joints[-extra:])))
+
+
+def _orientation_parts(robot: Robot) -> list:
+    """The tip's orientation coordinates offered by name: roll, pitch, yaw, ``<a>axis_<c>`` and rx, ry, rz."""
+    parts = [EulerAngles(robot), Orientation(robot)]
+    parts += [PointingDirection(robot, axis=a, components="xyz", prefix=f"{a}axis_") for a in "xyz"]
+    return parts
+
+
+def with_orientation_components(robot: Robot, coords, names):
+    """``coords`` stacked with the partial-orientation coordinates that give those of ``names`` it lacks.
+
+    Offered: ``roll``, ``pitch``, ``yaw`` of the tip (:class:`~underactuated_os.coordinates.EulerAngles`) and
+    ``<a>axis_<c>``, the world component c of the tip's axis a (:class:`~underactuated_os.coordinates.
+    PointingDirection`, e.g. ``xaxis_x``, ``xaxis_y`` for the direction of its x axis); ``rx``, ``ry``, ``rz``
+    (:class:`~underactuated_os.coordinates.Orientation`, valid only all three together: the controller refuses a
+    subset and says what to use). Only the parts that give a missing name are added (with their other components,
+    logged); names offered by none are left for the controller to report. Returns ``coords`` itself when nothing is
+    missing.
+    """
+    missing = [n for n in names if n not in coords.names]
+    if not missing:
+        return coords
+    extra = [p for p in _orientation_parts(robot) if any(n in p.names for n in missing)]
+    extra = [p for p in extra if not set(p.names) & set(coords.names)]
+    return Stack(coords, *extra) if extra else coords
 
 
 def run_arm_scenario(name: str, *, pole_rad_s: float = 10.0) -> tuple[SimulationLog, Robot, OperationalSpaceController]:
