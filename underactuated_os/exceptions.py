@@ -214,3 +214,7 @@ class VisualizationError(UnderactuatedError, ValueError):
 
 class ViewerServerError(UnderactuatedError, RuntimeError):
     """The local meshcat server could not be started or does not answer."""
+
+
+class TipError(UnderactuatedError, ValueError):
+    """No end-effector frame was chosen and none follows from the URDF (its movable joints branch into a tree)."""

@@ -19,10 +19,15 @@ continuous joint is one hinge angle in MuJoCo and (cos, sin) in Pinocchio. MuJoC
 these functions is called.
 
 The holding brakes of the passive joints are not modelled here: they are never engaged in this engine.
+
+MuJoCo writes its warnings to ``MUJOCO_LOG.TXT`` in the current directory unless a warning handler is installed;
+every MuJoCo call here runs under :func:`mujoco_warnings_captured`, which collects them instead (they go into the
+error message of a diverged run), so no engine run writes a file.
 """
 
 from __future__ import annotations
 
+import contextlib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -43,7 +48,8 @@ from ..simulation.simulator import simulate
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import mujoco
 
-__all__ = ["MujocoJointMap", "MujocoPlant", "build_mujoco_model", "compare_dynamics", "mujoco_urdf", "simulate_mujoco"]
+__all__ = ["MujocoJointMap", "MujocoPlant", "build_mujoco_model", "compare_dynamics", "mujoco_urdf",
+           "mujoco_warnings_captured", "simulate_mujoco"]
 
 _REVOLUTE = ("RX", "RY", "RZ", "RevoluteUnaligned", "RUBX", "RUBY", "RUBZ", "RevoluteUnboundedUnaligned")
 _PRISMATIC = ("PX", "PY", "PZ", "PrismaticUnaligned")
@@ -59,6 +65,21 @@ def _import_mujoco():
             "the MuJoCo engine needs the mujoco package (MuJoCo >= 3.2 with MjSpec): pip install mujoco"
         ) from e
     return mujoco
+
+
+@contextlib.contextmanager
+def mujoco_warnings_captured():
+    """Run MuJoCo calls with its warnings collected in a list (yielded) instead of written to
+    ``MUJOCO_LOG.TXT`` in the current directory and printed; the previous warning handler is restored after.
+    """
+    mujoco = _import_mujoco()
+    messages: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 # ---------------------------------------------------------------------------------------------------- model
@@ -134,8 +155,8 @@ def mujoco_urdf(robot: Robot) -> str:
     if robot.urdf_path is None:
         raise URDFError(robot.name, "the MuJoCo engine builds its model from the robot's URDF, and this robot has "
                         "none (urdf_path is None)")
-    try:
-        root = ET.parse(robot.urdf_path).getroot()
+    try:  # the text the model was built from (a missing world base link added), else the file's
+        root = ET.fromstring(robot.urdf_text())
     except (OSError, ET.ParseError) as e:
         raise URDFError(str(robot.urdf_path), f"cannot be read for MuJoCo: {e}") from e
     for link in root.iter("link"):
@@ -217,7 +238,8 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
         raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
     xml = mujoco_urdf(robot)
     try:
-        spec = mujoco.MjSpec.from_string(xml)
+        with mujoco_warnings_captured():
+            spec = mujoco.MjSpec.from_string(xml)
     except (ValueError, RuntimeError) as e:
         raise URDFError(str(robot.urdf_path), f"MuJoCo cannot parse it: {e}") from e
     spec.compiler.fusestatic = False
@@ -291,7 +313,8 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.timestep = float(timestep)
     try:
-        model = spec.compile()
+        with mujoco_warnings_captured():
+            model = spec.compile()
     except (ValueError, RuntimeError) as e:
         raise URDFError(str(robot.urdf_path), f"MuJoCo cannot compile it: {e}") from e
 
@@ -349,7 +372,8 @@ def compare_dynamics(
     data = mujoco.MjData(model)
     data.qpos[:], data.qvel[:] = jmap.to_mujoco(q, v)
     _set_forces(data, jmap, robot, np.asarray(u, dtype=float))
-    mujoco.mj_forward(model, data)
+    with mujoco_warnings_captured():
+        mujoco.mj_forward(model, data)
     ours = np.array(robot.forward_dynamics(robot.check_q(q), robot.check_v(v), u), dtype=float)
     return ours, jmap.generalized(data.qacc)
 
@@ -397,13 +421,16 @@ class MujocoPlant:
             raise SimulationError("the MuJoCo engine has no brakes")
         mujoco, model, data = self._mujoco, self.model, self.data
         data.ctrl[self.jmap.actuator_idx] = tau
-        for _ in range(self.substeps):
-            mujoco.mj_step(model, data)
-            # Stop before MuJoCo's own check (|x| > 1e10) resets the state and writes MUJOCO_LOG.TXT.
-            diverged = not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE))
-            warnings = _mujoco_warnings(mujoco, data)
-            if diverged or warnings:
-                raise SimulationError(f"MuJoCo's state became non-finite or diverged (warnings: {warnings or 'none'})")
+        with mujoco_warnings_captured() as messages:
+            for _ in range(self.substeps):
+                mujoco.mj_step(model, data)
+                # Stop before MuJoCo's own check (|x| > 1e10) resets the state.
+                diverged = not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE))
+                warnings = _mujoco_warnings(mujoco, data)
+                if diverged or warnings:
+                    said = f"; MuJoCo says: {' '.join(messages)}" if messages else ""
+                    raise SimulationError(f"MuJoCo's state became non-finite or diverged (warnings: "
+                                          f"{warnings or 'none'}){said}")
 
 
 register_engine("mujoco", MujocoPlant)

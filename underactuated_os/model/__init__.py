@@ -1,8 +1,11 @@
 """Robot models: loading a URDF arm with passive joints, its dynamics terms, generated planar chains."""
 
 from .chains import planar_chain, write_planar_chain
-from .loading import bundled_robots, erd_names, load_robot, urdf_dir
+from .erd import ErdEntry, erd_catalog
+from .loading import bundled_robots, erd_names, load_robot, movable_joint_names, source_urdf, urdf_dir
 from .robot import Payload, Robot, Terms
+from .urdf import UrdfTree, read_urdf_tree
 
-__all__ = ["Payload", "Robot", "Terms", "bundled_robots", "erd_names", "load_robot", "planar_chain", "urdf_dir",
+__all__ = ["ErdEntry", "Payload", "Robot", "Terms", "UrdfTree", "bundled_robots", "erd_catalog", "erd_names",
+           "load_robot", "movable_joint_names", "planar_chain", "read_urdf_tree", "source_urdf", "urdf_dir",
            "write_planar_chain"]

@@ -1,14 +1,14 @@
 """Loading an arm: a bundled URDF, any URDF file (with its ``.toml`` sidecar) or an example-robot-data name.
 
-:func:`load_robot` resolves the source, checks the URDF (:mod:`.validation`), builds the Pinocchio model, locks
-joints, sets rotor inertia and viscous friction per joint, merges payloads and declares the passive joints.
+:func:`load_robot` resolves the source (example-robot-data names through :mod:`.erd`), checks the URDF
+(:mod:`.validation`) and reads its tree (:mod:`.urdf`: a missing ``world`` base, mimic joints, the default tip),
+builds the Pinocchio model, locks joints, sets rotor inertia and viscous friction per joint, merges payloads and
+declares the passive joints.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
@@ -21,24 +21,12 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from ..exceptions import JointNotFound, RobotNotFound, SpecError, UnsupportedJoint, URDFError
+from .erd import ERD_DEFAULTS, captured_stderr, erd_floating, erd_names, erd_urdf
 from .robot import SUPPORTED_JOINTS, Payload, Robot, merge_payload
+from .urdf import UrdfTree, read_urdf_tree
 from .validation import check_urdf
 
-__all__ = ["bundled_robots", "erd_names", "load_robot", "urdf_dir"]
-
-# Defaults for example-robot-data arms: joints to lock (grippers) and the end-effector frame.
-_ERD_DEFAULTS: dict[str, dict] = {
-    "ur3": {"tip": "tool0"},
-    "ur5": {"tip": "tool0"},
-    "ur10": {"tip": "tool0"},
-    "panda": {"tip": "panda_hand_tcp", "lock": ["panda_finger_joint1", "panda_finger_joint2"]},
-    "kinova": {"tip": "j2s6s200_end_effector"},
-    "z1": {"tip": "gripperStator", "lock": ["jointGripper"]},
-    "so101": {"tip": "gripper_frame_link", "lock": ["gripper"]},
-    "so100": {"tip": "gripper_frame_link", "lock": ["gripper"]},
-    "xarm7": {"tip": "link7"},
-    "double_pendulum": {},
-}
+__all__ = ["bundled_robots", "erd_names", "load_robot", "movable_joint_names", "source_urdf", "urdf_dir"]
 
 
 def urdf_dir() -> Path:
@@ -60,49 +48,25 @@ def bundled_robots() -> list[str]:
     return sorted(p.stem for p in d.glob("*.urdf") if (d / f"{p.stem}.toml").exists())
 
 
-def erd_names() -> list[str]:
-    try:
-        import example_robot_data
+def _build_model(path: Path) -> tuple[pin.Model, UrdfTree, str | None]:
+    """The Pinocchio model of a URDF file, its tree, and the normalized text it was built from (None: the file).
 
-        return sorted(example_robot_data.ROBOTS)
-    except ImportError:  # pragma: no cover - dependency always installed
-        return []
-
-
-@contextlib.contextmanager
-def _captured_stderr():
-    """Capture what C++ code writes to file descriptor 2 (Pinocchio prints URDF errors there)."""
-    buf = tempfile.TemporaryFile(mode="w+b")
-    try:
-        saved = os.dup(2)
-    except OSError:  # pragma: no cover - no stderr at all
-        yield lambda: ""
-        return
-    os.dup2(buf.fileno(), 2)
-    out = {"text": ""}
-    try:
-        yield lambda: out["text"]
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        buf.seek(0)
-        out["text"] = buf.read().decode(errors="replace")
-        buf.close()
-
-
-def _build_model(path: Path) -> pin.Model:
-    check_urdf(path)
-    text = ""
-    with _captured_stderr() as captured:
+    A ``parent="world"`` with no world link is read as the fixed base (see :meth:`UrdfTree.normalized_xml`).
+    """
+    element = check_urdf(path)
+    tree = read_urdf_tree(element, path)
+    xml = tree.normalized_xml(element)
+    with captured_stderr() as captured:
         try:
-            model = pin.buildModelFromUrdf(str(path))
+            model = pin.buildModelFromUrdf(str(path)) if xml is None else pin.buildModelFromXML(xml)
             err = None
         except (ValueError, RuntimeError) as e:
             err = e
     text = captured()
     if err is not None:
         raise URDFError(str(path), text or str(err)) from err
-    return model
+    return model, tree, xml
+
 
 
 _SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock"}
@@ -131,6 +95,14 @@ def _read_spec(path: Path) -> dict:
     return spec
 
 
+def _file_package_dirs(p: Path) -> list[str]:
+    """Where a URDF file's meshes are looked up: its directory, then every directory above it (a
+    ``package://PKG/...`` mesh is found when the file sits inside PKG's tree, as example-robot-data's do).
+    """
+    p = p.resolve()
+    return [str(p.parent), *(str(a) for a in p.parents[1:])]
+
+
 def _resolve_source(source: str | os.PathLike) -> tuple[Path, list[str], dict, str]:
     """Return (urdf path, package dirs, spec defaults, name) for a bundled name, a URDF path or an ERD name."""
     s = str(source)
@@ -144,22 +116,72 @@ def _resolve_source(source: str | os.PathLike) -> tuple[Path, list[str], dict, s
     if p.is_file():
         spec_path = p.with_suffix(".toml")
         spec = _read_spec(spec_path) if spec_path.is_file() and p.suffix == ".urdf" else {}
-        return p, [str(p.parent)], spec, p.stem
+        return p, _file_package_dirs(p), spec, p.stem
     erd = erd_names()
     if s in erd:
-        from example_robot_data import robots_loader
-
-        loader_cls = robots_loader.ROBOTS[s] if hasattr(robots_loader, "ROBOTS") else None
-        with _captured_stderr():
-            inst = robots_loader.loader(s) if loader_cls is None else loader_cls()
-        if not getattr(inst, "urdf_filename", ""):
-            raise RobotNotFound(s, bundled, [n for n in erd if n != s])
-        if getattr(inst, "free_flyer", False) and s not in _ERD_DEFAULTS:
+        if erd_floating(s):
             raise UnsupportedJoint(
                 f"example-robot-data's {s!r} is a floating-base robot (legged, humanoid or flying): out of scope. "
-                f"underactuated_os controls fixed-base arms; the arms it knows: {sorted(_ERD_DEFAULTS)}")
-        return Path(inst.df_path), [str(Path(inst.model_path).parent.parent)], dict(_ERD_DEFAULTS.get(s, {})), s
+                f"underactuated_os controls fixed-base arms; `uos list` lists the ones it accepts.")
+        found = erd_urdf(s)
+        if found is None:
+            raise RobotNotFound(s, bundled, [n for n in erd if n != s],
+                                reason="example-robot-data has no URDF for it (SDF only)")
+        return found[0], [str(found[1])], dict(ERD_DEFAULTS.get(s, {})), s
     raise RobotNotFound(s, bundled, erd)
+
+
+def source_urdf(source: str | os.PathLike) -> Path | None:
+    """The URDF file a bundled arm, a URDF path or an example-robot-data name stands for (no model is built);
+    None when the source is unknown or refused.
+    """
+    try:
+        return _resolve_source(source)[0]
+    except (RobotNotFound, UnsupportedJoint, SpecError, OSError):
+        return None
+
+
+def _reduce(model: pin.Model, joint_ids: list[int], q_ref: np.ndarray) -> pin.Model:
+    """``pin.buildReducedModel`` that also works when a link and a joint share a name (so100's ``gripper``).
+
+    Pinocchio's reduction looks frames up by name alone; the frames that share a joint's name are renamed for the
+    call and given their names back afterwards.
+    """
+    joint_names = set(model.names)
+    renamed = {}
+    for i, f in enumerate(model.frames):
+        if f.name in joint_names and f.type != pin.FrameType.JOINT:
+            tmp = f"{f.name}__uos_frame_{i}"
+            renamed[tmp] = f.name
+            f.name = tmp
+            model.frames[i] = f
+    reduced = pin.buildReducedModel(model, joint_ids, q_ref)
+    for i, f in enumerate(reduced.frames):
+        if f.name in renamed:
+            f.name = renamed[f.name]
+            reduced.frames[i] = f
+    return reduced
+
+
+def _lock_joints(model: pin.Model, lock_spec: Mapping[str, float]) -> pin.Model:
+    """The model with the joints of ``lock_spec`` ({name: position [rad or m]}) removed, fixed at their position."""
+    all_names = list(model.names[1:])
+    q_ref = pin.neutral(model)
+    ids = []
+    for jname, val in lock_spec.items():
+        if jname not in all_names:
+            raise JointNotFound(jname, all_names, " (in 'lock')")
+        jid = model.getJointId(jname)
+        joint = model.joints[jid]
+        if joint.nq == 1:
+            q_ref[joint.idx_q] = float(val)
+        elif joint.nq == 2 and joint.nv == 1:  # a continuous joint: (cos, sin) of the angle
+            q_ref[joint.idx_q:joint.idx_q + 2] = np.cos(float(val)), np.sin(float(val))
+        else:
+            raise UnsupportedJoint(f"Only one-degree-of-freedom joints can be locked, {jname!r} has "
+                                   f"{joint.nv}; remove it from lock=[...]")
+        ids.append(jid)
+    return _reduce(model, ids, q_ref)
 
 
 def _per_joint(
@@ -178,6 +200,39 @@ def _per_joint(
             raise ValueError(f"{what} of joint {jname!r} must be a finite number >= 0 [{unit}], got {val}")
         out[jname] = val
     return out
+
+
+def _locked_model(path: Path, spec: dict, lock) -> tuple[pin.Model, UrdfTree, str | None, dict[str, float]]:
+    """The model of a resolved source with its joints locked (``lock``, else the spec's, plus mimic followers):
+    (model, tree, normalized text or None, {locked joint: position}).
+    """
+    model, tree, xml = _build_model(path)
+    lock_spec = spec.get("lock", {}) if lock is None else lock
+    lock_spec = dict(lock_spec) if isinstance(lock_spec, Mapping) else dict.fromkeys(lock_spec, 0.0)
+    for jname in lock_spec:
+        if jname not in model.names[1:]:
+            raise JointNotFound(jname, list(model.names[1:]), " (in 'lock')")
+    lock_spec.update(tree.mimic_locks(lock_spec))  # mimic followers of locked joints are locked with them
+    if lock_spec:
+        model = _lock_joints(model, lock_spec)
+    for i in range(1, model.njoints):
+        short = model.joints[i].shortname()
+        if short not in SUPPORTED_JOINTS:
+            raise UnsupportedJoint(
+                f"Joint {model.names[i]!r} is a {short}: only revolute, prismatic and continuous joints are "
+                "supported (a floating base is out of scope). Lock it with lock=[...] or fix it in the URDF."
+            )
+    return model, tree, xml, lock_spec
+
+
+def movable_joint_names(source: str | os.PathLike, *, lock: Mapping[str, float] | Iterable[str] | None = None
+                        ) -> list[str]:
+    """The movable joints :func:`load_robot` gives ``source`` (in model order), before any is declared passive.
+
+    Raises what :func:`load_robot` raises about the source and ``lock``.
+    """
+    path, _, spec, _ = _resolve_source(source)
+    return list(_locked_model(path, spec, lock)[0].names[1:])
 
 
 def load_robot(
@@ -201,9 +256,11 @@ def load_robot(
         damping: viscous friction per joint name [N m s/rad (N s/m)]; overrides the URDF's ``<dynamics damping>``
             and the sidecar.
         payload: one or several :class:`Payload` rigidly attached to frames (merged into the model's inertias).
-        tip: the default end-effector frame; overrides the sidecar.
+        tip: the default end-effector frame; overrides the sidecar. Without one (here or in the sidecar), the
+            origin of the last link of the serial chain (:meth:`UrdfTree.default_tip`; a tree needs a tip).
         lock: joints to remove from the model, as names (locked at 0) or ``{name: position}``; overrides the
-            sidecar (panda's fingers are locked by default).
+            sidecar (panda's fingers are locked by default). A joint that ``<mimic>``-s a locked joint is locked
+            with it (at ``multiplier * position + offset``).
 
     Returns:
         A validated :class:`Robot`.
@@ -212,38 +269,13 @@ def load_robot(
         RobotNotFound: the source is unknown (the valid names are listed).
         URDFError: the URDF does not parse (the parser's reason is given).
         NonPhysicalModel: an inertial is not physical.
-        UnsupportedJoint: a floating, planar or spherical joint.
+        UnsupportedJoint: a floating, planar or spherical joint; a ``<mimic>`` joint whose leader is not locked.
+        TipError: no tip given and the movable joints form a tree.
         JointNotFound, FrameNotFound: an unknown name (the valid ones are listed).
         ActuationError: no passive joint, or no active joint.
     """
     path, package_dirs, spec, name = _resolve_source(source)
-    model = _build_model(path)
-
-    # Lock joints (grippers) at fixed positions.
-    lock_spec = spec.get("lock", {}) if lock is None else lock
-    if not isinstance(lock_spec, Mapping):
-        lock_spec = dict.fromkeys(lock_spec, 0.0)
-    all_names = list(model.names[1:])
-    if lock_spec:
-        q_ref = pin.neutral(model)
-        ids = []
-        for jname, val in lock_spec.items():
-            if jname not in all_names:
-                raise JointNotFound(jname, all_names, " (in 'lock')")
-            jid = model.getJointId(jname)
-            if model.joints[jid].nq != 1:
-                raise UnsupportedJoint(f"Only one-coordinate joints can be locked, {jname!r} has nq > 1.")
-            q_ref[model.joints[jid].idx_q] = float(val)
-            ids.append(jid)
-        model = pin.buildReducedModel(model, ids, q_ref)
-
-    for i in range(1, model.njoints):
-        short = model.joints[i].shortname()
-        if short not in SUPPORTED_JOINTS:
-            raise UnsupportedJoint(
-                f"Joint {model.names[i]!r} is a {short}: only revolute, prismatic and continuous joints are "
-                "supported (a floating base is out of scope). Lock it with lock=[...] or fix it in the URDF."
-            )
+    model, tree, xml, lock_spec = _locked_model(path, spec, lock)
     joint_names = list(model.names[1:])
 
     # Armature (rotor inertia) and damping (viscous friction).
@@ -262,9 +294,11 @@ def load_robot(
     payloads: list[Payload] = []
     if payload is not None:
         payloads = [payload] if isinstance(payload, Payload) else list(payload)
-    tip_name = tip if tip is not None else spec.get("tip")
+    tip_name, tip_source = tip, "given"
+    if tip_name is None and spec.get("tip") is not None:
+        tip_name, tip_source = spec["tip"], "sidecar" if "_path" in spec else "example-robot-data default"
     if tip_name is None:
-        tip_name = model.frames[len(model.frames) - 1].name
+        tip_name, tip_source = tree.default_tip(lock_spec), "last link"
     for p in payloads:
         if not isinstance(p, Payload):
             raise TypeError(f"payload must be a Payload (or a list of them), got {type(p).__name__}")
@@ -286,4 +320,6 @@ def load_robot(
         package_dirs=package_dirs,
         locked={k: float(v) for k, v in lock_spec.items()},
         payloads=payloads,
+        urdf_xml=xml,
+        tip_source=tip_source,
     )

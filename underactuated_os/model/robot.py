@@ -154,6 +154,10 @@ class Robot:
         active_idx, passive_idx: their indices into v, int arrays.
         damping: viscous friction per joint [N m s/rad or N s/m], shape (nv,).
         tip: the default end-effector frame.
+        tip_source: where the tip came from: ``"given"``, ``"sidecar"``, ``"example-robot-data default"`` or
+            ``"last link"`` (the origin of the serial chain's last link, when none was named).
+        urdf_xml: the URDF text the model was built from when the loader had to normalize the file (a missing
+            ``world`` base link), else None; :meth:`urdf_text` gives the text either way.
     """
 
     def __init__(
@@ -168,8 +172,12 @@ class Robot:
         package_dirs: Sequence[str] = (),
         locked: Mapping[str, float] | None = None,
         payloads: Sequence[Payload] = (),
+        urdf_xml: str | None = None,
+        tip_source: str = "given",
     ):
         self.model = model
+        self.urdf_xml = urdf_xml
+        self.tip_source = tip_source
         self.data = model.createData()
         self.name = name
         self.urdf_path = urdf_path
@@ -219,7 +227,8 @@ class Robot:
         return Robot(pin.Model(self.model) if model is None else model, name=self.name if name is None else name,
                      passive=self.passive_joints, damping=self.damping.copy() if damping is None else damping,
                      tip=self.tip, urdf_path=self.urdf_path, package_dirs=self.package_dirs, locked=self.locked,
-                     payloads=self.payloads if payloads is None else payloads)
+                     payloads=self.payloads if payloads is None else payloads, urdf_xml=self.urdf_xml,
+                     tip_source=self.tip_source)
 
     def with_payload(self, payload: Payload | Sequence[Payload], *, name: str | None = None) -> Robot:
         """A copy carrying one or several more :class:`Payload` (``frame="tip"`` means the robot's tip frame)."""
@@ -268,6 +277,12 @@ class Robot:
         for a in (m.armature, self.damping, m.gravity.linear):
             h.update(np.asarray(a, dtype=float).tobytes())
         return h.hexdigest()
+
+    def urdf_text(self) -> str | None:
+        """The URDF the model was built from, as text (:attr:`urdf_xml`, else the file's); None without a URDF."""
+        if self.urdf_xml is not None:
+            return self.urdf_xml
+        return None if self.urdf_path is None else Path(self.urdf_path).read_text()
 
     # ------------------------------------------------------------------ sizes and names
     @property
@@ -482,8 +497,10 @@ class Robot:
     # ------------------------------------------------------------------ reports
     def summary(self) -> str:
         """A human-readable description: joints (active/passive), armature, damping, masses, tip."""
+        how = {"last link": " (none named: the last link's origin; choose another with tip=...)",
+               "example-robot-data default": " (example-robot-data arm default)", "sidecar": " (sidecar spec)"}
         lines = [f"robot {self.name}: {self.nv} joints, {self.n_active} active, {self.n_passive} passive, "
-                 f"tip frame {self.tip!r}"]
+                 f"tip frame {self.tip!r}{how.get(self.tip_source, '')}"]
         if self.urdf_path is not None:
             lines.append(f"  URDF: {self.urdf_path}")
         g = self.model.gravity.linear

@@ -13,7 +13,7 @@ from ..io import atomic_path
 
 __all__ = ["SimulationLog"]
 
-_ARRAYS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "brake", "mode")
+_ARRAYS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "brake", "mode", "saturated")
 
 
 @dataclass
@@ -31,6 +31,8 @@ class SimulationLog:
         measure: dynamic-singularity measure (NaN while the brakes are on), shape (N,).
         brake: passive brakes physically engaged, shape (N,) bool.
         mode: controller mode per sample ("braked", "operational", ...), shape (N,) str.
+        saturated: the torque limit (``torque_limit=`` or the URDF's effort limits) clipped this sample's torque,
+            shape (N,) bool; ``meta["saturated_samples"]`` counts them.
         joint_names, active_joints, component_names, active_components: names.
         events: list of dicts with at least ``t`` and ``kind`` (brake commands and changes, singularity events,
             mode switches, stop reasons).
@@ -48,6 +50,7 @@ class SimulationLog:
     measure: np.ndarray
     brake: np.ndarray
     mode: np.ndarray
+    saturated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     joint_names: list[str] = field(default_factory=list)
     active_joints: list[str] = field(default_factory=list)
     component_names: list[str] = field(default_factory=list)
@@ -66,16 +69,20 @@ class SimulationLog:
             t=np.zeros(n), q=np.zeros((n, plant.nq)), v=np.zeros((n, plant.nv)), tau=np.zeros((n, r)),
             p=np.zeros((n, k)), x_des=np.zeros((n, r)), xd_des=np.zeros((n, r)), error=np.zeros((n, r)),
             measure=np.full(n, np.nan), brake=np.zeros(n, dtype=bool), mode=np.empty(n, dtype="<U16"),
-            joint_names=list(plant.joint_names), active_joints=list(plant.active_joints),
+            saturated=np.zeros(n, dtype=bool), joint_names=list(plant.joint_names),
+            active_joints=list(plant.active_joints),
             component_names=list(supervisor.coords.names), active_components=list(supervisor.active),
             meta={"plant": plant.name, "plant_urdf": None if plant.urdf_path is None else str(plant.urdf_path),
+                  "plant_locked": dict(plant.locked), "plant_tip": plant.tip,
                   "controller_model": supervisor.robot.name,
                   "plant_payloads_kg": [p.mass for p in plant.payloads], **meta},
         )
 
-    def record(self, i: int, t: float, q, v, tau, out, brake: bool) -> None:
-        """Fill row i from the state, the applied torque and a supervisor's step output."""
-        self.t[i], self.q[i], self.v[i], self.tau[i] = t, q, v, tau
+    def record(self, i: int, t: float, q, v, tau, out, brake: bool, saturated: bool = False) -> None:
+        """Fill row i from the state, the applied torque (``saturated``: clipped by the limit) and a supervisor's
+        step output.
+        """
+        self.t[i], self.q[i], self.v[i], self.tau[i], self.saturated[i] = t, q, v, tau, saturated
         self.p[i], self.x_des[i], self.xd_des[i], self.error[i] = out.p, out.x_des, out.xd_des, out.error
         self.measure[i], self.mode[i], self.brake[i] = out.measure, out.mode, brake
 
@@ -138,6 +145,8 @@ class SimulationLog:
         cols += [(f"xddes_{n}", self.xd_des[:, i]) for i, n in enumerate(self.active_components)]
         cols += [(f"error_{n}", self.error[:, i]) for i, n in enumerate(self.active_components)]
         cols += [("measure", self.measure), ("brake", self.brake.astype(int))]
+        if len(self.saturated) == len(self.t):
+            cols.append(("saturated", self.saturated.astype(int)))
         header = ",".join([c[0] for c in cols] + ["mode"])
         lines = ["# underactuated_os log: angles [rad], positions [m], torques [N m], time [s]", header]
         data = np.column_stack([c[1] for c in cols]) if cols else np.zeros((len(self.t), 0))
@@ -156,8 +165,9 @@ class SimulationLog:
     def load(cls, path: str | os.PathLike) -> SimulationLog:
         """Read a log written by :meth:`save_npz`."""
         with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in _ARRAYS}
+            arrays = {k: z[k] for k in _ARRAYS if k in z.files}
             header = json.loads(str(z["header_json"]))
+        arrays.setdefault("saturated", np.zeros(len(arrays["t"]), dtype=bool))  # a log written before it existed
         return cls(**arrays, **header)
 
 

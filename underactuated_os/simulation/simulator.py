@@ -4,7 +4,8 @@ The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every
 held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
 period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`). The loop
 here is the same for every engine: the brake schedule and its delays, the sensors, the supervisor and its
-singularity policies, the torque limit, the events and the log.
+singularity policies, the torque limit (``torque_limit=``, else the URDF's effort limits), the joint-limit reports
+(:mod:`.limits`), the events and the log.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ..controllers.supervisor import Supervisor, TrackingSupervisor
 from ..exceptions import DynamicSingularityError, EngineError, SimulationError, UnderactuatedError
 from ..kinematics import Launch
 from ..model import Robot
+from .limits import LimitMonitor, effort_limits
 from .log import SimulationLog
 from .plant import Plant, make_plant
 from .sensors import Sensor, SensorState
@@ -89,18 +91,22 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
-    """One supervisor step on the measured state, the torque limited, its events and row logged (all engines).
+    """One supervisor step on the measured state, the torque limited (``limit``: shape (r,), inf where none, or
+    None), its events and row logged (all engines).
 
     Returns:
         (the supervisor's output, the applied torque).
     """
     out = sup.step(t, q_meas, v_meas, engaged)
     tau = np.asarray(out.tau, dtype=float)
+    saturated = False
     if limit is not None:
-        tau = np.clip(tau, -limit, limit)
+        clipped = np.clip(tau, -limit, limit)
+        saturated = bool(np.any(clipped != tau))
+        tau = clipped
     for e in out.events:
         log.events.append({"t": t, **e})
-    log.record(i, t, q, v, tau, out, engaged)
+    log.record(i, t, q, v, tau, out, engaged, saturated)
     return out, tau
 
 
@@ -139,7 +145,11 @@ def simulate(
             released at its end).
         launch: a braked acceleration phase (Sec. II-C); ``q0`` should then be ``launch.q_start``.
         sensor: encoder quantization and noise (default: exact measurements).
-        torque_limit: symmetric limit on each active torque [N m], a number or shape (r,).
+        torque_limit: symmetric limit on each active torque [N m], a number or shape (r,). Default: the URDF's
+            effort limits of the active joints (``robot.model.effortLimit``; ``+inf`` or ``0`` means none).
+            Saturated samples are flagged in ``log.saturated`` and counted in ``log.meta["saturated_samples"]``.
+            Velocity and position limits are not enforced: crossing one is an event ``kind: "limit"`` (the
+            first time per joint and bound) and is counted in ``log.meta``.
         stop_when: ``stop_when(t, q, v, output) -> str | None`` that ends the run early with a reason.
         policy: what to do near a dynamic singularity: ``"raise"``, ``"brake"`` or ``"switch"`` (to the components
             ``switch_to``); see :class:`~underactuated_os.controllers.supervisor.TrackingSupervisor`.
@@ -151,7 +161,8 @@ def simulate(
             :class:`~underactuated_os.simulation.plant.Plant` object.
 
     Returns:
-        The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine.
+        The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine, ``log.meta["torque_limit_source"]``
+        where the torque limit came from (``"torque_limit"``, ``"urdf effort"`` or None).
 
     Raises:
         DynamicSingularityError: the controller met a singularity (its ``log`` attribute holds the run so far).
@@ -163,6 +174,10 @@ def simulate(
     sup, q, v, limit, n_steps, substeps = prepare_run(
         plant, controller, q0, v0, duration, control_dt, substeps, reference=reference, launch=launch,
         stop_when=stop_when, policy=policy, switch_to=switch_to, torque_limit=torque_limit)
+    limit_source = None if limit is None else "torque_limit"
+    if limit is None:
+        limit = effort_limits(plant)
+        limit_source = None if limit is None else "urdf effort"
     physics = make_plant(engine, plant, control_dt, substeps)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
@@ -170,8 +185,12 @@ def simulate(
         plan = launch if launch is not None else getattr(sup, "launch", None)
         brakes = Brakes(engaged=True, release_at=plan.t_release) if plan is not None else Brakes()
     N = n_steps + 1
-    log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
-                                              "duration_s": duration, "engine": physics.engine, **physics.meta})
+    log = SimulationLog.empty(plant, sup, N, {
+        "control_dt_s": control_dt, "substeps": substeps, "duration_s": duration, "engine": physics.engine,
+        "torque_limit_source": limit_source,
+        "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
+        **physics.meta})
+    monitor = LimitMonitor(plant)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
@@ -211,6 +230,7 @@ def simulate(
                             physics.lock()
                         log.events.append({"t": t, "kind": "brake", "engaged": engaged})
             q, v = physics.state()
+            log.events += monitor.check(t, q, v)
             q_m, v_m = sensor_state.measure(q, v)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
             out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
@@ -231,9 +251,17 @@ def simulate(
             except SimulationError as e:
                 raise SimulationError(f"{e} at t = {t + control_dt:.4f} s") from e
     except (DynamicSingularityError, SimulationError) as e:
+        _finish_meta(log, monitor, count)
         log.attach_to(e, float(i * control_dt), count)
         raise
+    _finish_meta(log, monitor, count)
     return log.truncated(count) if count < N else log
+
+
+def _finish_meta(log: SimulationLog, monitor: LimitMonitor, count: int) -> None:
+    """The counts of saturated samples and of samples beyond a velocity or position limit, into ``log.meta``."""
+    log.meta["saturated_samples"] = int(np.count_nonzero(log.saturated[:count]))
+    log.meta.update(monitor.meta())
 
 
 def _refuse_brakes(engine: str, brakes: Brakes | None, launch, policy: str) -> None:

@@ -134,26 +134,40 @@ def robot_for_log(log: SimulationLog, name: str | None = None, passive: Sequence
 
     Args:
         log: the run (for instance read by ``SimulationLog.load``).
-        name: bundled arm, URDF path or example-robot-data name. Default: the log's ``meta["plant"]`` (reloaded from
-            ``meta["plant_urdf"]`` when that arm is not a bundled one and the file exists), else ``"arai2dof"``.
+        name: bundled arm, URDF path or example-robot-data name. Default: the log's ``meta["plant"]`` when that name
+            stands for the log's ``meta["plant_urdf"]`` (a bundled arm or an example-robot-data arm, whose meshes
+            and defaults come with the name), else the file ``meta["plant_urdf"]`` when it exists, else
+            ``"arai2dof"``; the joints locked in the run (``meta["plant_locked"]``) are locked again.
         passive: passive joints. Default: the log's joints without a motor (``log.joint_names`` not in
             ``log.active_joints``); if there are none, the robot's own spec decides.
 
     Returns:
         The loaded robot.
     """
-    from ..model import load_robot
+    from ..model import load_robot, source_urdf
 
-    source = name or log.meta.get("plant") or "arai2dof"
-    urdf = log.meta.get("plant_urdf")
-    if name is None and urdf and Path(urdf).is_file():
-        from ..model import bundled_robots
-
-        if source not in bundled_robots():  # a robot loaded from a file path: load that file again
+    source = name
+    if source is None:
+        plant, urdf = log.meta.get("plant"), log.meta.get("plant_urdf")
+        named = source_urdf(plant) if plant else None
+        if plant and named is not None and (urdf is None or _same_file(named, urdf)):
+            source = plant
+        elif urdf and Path(urdf).is_file():
             source = urdf
+        else:
+            source = plant or "arai2dof"
     if passive is None:
         passive = [j for j in log.joint_names if j not in set(log.active_joints)] or None
-    return load_robot(source, passive=passive)
+    locked = log.meta.get("plant_locked") if name is None else None
+    return load_robot(source, passive=passive, lock=locked)
+
+
+def _same_file(a, b) -> bool:
+    try:
+        return Path(a).resolve() == Path(b).resolve()
+    except OSError:  # pragma: no cover - an unreadable path
+        return False
+
 
 def check_rate_fps(rate: float, fps: float) -> None:
     """Check a playback speed ``rate`` (times real time) and ``fps`` (frames per simulated second).
@@ -212,6 +226,9 @@ def _build_visual_model(robot: Robot) -> pin.GeometryModel:
             "load_robot(<urdf path or name>) to view it."
         )
     try:
+        if robot.urdf_xml is not None:  # the normalized text the model was built from (a world base added)
+            return pin.buildGeomFromUrdfString(robot.model, robot.urdf_xml, pin.GeometryType.VISUAL,
+                                               package_dirs=list(robot.package_dirs))
         return pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
                                      package_dirs=list(robot.package_dirs))
     except (RuntimeError, ValueError) as e:
