@@ -45,6 +45,7 @@ def _cmd_list(args) -> int:
               ", ".join(by_kind["tree"]))
     refused = [(k, what) for k, what in (("mimic", "with mimic joints whose leaders move (lock=[...] in Python)"),
                                          ("floating", "floating-base (legged, humanoid, flying or on a vehicle)"),
+                                         ("non-physical", "with non-physical inertials in their URDF"),
                                          ("no-urdf", "without a URDF (SDF only)"),
                                          ("broken", "whose URDF does not read")) if by_kind.get(k)]
     if refused:

@@ -11,11 +11,10 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..exceptions import TipError, UnderactuatedError
+from ..exceptions import NonPhysicalModel, TipError, UnderactuatedError, UnsupportedJoint
 
 __all__ = ["ERD_DEFAULTS", "ErdEntry", "captured_stderr", "erd_catalog", "erd_names", "erd_urdf"]
 
@@ -31,6 +30,7 @@ ERD_DEFAULTS: dict[str, dict] = {
     # axis) is the tip, a frame that exists whether or not the gripper is locked.
     "so100": {"tip": "jaw", "lock": ["gripper"]},
     "xarm7": {"tip": "link7"},
+    **{n: {"tip": "tool0"} for n in ("ur3_limited", "ur5_limited", "ur10_limited", "ur3_gripper", "ur5_gripper")},
     "double_pendulum": {},
 }
 """Defaults of the example-robot-data arms: the joints to lock (grippers) and the end-effector frame. These names
@@ -117,8 +117,9 @@ class ErdEntry:
         name: the name.
         kind: ``"arm"`` (load_robot accepts it as it is), ``"tree"`` (fixed base, its movable joints branch: it
             loads with ``tip=``), ``"floating"`` (a floating base or floating/planar joints: refused), ``"mimic"``
-            (mimic joints whose leaders move: loads with ``lock=[...]``), ``"no-urdf"`` (SDF only) or
-            ``"broken"`` (the URDF does not read).
+            (mimic joints whose leaders move: loads with ``lock=[...]``), ``"non-physical"`` (an inertial that
+            :func:`~underactuated_os.model.validation.check_urdf` refuses), ``"no-urdf"`` (SDF only) or ``"broken"``
+            (the URDF does not read).
         reason: why, for the kinds other than ``"arm"``.
     """
 
@@ -132,6 +133,7 @@ def probe(name: str) -> ErdEntry:
     loader's ``free_flyer`` flag and the URDF's XML only (no model is built).
     """
     from .urdf import read_urdf_tree
+    from .validation import check_urdf
 
     if erd_floating(name):
         return ErdEntry(name, "floating", "example-robot-data loads it with a floating base")
@@ -143,13 +145,13 @@ def probe(name: str) -> ErdEntry:
         return ErdEntry(name, "no-urdf", "example-robot-data has it as SDF only")
     path = found[0]
     try:
-        element = ET.parse(path).getroot()
-        tree = read_urdf_tree(element, path)
-    except (OSError, ET.ParseError, UnderactuatedError) as e:
+        tree = read_urdf_tree(check_urdf(path), path)
+    except UnsupportedJoint as e:
+        return ErdEntry(name, "floating", str(e).split(":")[0])
+    except NonPhysicalModel as e:
+        return ErdEntry(name, "non-physical", f"link {e.link!r}: {e.reason}")
+    except (OSError, UnderactuatedError) as e:
         return ErdEntry(name, "broken", str(e))
-    floating = [j.name for j in tree.joints if j.type in ("floating", "planar")]
-    if floating:
-        return ErdEntry(name, "floating", f"floating or planar joints {floating}")
     defaults = ERD_DEFAULTS.get(name, {})
     locked = dict.fromkeys(defaults.get("lock", []), 0.0)
     try:
