@@ -171,3 +171,11 @@ def test_mujoco_engine_saturates_too(tmp_path, free_run, q_start):
     log = uos.simulate(plant, controller(plant), q_start, None, 0.5, DT, reference=uos.Step([0.05]),
                        engine="mujoco")
     assert np.abs(log.tau).max() == pytest.approx(limit, rel=1e-15) and log.meta["saturated_samples"] > 0
+
+
+def test_monitor_skips_position_of_continuous_joints():
+    """A continuous joint has no position limit (its q is (cos, sin)); its velocity limit is still watched."""
+    r = uos.load_robot("double_pendulum_continuous", passive=["joint2"])
+    m = LimitMonitor(r)
+    assert len(m.idx_q) == 0
+    np.testing.assert_array_equal(m.v_limit, np.where(r.model.velocityLimit > 0, r.model.velocityLimit, np.inf))
