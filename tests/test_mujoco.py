@@ -240,7 +240,8 @@ def test_singularity_error_carries_the_log():
 
 
 def test_divergence_raises_simulation_error(tmp_path, monkeypatch):
-    """A run that blows up (the elbow falls, torques reach 1e7 N m) fails in both engines at the same sample."""
+    """A run that blows up (the elbow falls, torques reach 1e7 N m) fails in both engines at the same sample (with
+    the URDF's effort limits lifted: they would clip the torque and end the run at a singularity instead)."""
     monkeypatch.chdir(tmp_path)  # where MuJoCo would write MUJOCO_LOG.TXT if its own check fired
     r = get_robot("ur5")
     coords = uos.Stack(uos.Cartesian(r, axes="xyz"), uos.JointCoordinates(r, ["wrist_2_joint", "wrist_3_joint"]))
@@ -251,7 +252,7 @@ def test_divergence_raises_simulation_error(tmp_path, monkeypatch):
     lengths = []
     for engine in (uos.simulate, simulate_mujoco):
         with pytest.raises(uos.SimulationError) as info:
-            engine(r, ctrl, q0, duration=0.5, reference=ref)
+            engine(r, ctrl, q0, duration=0.5, reference=ref, torque_limit=np.inf)
         lengths.append(len(info.value.log))
     assert abs(lengths[0] - lengths[1]) <= 1 and lengths[1] > 50
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()  # the engine stopped before MuJoCo's own reset
