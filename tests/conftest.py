@@ -1,109 +1,89 @@
-"""Shared fixtures: robots are loaded once per session."""
+"""Shared fixtures: robots by name, loaded once per session, and the costlier runs and servers several test
+modules use. Plain helpers and data live in ``tests/support/`` (nothing is imported from this file).
+"""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from support.robots import ROBOT_CASES, get_robot
 
 import underactuated_os as uos
 
-# Robots with their passive joints, used across the test modules (ids are readable in pytest's output).
-ROBOT_CASES = {
-    "arai2dof": ("arai2dof", None),
-    "planar3": ("planar3", None),
-    "planar3_two_passive": ("planar3", ["joint2", "joint3"]),
-    "vertical2": ("vertical2", None),
-    "ur5": ("ur5", ["elbow_joint"]),
-    "panda": ("panda", ["panda_joint4"]),
-}
 
-_cache: dict[str, uos.Robot] = {}
-
-
-def get_robot(case: str) -> uos.Robot:
-    if case not in _cache:
-        source, passive = ROBOT_CASES[case]
-        _cache[case] = uos.load_robot(source, passive=passive)
-    return _cache[case]
+@pytest.fixture(scope="session")
+def robot_case():
+    """A factory: ``robot_case(name)`` is the robot of a case of ``support.robots.ROBOT_CASES`` (for tests
+    parametrized by case name), the same object as the fixture of that name.
+    """
+    return get_robot
 
 
 @pytest.fixture(scope="session")
 def arai() -> uos.Robot:
+    """The paper's 2-DOF arm (Table I), joint2 passive."""
     return get_robot("arai2dof")
+
+
+@pytest.fixture(scope="session")
+def planar3() -> uos.Robot:
+    """The bundled 3-joint planar arm with its sidecar's passive joint."""
+    return get_robot("planar3")
+
+
+@pytest.fixture(scope="session")
+def planar3_two_passive() -> uos.Robot:
+    """planar3 with joint2 and joint3 passive (one motor)."""
+    return get_robot("planar3_two_passive")
+
+
+@pytest.fixture(scope="session")
+def vertical2() -> uos.Robot:
+    """The bundled 2-DOF arm in a vertical plane (under gravity)."""
+    return get_robot("vertical2")
+
+
+@pytest.fixture(scope="session")
+def ur5() -> uos.Robot:
+    """example-robot-data's UR5 with a passive elbow."""
+    return get_robot("ur5")
+
+
+@pytest.fixture(scope="session")
+def panda() -> uos.Robot:
+    """example-robot-data's Panda (fingers locked) with panda_joint4 passive."""
+    return get_robot("panda")
 
 
 @pytest.fixture(scope="session", params=list(ROBOT_CASES), ids=list(ROBOT_CASES))
 def any_robot(request) -> uos.Robot:
+    """Each robot of ``ROBOT_CASES`` in turn."""
     return get_robot(request.param)
 
 
-def edited_robot(tmp_path, source: str, joints: dict[str, dict], passive=None) -> uos.Robot:
-    """A bundled arm with some joints changed, loaded from a copy of its URDF and sidecar in ``tmp_path``.
+@pytest.fixture(scope="module")
+def q_start(arai):
+    """The paper's arm with its tip at ``support.controllers.START`` (0.4, 0) m, elbow up (the experiments' start)."""
+    from support.controllers import START
 
-    ``joints`` maps a joint name to its new ``type`` and, optionally, ``axis`` ("x y z") and ``limits``
-    ((lower, upper) [m or rad]).
-    """
-    import xml.etree.ElementTree as ET
+    from underactuated_os.studies.paper.experiments import ELBOW_GUESS
 
-    src = uos.load_robot(source)
-    root = ET.parse(src.urdf_path).getroot()
-    for j in root.iter("joint"):
-        spec = joints.get(j.get("name"))
-        if spec is None:
-            continue
-        j.set("type", spec["type"])
-        if "axis" in spec:
-            j.find("axis").set("xyz", spec["axis"])
-        if "limits" in spec:
-            lim = j.find("limit")
-            if lim is None:
-                lim = ET.SubElement(j, "limit")
-            lo, hi = spec["limits"]
-            lim.attrib.update({"lower": str(lo), "upper": str(hi), "effort": "10", "velocity": "1"})
-    path = tmp_path / f"{source}_edited.urdf"
-    ET.ElementTree(root).write(path)
-    path.with_suffix(".toml").write_text(src.urdf_path.with_suffix(".toml").read_text())
-    return uos.load_robot(path, passive=passive)
+    return uos.inverse_kinematics(uos.Cartesian(arai), START, ELBOW_GUESS)
 
 
-SLIDE = {"joint3": {"type": "prismatic", "axis": "1 0 0", "limits": (-0.2, 0.2)}}
-"""planar3's joint3 as a slide of +-0.2 m along link 3."""
+@pytest.fixture(scope="session")
+def fig6a():
+    """(plant, log) of the paper's Fig. 6(a) step, run once for the viewers' tests."""
+    from underactuated_os.studies.paper.experiments import run_experiment
+
+    _, log, plant = run_experiment("fig6a")
+    return plant, log
 
 
-def random_state(robot: uos.Robot, rng: np.random.Generator, speed: float = 2.0):
-    q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
-    v = rng.uniform(-speed, speed, robot.nv)
-    return q, v
+@pytest.fixture(scope="session")
+def server():
+    """A local meshcat server for the playback and server tests; it must be gone once closed."""
+    from underactuated_os.viz import MeshcatServer
 
-
-# The paper's closed-form 2-DOF model, eq. (36)-(38), with Table I's parameters.
-L, M1, M2, JM, D1 = 0.3, 2.0, 1.0, 0.24, 2.2
-
-
-def arai_M(q, payload_kg: float = 0.0):
-    c = np.cos(q[1])
-    M = np.array([
-        [M1 * L**2 / 3 + 4 / 3 * M2 * L**2 + M2 * L**2 * c + JM, M2 * L**2 / 3 + M2 * L**2 * c / 2],
-        [M2 * L**2 / 3 + M2 * L**2 * c / 2, M2 * L**2 / 3],
-    ])
-    if payload_kg:
-        M = M + payload_kg * L**2 * np.array([[2 + 2 * c, 1 + c], [1 + c, 1]])
-    return M
-
-
-def arai_b(q, v):
-    s = np.sin(q[1])
-    return np.array([
-        -M2 * L**2 * s * v[0] * v[1] - 0.5 * M2 * L**2 * s * v[1] ** 2 + D1 * v[0],
-        0.5 * M2 * L**2 * s * v[0] ** 2,
-    ])
-
-
-def arai_xy(q):
-    return L * np.array([np.cos(q[0]) + np.cos(q[0] + q[1]), np.sin(q[0]) + np.sin(q[0] + q[1])])
-
-
-def arai_J(q):
-    s1, c1 = np.sin(q[0]), np.cos(q[0])
-    s12, c12 = np.sin(q[0] + q[1]), np.cos(q[0] + q[1])
-    return L * np.array([[-s1 - s12, -s12], [c1 + c12, c12]])
+    with MeshcatServer() as s:
+        yield s
+    assert not s.alive

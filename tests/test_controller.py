@@ -1,15 +1,18 @@
-"""The operational-space law, eq. (9)-(11): the torque produces the commanded accelerations on the model."""
+"""The operational-space controller (controllers/operational_space.py), eq. (9)-(11): the torque produces the
+commanded accelerations on the model, on the bundled arms and on random passive subsets of every arm."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import get_robot
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from support.closed_forms import arai_b, arai_J, arai_M
+from support.robots import get_robot, load_cached
 
 import underactuated_os as uos
+from underactuated_os.studies.arms import ARM_SCENARIOS, arm_coordinates
 
 
 def _setup(case):
@@ -32,10 +35,17 @@ def _setup(case):
 
 
 CASES = ["arai2dof", "arai2dof_x", "planar3", "planar3_two_passive", "ur5"]
+
+
 _SETUPS = {c: _setup(c) for c in CASES}
 
+
 state = st.lists(st.floats(-np.pi, np.pi), min_size=6, max_size=6)
+
+
 speeds = st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6)
+
+
 accels = st.lists(st.floats(-10.0, 10.0), min_size=5, max_size=5)
 
 
@@ -83,8 +93,6 @@ def test_equals_literal_eq11(case, qs, vs, xs):
 
 def test_arai_closed_form_eq11(arai):
     """For the 2-DOF arm with y active, the torque from eq. (36)-(38) by hand."""
-    from conftest import arai_b, arai_J, arai_M
-
     ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains())
     q, v = np.array([-0.7, 1.5]), np.array([0.4, -0.9])
     xdd = np.array([0.3])
@@ -103,21 +111,6 @@ def test_arai_closed_form_eq11(arai):
     np.testing.assert_allclose(out, tau, atol=1e-12)
 
 
-def test_gains():
-    g = uos.PIDGains.triple_pole(10.0)
-    assert (g.kp, g.kv, g.ki) == (300.0, 30.0, 1000.0)
-    # the characteristic polynomial s^3 + kv s^2 + kp s + ki has a triple root at -10
-    np.testing.assert_allclose(np.roots([1, g.kv, g.kp, g.ki]), [-10, -10, -10], atol=1e-3)
-    kp, kv, ki = uos.PIDGains(kp=[1.0, 2.0], kv=3.0).arrays(2)
-    np.testing.assert_array_equal(kp, [1, 2])
-    np.testing.assert_array_equal(kv, [3, 3])
-    np.testing.assert_array_equal(ki, [0, 0])
-    with pytest.raises(ValueError, match="shape"):
-        uos.PIDGains(kp=[1.0, 2.0, 3.0]).arrays(2)
-    with pytest.raises(ValueError):
-        uos.PIDGains.triple_pole(-1.0)
-
-
 def test_integrator_and_reset(arai):
     ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], uos.PIDGains(ki=5.0), dt=0.01)
     q, v = np.array([-0.84, 1.68]), np.zeros(2)
@@ -128,6 +121,13 @@ def test_integrator_and_reset(arai):
     c3 = ctrl.command(q, v, [y + 0.1])
     np.testing.assert_allclose(c3.xdd_cmd, [5.0 * 0.003], atol=1e-13)
     ctrl.reset()
+    np.testing.assert_array_equal(ctrl.integral, [0.0])
+
+
+def test_integrator_untouched_by_a_refused_command(arai):
+    ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"], singularity_threshold=0.999)
+    with pytest.raises(uos.DynamicSingularityError):
+        ctrl.command(np.array([-0.84, 1.68]), np.zeros(2), [0.1])
     np.testing.assert_array_equal(ctrl.integral, [0.0])
 
 
@@ -178,3 +178,44 @@ def test_bad_controller_inputs(arai):
     other = uos.load_robot("arai2dof")
     with pytest.raises(uos.CoordinateError, match="same Robot"):
         uos.OperationalSpaceController(other, c, ["y"])
+
+
+# ----------------------------------------------------------------------------- every arm, random passive subsets
+ARMS = list(ARM_SCENARIOS)
+_full = {}
+
+
+def _joints(name):
+    if name not in _full:
+        # every joint name of the arm (after locking its gripper), from a load with an arbitrary passive joint
+        scenario = ARM_SCENARIOS[name]
+        _full[name] = uos.load_robot(name, passive=list(scenario.passive)).joint_names
+    return _full[name]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much,
+                                                                 HealthCheck.too_slow])
+@given(data=st.data())
+def test_torque_consistency_random_passive_subsets(data):
+    """On every arm and random passive subsets, the torque through pin.aba gives the commanded accelerations."""
+    name = data.draw(st.sampled_from(ARMS))
+    joints = _joints(name)
+    k = data.draw(st.integers(1, 2))
+    passive = data.draw(st.lists(st.sampled_from(joints), min_size=k, max_size=k, unique=True))
+    robot = load_cached(name, sorted(passive, key=joints.index))
+    coords = arm_coordinates(robot)
+    active = list(coords.names[: robot.n_active])
+    ctrl = uos.OperationalSpaceController(robot, coords, active, uos.PIDGains(kp=50.0, kv=10.0),
+                                          singularity_threshold=0.0)
+    angles = np.array(data.draw(st.lists(st.floats(-np.pi, np.pi), min_size=robot.nv, max_size=robot.nv)))
+    q = robot.configuration(angles)
+    v = np.array(data.draw(st.lists(st.floats(-2.0, 2.0), min_size=robot.nv, max_size=robot.nv)))
+    assume(min(ctrl.measures(q)) > 1e-2)
+    x = coords.value(q)[ctrl.active_rows]
+    cmd = ctrl.command(q, v, x + 0.01, None, np.ones(len(active)))
+    u = robot.actuate(cmd.tau)
+    qdd = pin.aba(robot.model, robot.model.createData(), q, v, u - robot.damping * v)
+    s = coords.evaluate(q, v)
+    achieved = s.jacobian[ctrl.active_rows] @ qdd + s.bias[ctrl.active_rows]
+    np.testing.assert_allclose(achieved, cmd.xdd_cmd, rtol=0, atol=1e-9 * max(1.0, np.abs(cmd.xdd_cmd).max()))
+    assert np.all(u[robot.passive_idx] == 0.0)

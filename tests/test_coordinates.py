@@ -1,11 +1,12 @@
-"""Operational coordinates against finite differences and the paper's closed forms (eq. (37)-(39))."""
+"""Operational coordinates (coordinates/) against finite differences and the paper's closed forms (eq. (37)-(39))."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import L, arai_J, arai_xy, get_robot, random_state
+from support.closed_forms import L, arai_J, arai_xy
+from support.robots import load_cached, random_state
 
 import underactuated_os as uos
 
@@ -34,14 +35,14 @@ def _check_fd(coords, rng, n=8, h=1e-6):
 
 
 @pytest.mark.parametrize("case", ["arai2dof", "planar3", "vertical2", "ur5", "panda"])
-def test_cartesian_finite_differences(case):
-    r = get_robot(case)
+def test_cartesian_finite_differences(robot_case, case):
+    r = robot_case(case)
     _check_fd(uos.Cartesian(r, axes="xyz"), np.random.default_rng(10))
 
 
 @pytest.mark.parametrize("case", ["arai2dof", "planar3", "ur5"])
-def test_polar_finite_differences(case):
-    r = get_robot(case)
+def test_polar_finite_differences(robot_case, case):
+    r = robot_case(case)
     _check_fd(uos.Polar(r, with_axial=True), np.random.default_rng(11))
 
 
@@ -130,36 +131,26 @@ def test_bad_axes(arai):
         uos.Cartesian(arai, frame="nope")
 
 
-def test_inverse_kinematics_uses_the_coordinates_error(arai):
-    """Angles wrap: a polar angle of 3.3 rad is the same as -2.98 rad."""
-    p = uos.Polar(arai)
-    q = uos.inverse_kinematics(p, [0.45, 3.3], np.array([0.5, 1.2]))
-    assert p.value(q)[0] == pytest.approx(0.45, abs=1e-12)
-    assert (p.value(q)[1] - 3.3 + np.pi) % (2 * np.pi) - np.pi == pytest.approx(0.0, abs=1e-12)
-
-
 def test_continuous_joint_error_wraps():
     r = uos.load_robot("kinova", passive=["j2s6s200_joint_6"])
     j = uos.JointCoordinates(r, ["j2s6s200_joint_1"])
     np.testing.assert_allclose(j.error(np.array([-3.13]), np.array([3.13])), [2 * np.pi - 6.26], atol=1e-12)
 
 
-def test_inverse_kinematics_keeps_prismatic_joints_within_limits(tmp_path):
-    """planar3 with joint3 a slide of +-0.2 m along link 3: reachable targets are met within the limits, a target
-    that needs more slide is refused naming the joint at its limit, and a guess outside the limits is refused."""
-    from conftest import SLIDE, edited_robot
-
-    r = edited_robot(tmp_path, "planar3", SLIDE, passive=["joint2"])
-    c = uos.Cartesian(r)
-    rng = np.random.default_rng(4)
-    for _ in range(20):
-        q_true = np.array([*rng.uniform(-1.5, 1.5, 2), rng.uniform(-0.19, 0.19)])
-        guess = np.array([q_true[0] + 0.3, q_true[1], 0.0])  # joint2 (passive, braked) stays where it is
-        q = uos.inverse_kinematics(c, c.value(q_true), guess, joints=["joint1", "joint3"])
-        assert -0.2 <= q[2] <= 0.2
-        np.testing.assert_allclose(c.value(q), c.value(q_true), atol=1e-10)
-    far = c.value(np.array([0.0, 0.0, 0.2])) * 1.5  # along the stretched arm, beyond the slide
-    with pytest.raises(uos.KinematicSingularityError, match="joint3"):
-        uos.inverse_kinematics(c, far, np.zeros(3))
-    with pytest.raises(uos.CoordinateError, match="outside their limits"):
-        uos.inverse_kinematics(c, far, np.array([0.0, 0.0, 0.5]))
+def test_orientation_is_angular_velocity_based():
+    r = load_cached("panda", ("panda_joint1",))
+    o = uos.Orientation(r)
+    rng = np.random.default_rng(40)
+    h = 1e-6
+    for _ in range(5):
+        q = r.configuration(rng.uniform(-2, 2, r.nv))
+        v = rng.normal(size=r.nv)
+        s = o.evaluate(q, v)
+        R = pin.exp3(s.value)
+        R_next = r.frame_placement(pin.integrate(r.model, q, h * v)).rotation
+        np.testing.assert_allclose(pin.log3(R_next @ R.T) / h, s.jacobian @ v, atol=1e-5)
+        fd = (o.jacobian(pin.integrate(r.model, q, h * v)) - o.jacobian(pin.integrate(r.model, q, -h * v))) @ v
+        np.testing.assert_allclose(s.bias, fd / (2 * h), atol=1e-6)
+        # the error is the rotation vector from the current to the desired orientation
+        target = pin.log3(pin.exp3(np.array([0.1, -0.2, 0.05])) @ R)
+        np.testing.assert_allclose(o.error(target, s.value), [0.1, -0.2, 0.05], atol=1e-12)

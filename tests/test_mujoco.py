@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import get_robot, random_state
+from support.robots import get_robot, random_state
 
 import underactuated_os as uos
 
@@ -40,8 +40,8 @@ def _max_relative_gap(robot, mj, rng, n=20, speed=2.0, force=5.0):
 
 # ---------------------------------------------------------------------------------------------------- the model
 @pytest.mark.parametrize("case", CASES)
-def test_model_settings(case):
-    r = get_robot(case)
+def test_model_settings(robot_case, case):
+    r = robot_case(case)
     m, jm = build_mujoco_model(r, timestep=0.001)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 and m.opt.timestep == 0.001
     np.testing.assert_array_equal(m.opt.gravity, r.model.gravity.linear)
@@ -60,9 +60,9 @@ def test_model_settings(case):
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_kinematics_match(case):
+def test_kinematics_match(robot_case, case):
     """Joint anchors and axes and the tip, in the world, at random configurations: same geometry, same order."""
-    r = get_robot(case)
+    r = robot_case(case)
     m, jm = build_mujoco_model(r)
     d = mujoco.MjData(m)
     rng = np.random.default_rng(3)
@@ -81,9 +81,9 @@ def test_kinematics_match(case):
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_forward_dynamics_match(case):
+def test_forward_dynamics_match(robot_case, case):
     """MuJoCo's qacc equals Pinocchio's ABA + viscous friction: inertias, armature, damping and gravity match."""
-    r = get_robot(case)
+    r = robot_case(case)
     mj = build_mujoco_model(r)
     rng = np.random.default_rng(7)
     assert _max_relative_gap(r, mj, rng) < DYNAMICS_RTOL
@@ -96,7 +96,7 @@ def test_forward_dynamics_match(case):
     np.testing.assert_allclose(theirs, ours, rtol=0, atol=DYNAMICS_RTOL * max(1.0, np.abs(ours).max()))
 
 
-def test_payloads_and_locked_joints():
+def test_payloads_and_locked_joints(robot_case):
     """Payloads (offset centre of mass, full inertia, on link and joint frames) and joints locked off zero."""
     rng = np.random.default_rng(11)
     arai = uos.load_robot("arai2dof", payload=[uos.Payload(0.5), uos.Payload(0.3, "joint2", (0.1, 0.02, 0.03),
@@ -110,7 +110,7 @@ def test_payloads_and_locked_joints():
         links = len(list(ET.fromstring(mujoco_urdf(r)).iter("link")))
         assert m.nbody == 1 + links + len(r.payloads) and m.nq == r.nv  # every link kept, locked joints removed
         assert _max_relative_gap(r, (m, jm), rng, n=10) < DYNAMICS_RTOL
-    bare = get_robot("arai2dof")
+    bare = robot_case("arai2dof")
     q, v = random_state(bare, rng)
     u = rng.uniform(-1, 1, 2)
     with_payload = compare_dynamics(arai, q, v, u)[1]
@@ -222,8 +222,8 @@ def test_torque_limit_payload_and_supervisor(arai):
     assert np.abs(ours.q - theirs.q).max() < LOOP_TOL and np.abs(ours.v - theirs.v).max() < LOOP_TOL
 
 
-def test_singularity_error_carries_the_log():
-    r = get_robot("ur5")
+def test_singularity_error_carries_the_log(ur5):
+    r = ur5
     coords = uos.Stack(uos.Cartesian(r, axes="xyz"), uos.JointCoordinates(r, ["wrist_2_joint", "wrist_3_joint"]))
     ctrl = uos.OperationalSpaceController(r, coords, list(coords.names), uos.PIDGains.triple_pole(10.0))
     q0 = np.array([0.0, -1.0, 1.0, -1.0, 1.0, 0.0])  # the passive elbow falls into a dynamic singularity
@@ -239,10 +239,10 @@ def test_singularity_error_carries_the_log():
     assert np.abs(ours.q - theirs.q).max() < LOOP_TOL
 
 
-def test_divergence_raises_simulation_error(tmp_path, monkeypatch):
+def test_divergence_raises_simulation_error(tmp_path, monkeypatch, ur5):
     """A run that blows up (the elbow falls, torques reach 1e7 N m) fails in both engines at the same sample."""
     monkeypatch.chdir(tmp_path)  # where MuJoCo would write MUJOCO_LOG.TXT if its own check fired
-    r = get_robot("ur5")
+    r = ur5
     coords = uos.Stack(uos.Cartesian(r, axes="xyz"), uos.JointCoordinates(r, ["wrist_2_joint", "wrist_3_joint"]))
     ctrl = uos.OperationalSpaceController(r, coords, list(coords.names), uos.PIDGains.triple_pole(10.0))
     q0 = np.array([0.2, -0.9, 1.3, -1.9, 1.2, 0.3])
@@ -278,8 +278,8 @@ def test_sensors_apply_and_missing_reference_is_refused(arai):
         simulate_mujoco(arai, ctrl, np.array([-0.84, 1.68]))
 
 
-def test_urdf_has_no_geometry():
-    root = ET.fromstring(mujoco_urdf(get_robot("ur5")))
+def test_urdf_has_no_geometry(ur5):
+    root = ET.fromstring(mujoco_urdf(ur5))
     assert not list(root.iter("visual")) and not list(root.iter("collision")) and not list(root.iter("mesh"))
     assert root.find("mujoco/compiler").get("fusestatic") == "false"
 

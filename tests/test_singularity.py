@@ -1,18 +1,13 @@
-"""Dynamic and kinematic singularities (Sec. II-D, V-C; Spangelo et al.), policies, look-ahead, positioning."""
+"""Dynamic and kinematic singularity measures and maps (singularity.py; Sec. II-D, V-C; Spangelo et al.)."""
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
-from conftest import L, arai_J, arai_M, get_robot
+from support.closed_forms import arai_J, arai_M
 
 import underactuated_os as uos
 from underactuated_os.singularity import singularity_measures
-from underactuated_os.studies.paper.experiments import ELBOW_GUESS
-
-START = (0.4, 0.0)
 
 
 def _closed_form(q, active):
@@ -55,7 +50,7 @@ def test_map_sign_changes_fall_on_closed_form_curve(arai, active):
     assert changes > 100  # the curves are really there
 
 
-def test_fast_map_equals_pointwise(arai):
+def test_fast_map_equals_pointwise(arai, planar3):
     th1 = np.linspace(-3, 3, 7)
     th2 = np.linspace(-2.5, 2.5, 9)
     for coords, active in ((uos.Cartesian(arai), ["y"]), (uos.Polar(arai), ["phi"]), (uos.Cartesian(arai, axes="x"),
@@ -66,15 +61,15 @@ def test_fast_map_equals_pointwise(arai):
                 assert m[i, j] == pytest.approx(uos.dynamic_singularity(arai, coords, active, np.array([a, b])),
                                                 abs=1e-12)
     # a grid that does not sweep the first joint takes the generic path
-    r = get_robot("planar3")
+    r = planar3
     g = {"joint2": th2, "joint3": th1}
     m = uos.singularity_map(r, uos.Cartesian(r), ["x", "y"], g, q_fixed=[0.3, 0, 0])
     assert m[2, 3] == pytest.approx(uos.dynamic_singularity(r, uos.Cartesian(r), ["x", "y"],
                                                             np.array([0.3, th2[2], th1[3]])), abs=1e-12)
 
 
-def test_two_passive_measure_is_smallest_singular_value():
-    r = get_robot("planar3_two_passive")
+def test_two_passive_measure_is_smallest_singular_value(planar3_two_passive):
+    r = planar3_two_passive
     c = uos.Cartesian(r)
     q = np.array([0.2, 0.9, -0.5])
     J_x = c.jacobian(q)[[0]]
@@ -110,109 +105,3 @@ def test_damped_pinv():
     P = uos.damped_pinv(Js, epsilon=0.05, lambda_max=0.05)
     assert np.linalg.norm(P, 2) <= 1 / (2 * 0.05) + 1e-9
     assert np.linalg.norm(np.linalg.pinv(Js), 2) > 1e7
-
-
-# ----------------------------------------------------------------------------- policies through a crossing
-def _crossing_run(arai, policy, **kw):
-    c = uos.Cartesian(arai)
-    q0 = uos.inverse_kinematics(c, START, ELBOW_GUESS)
-    ctrl = uos.OperationalSpaceController(arai, c, ["y"], uos.PIDGains.triple_pole(10.0))
-    ref = uos.Ramp([0.0], 0.3, 0.8, fall=False)  # y up at 0.3 m/s: crosses the y-active singular set near 0.41 s
-    return uos.simulate(arai, ctrl, q0, None, 2.5, reference=ref, policy=policy,
-                        brakes=uos.Brakes(engage_delay=0.02), **kw)
-
-
-def test_policy_raise(arai):
-    with pytest.raises(uos.DynamicSingularityError) as e:
-        _crossing_run(arai, "raise")
-    assert e.value.t == pytest.approx(0.412, abs=0.01)
-    assert e.value.log.events_of("error")
-
-
-def test_policy_brake(arai):
-    log = _crossing_run(arai, "brake")
-    ev = log.events_of("singularity")
-    assert len(ev) == 1 and ev[0]["policy"] == "brake" and ev[0]["measure"] < 0.01
-    assert ev[0]["t"] == pytest.approx(0.412, abs=0.01)
-    assert log.events_of("brake")[0]["engaged"] is True
-    after = log.t > ev[0]["t"] + 0.02 + 1e-9
-    np.testing.assert_array_equal(log.v[after, 1], 0.0)
-    assert np.abs(log.v[log.t > 2.0]).max() < 1e-9  # active joint held too
-    assert set(log.mode[after]) == {"braked"}
-
-
-def test_policy_switch_passes_through(arai):
-    log = _crossing_run(arai, "switch", switch_to=["x"])
-    kinds = [e["kind"] for e in log.events if e["kind"] in ("singularity", "switch", "switch_back")]
-    assert kinds[:3] == ["singularity", "switch", "switch_back"]
-    assert "switched" in set(log.mode)
-    assert abs(log.error[-1, 0]) < 1e-5  # y reaches its target after passing the singular set
-    for e in log.events_of("singularity"):
-        assert e["measure"] < 0.01 and "t" in e
-
-
-def test_policy_arguments(arai):
-    c = uos.Cartesian(arai)
-    ctrl = uos.OperationalSpaceController(arai, c, ["y"])
-    with pytest.raises(ValueError, match="switch_to"):
-        uos.TrackingSupervisor(ctrl, uos.Step([0.0]), policy="switch")
-    with pytest.raises(ValueError, match="policy"):
-        uos.TrackingSupervisor(ctrl, uos.Step([0.0]), policy="pray")
-
-
-# ----------------------------------------------------------------------------- look-ahead
-def test_look_ahead_names_time_and_place(arai):
-    c = uos.Cartesian(arai)
-    q0 = uos.inverse_kinematics(c, START, ELBOW_GUESS)
-    ctrl = uos.OperationalSpaceController(arai, c, ["y"], uos.PIDGains.triple_pole(10.0))
-    ref = uos.Ramp([0.0], 0.3, 0.8, fall=False)
-    with pytest.warns(uos.SingularityWarning, match=r"t = 0\.41\d s, at x = "):
-        res = uos.look_ahead(ctrl, q0, None, 2.5, reference=ref)
-    assert not res.ok and res.kind == "dynamic" and res.t == pytest.approx(0.412, abs=1e-9)
-    with pytest.raises(uos.DynamicSingularityError, match="predicted"):
-        uos.look_ahead(ctrl, q0, None, 2.5, reference=ref, on_crossing="error")
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        ok = uos.look_ahead(ctrl, q0, None, 2.0, reference=uos.Step([0.05]))
-    assert ok.ok and ok.min_measure > 0.2
-
-
-# ----------------------------------------------------------------------------- point-to-point positioning
-def test_point_to_point_out_and_back(arai):
-    c = uos.Cartesian(arai)
-    q0 = uos.inverse_kinematics(c, START, ELBOW_GUESS)
-    sup = uos.PointToPointSupervisor(arai, [(0.2, 0.35), (0.4, 0.0)], operational_coords=uos.Polar(arai),
-                                     active=["r"])
-    log = uos.simulate(arai, sup, q0, None, 8.0, brakes=uos.Brakes(engaged=True, release_delay=0.02,
-                                                                   engage_delay=0.02))
-    mid = int(np.argmin(np.abs(log.t - 3.5)))
-    assert np.linalg.norm(c.value(log.q[mid]) - [0.2, 0.35]) < 1e-4
-    assert np.linalg.norm(c.value(log.q[-1]) - [0.4, 0.0]) < 1e-4
-    assert np.abs(log.v[-1]).max() < 1e-6
-    assert log.brake[-1]
-    order = [e["mode"] for e in log.events_of("mode")][:7]
-    assert order == ["setup", "released_wait", "operational", "joint", "stopping", "positioning", "hold"]
-    # the passive joint was still when the brake locked it
-    lock = log.events_of("brake")[1]
-    k = int(np.argmin(np.abs(log.t - lock["t"])))
-    assert abs(log.v[k - 1, 1]) < 1e-4
-
-
-def test_point_to_point_needs_enough_motors():
-    r = get_robot("planar3_two_passive")
-    with pytest.raises(uos.CoordinateError, match="motors"):
-        uos.PointToPointSupervisor(r, [(0.3, 0.3)])
-
-
-def test_quintic_boundary_conditions():
-    from underactuated_os.controllers.point_to_point import quintic
-
-    p0, v0, a0, p1, T = np.array([0.1]), np.array([0.5]), np.array([-1.0]), np.array([0.7]), 1.3
-    np.testing.assert_allclose(quintic(p0, v0, a0, p1, T, 0.0), [p0, v0, a0], atol=1e-14)
-    np.testing.assert_allclose(quintic(p0, v0, a0, p1, T, T), [p1, [0.0], [0.0]], atol=1e-12)
-    h = 1e-6
-    for t in (0.3, 0.9):
-        p, v, a = quintic(p0, v0, a0, p1, T, t)
-        np.testing.assert_allclose(v, (quintic(p0, v0, a0, p1, T, t + h)[0] - quintic(p0, v0, a0, p1, T, t - h)[0])
-                                   / (2 * h), atol=1e-7)
-    assert L == 0.3

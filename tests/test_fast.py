@@ -1,16 +1,15 @@
-"""The few-call evaluation of the control law (controllers/_lean.py) and of RK4 (simulation/simulator.py) against
-the general paths they replace: same numbers to 1e-12, same typed errors, same fallbacks."""
+"""The few-call evaluation of the control law (controllers/fast.py) against the general path it replaces: same
+numbers to 1e-12, same typed errors, same fallbacks."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SLIDE, edited_robot, get_robot
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from support.robots import SLIDE, edited_robot, get_robot
 
 import underactuated_os as uos
-from underactuated_os.simulation.integrators import FreeRK4, rk4
 
 
 def _probe(ctrl, q, v, x, xd, xdd):
@@ -19,6 +18,7 @@ def _probe(ctrl, q, v, x, xd, xdd):
     out = ctrl.fast(ctrl, q, v, x, xd, xdd)
     ctrl.pid.integral[:] = saved
     return out
+
 
 def _chain(n, passive):
     key = (n, tuple(passive))
@@ -65,8 +65,13 @@ def _setup(case):
 CASES = ["arai2dof_y", "arai2dof_x", "planar3_xy", "planar3_two_passive", "planar3_joint", "ur5", "ur5_zx",
          "chain5_three_passive"]
 
+
 angles = st.lists(st.floats(-np.pi, np.pi), min_size=6, max_size=6)
+
+
 speeds = st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6)
+
+
 refs = st.lists(st.floats(-1.0, 1.0), min_size=15, max_size=15)
 
 
@@ -85,12 +90,12 @@ def _same(a, b, tol=1e-12):
 
 
 @pytest.mark.parametrize("case", ["arai2dof", "ur5", "panda"])
-def test_pinocchio_facts_the_lean_path_reads(case):
+def test_pinocchio_facts_the_lean_path_reads(robot_case, case):
     """After the Python computeAllTerms, data.M is symmetric (the binding fills the lower triangle) and data.a
     holds the zero-acceleration accelerations (forwardKinematics(q, v, 0)); data.M and data.nle are views."""
     import pinocchio as pin
 
-    robot = get_robot(case)
+    robot = robot_case(case)
     m = robot.model
     d, ref = m.createData(), m.createData()
     M_view, nle_view = d.M, d.nle
@@ -266,7 +271,7 @@ def test_lean_on_a_robot_with_continuous_joints(tmp_path):
     assert uos.OperationalSpaceController(r, joint, ["y"]).fast is None
 
 
-def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
+def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path, planar3):
     """A prismatic joint, and thresholds of 0: where the measures are tiny the general path decides."""
     r = edited_robot(tmp_path, "planar3", SLIDE, passive=["joint2"])  # the slide is active
     coords = uos.Cartesian(r)
@@ -289,7 +294,7 @@ def test_lean_with_prismatic_joints_and_zero_thresholds(tmp_path):
     assert decided > 50
     # planar3 with x and joint1 active at q3 = 1e-9: the kinematic measure is 4e-10, below what the general path
     # resolves (it reports 0 and raises even at a threshold of 0); the lean path leaves the decision to it
-    p3 = get_robot("planar3")
+    p3 = planar3
     c3 = uos.Stack(uos.Cartesian(p3, axes="x"), uos.JointCoordinates(p3, ["joint1"]))
     ctrl = uos.OperationalSpaceController(p3, c3, ["x", "joint1"], singularity_threshold=0.0, kinematic_threshold=0.0)
     q = np.array([0.7, -0.7, 1e-9])
@@ -323,59 +328,13 @@ def test_lean_raises_at_a_dynamic_singularity(arai):
     np.testing.assert_array_equal(e.value.q, q)
 
 
-def test_lean_applies_where_expected():
+def test_lean_applies_where_expected(arai, planar3, ur5):
     """Handled: tip position and revolute/prismatic joint components, tip components first among the active
     ones. Not handled (general path): polar, orientation, a joint active before a tip component."""
-    arai, p3 = get_robot("arai2dof"), get_robot("planar3")
+    p3 = planar3
     assert uos.OperationalSpaceController(arai, uos.Polar(arai), ["r"]).fast is None
     joint_first = uos.Stack(uos.JointCoordinates(p3, ["joint1"]), uos.Cartesian(p3))
     assert uos.OperationalSpaceController(p3, joint_first, ["joint1", "x"]).fast is None
     assert uos.OperationalSpaceController(p3, joint_first, ["x", "joint1"]).fast is not None
-    ur5 = get_robot("ur5")
     pose = uos.Stack(uos.Cartesian(ur5, axes="xyz"), uos.Orientation(ur5))
     assert uos.OperationalSpaceController(ur5, pose, ["x", "y", "z", "rx", "ry"]).fast is None
-
-
-def test_payload_estimator_terms_are_the_merged_model():
-    """The estimator never modifies its robot: its law's terms, nominal + m * unit point mass, equal those of the
-    model with the estimated mass merged into the tip body (Robot.with_payload) to 1e-12; it takes the general path."""
-    from underactuated_os.controllers.adaptive import PayloadEstimatingController
-
-    robot = uos.load_robot("arai2dof")
-    coords = uos.Cartesian(robot)
-    ctrl = PayloadEstimatingController(robot, coords, ["y"], uos.PIDGains.triple_pole(10.0))
-    assert ctrl.fast is None
-    fingerprint = robot.fingerprint()
-    rng = np.random.default_rng(5)
-    for mass in (0.0, 0.37, 2.5):
-        ctrl.mass = mass
-        merged = robot.with_payload(uos.Payload(mass)) if mass else robot
-        for _ in range(5):
-            q, v = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-2, 2, 2)
-            a, b = ctrl.model_terms(q, v), merged.terms(q, v)
-            np.testing.assert_allclose(a.M, b.M, rtol=1e-12, atol=1e-12)
-            np.testing.assert_allclose(a.b, b.b, rtol=1e-12, atol=1e-12)
-    plant = uos.load_robot("arai2dof", payload=uos.Payload(0.5))
-    q0 = uos.inverse_kinematics(coords, (0.4, 0.0), np.array([-0.84, 1.68]))
-    ctrl.reset_estimate()
-    uos.simulate(plant, ctrl, q0, None, 0.6, reference=uos.Step([0.05]))
-    assert ctrl.mass > 0.1  # the estimate moved
-    assert robot.fingerprint() == fingerprint  # and the robot did not
-
-
-@pytest.mark.parametrize("case", ["arai2dof", "planar3", "planar3_two_passive", "ur5", "panda"])
-def test_free_rk4_equals_stagewise_rk4(case):
-    """The matrix form of RK4 gives the stage-by-stage integrator's state to 1e-13 (friction included)."""
-    robot = get_robot(case)
-    rng = np.random.default_rng(7)
-    f = FreeRK4(robot, 5e-4, 4)
-    for _ in range(10):
-        q = robot.configuration(rng.uniform(-np.pi, np.pi, robot.nv))
-        v, tau = rng.uniform(-2, 2, robot.nv), rng.uniform(-5, 5, robot.n_active)
-        q1, v1 = f.period(q, v, tau)
-        q2, v2 = q, v
-        for _ in range(4):
-            q2, v2 = rk4(robot, q2, v2, robot.actuate(tau), 5e-4, False)
-        np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-13)
-        np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-13 * max(1.0, np.abs(v2).max()))
-    assert f.period(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.n_active)) is None
