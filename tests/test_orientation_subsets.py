@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import get_robot, random_state
+from support.robots import get_robot, random_state
 
 import underactuated_os as uos
 from underactuated_os.coordinates.euler import rpy_rate_matrix
