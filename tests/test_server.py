@@ -166,7 +166,9 @@ def test_server_does_not_outlive_its_process(how):
 @needs_chromium
 def test_chromium_shows_the_live_scene(tmp_path, server, fig6a):
     plant, log = fig6a
-    play(plant, log, viewer=server.visualizer(), rate=100.0)
+    vis = server.visualizer()
+    vis.delete()  # the server is shared by the session: earlier tests' robots would shrink this one in the frame
+    play(plant, log, viewer=vis, rate=100.0)
     # the page connects to the server's websocket (127.0.0.1) and receives the scene; virtual time would not wait,
     # so the screenshot is taken after a real-time wait, which a loaded CI machine may need longer for (a first
     # run in a fresh CI clone once showed an empty page after 3 s): try again with longer waits
