@@ -135,20 +135,36 @@ class DynamicSingularityError(UnderactuatedError, RuntimeError):
         v: joint velocities at the event [rad/s or m/s], shape (nv,).
         measure: the scale-free singularity measure (0 at the singularity, 1 at best).
         threshold: the threshold it fell below.
+        regular: the candidate active-component sets that are regular at q (the advisor's
+            :func:`~underactuated_os.advisor.regular_sets`), best first, each a tuple of component names; None
+            when they were not evaluated.
+        regular_measures: their coupling measures at q, in the same order (None when not evaluated).
     """
 
-    def __init__(self, q: np.ndarray, v: np.ndarray, measure: float, threshold: float, t: float | None = None):
+    def __init__(self, q: np.ndarray, v: np.ndarray, measure: float, threshold: float, t: float | None = None,
+                 regular: Iterable[tuple[Iterable[str], float]] | None = None):
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
         self.measure = float(measure)
         self.threshold = float(threshold)
         self.t = t
+        pairs = None if regular is None else [(tuple(c), float(m)) for c, m in regular]
+        self.regular = None if pairs is None else tuple(c for c, _ in pairs)
+        self.regular_measures = None if pairs is None else tuple(m for _, m in pairs)
         when = f" at t = {t:.4f} s" if t is not None else ""
+        if pairs is None:
+            advice = "Choose other active components"
+        elif pairs:
+            listed = "; ".join(f"[{', '.join(c)}] (measure {m:.3f})" for c, m in pairs)
+            advice = f"Active-component sets regular at this state: {listed}. Choose one of these"
+        else:
+            advice = ("No candidate active-component set is regular at this state (see `uos advise`). Choose "
+                      "other passive joints")
         super().__init__(
             f"Dynamic singularity{when}: measure {self.measure:.3e} < threshold {self.threshold:.3e} at "
             f"q = {np.array2string(self.q, precision=4)}. The passive components cannot produce the commanded "
-            "acceleration here. Choose other active components, a reference that avoids this configuration, or a "
-            "singularity policy other than 'raise'."
+            f"acceleration here. {advice}, a reference that avoids this configuration, or a singularity policy "
+            "other than 'raise'."
         )
 
 

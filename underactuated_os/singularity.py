@@ -23,6 +23,7 @@ import numpy as np
 from .exceptions import KinematicSingularityError
 
 __all__ = [
+    "batched_measures",
     "coupling_measure",
     "damped_pinv",
     "dynamic_singularity",
@@ -168,6 +169,34 @@ def _batched_measures(J_x: np.ndarray, M_p: np.ndarray, signed: bool = False) ->
     if signed:
         out = out * np.sign(np.linalg.det(np.concatenate((Jn, Mn), axis=1)))
     return out
+
+
+def batched_measures(J_x: np.ndarray, M_p: np.ndarray, row_scale: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    r"""(kinematic, dynamic) measures of :func:`singularity_measures` at K configurations at once.
+
+    Args:
+        J_x: Jacobian rows of the active components, shape (K, r, n).
+        M_p: passive rows of the inertia matrix, shape (K, n - r, n).
+        row_scale: typical norm of each row of J_x, shape (r,) (default: each row's own norm).
+
+    Returns:
+        (kinematic (K,), dynamic (K,)): the same numbers as :func:`singularity_measures` point by point (to
+        round-off), both 0 where a row of J_x vanishes.
+    """
+    J_x = np.asarray(J_x, dtype=float)
+    M_p = np.asarray(M_p, dtype=float)
+    dynamic = _batched_measures(J_x, M_p)
+    row = np.linalg.norm(J_x, axis=2)
+    if row_scale is None:
+        scaled = J_x / np.where(row > 0, row, 1.0)[:, :, None]
+    else:
+        scaled = J_x / np.asarray(row_scale, dtype=float)[None, :, None]
+    kinematic = np.linalg.svd(scaled, compute_uv=False)[:, -1]
+    dead = row.min(axis=1) <= 1e-15 * np.maximum(row.max(axis=1), 1e-300)
+    kinematic[dead] = 0.0
+    dynamic[dead] = 0.0
+    return kinematic, dynamic
 
 
 def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = False) -> np.ndarray:

@@ -28,8 +28,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..advisor import SetPool, regular_sets
 from ..coordinates.base import OperationalCoordinates
-from ..exceptions import CoordinateError, DynamicSingularityError, KinematicSingularityError
+from ..exceptions import CoordinateError, DynamicSingularityError, KinematicSingularityError, UnderactuatedError
 from ..model import Robot, Terms
 from ..singularity import coupling_measure, singularity_measures, typical_row_scale
 from .fast import LeanLaw
@@ -120,6 +121,7 @@ class OperationalSpaceController:
         self.kinematic_threshold = float(kinematic_threshold)
         self.row_scale = typical_row_scale(coords, self.active_rows)
         """Typical norm of each active Jacobian row over the workspace (the kinematic measure's scale), or None."""
+        self._set_pool: SetPool | None = None  # the advisor's candidate sets, built at the first singularity
         self.fast = self._build_fast()
         """The lean evaluation of the law for the common coordinates (:class:`~.fast.LeanLaw`), or None."""
 
@@ -211,7 +213,8 @@ class OperationalSpaceController:
                 + ": no joint motion moves them all independently; choose other active components or avoid "
                 "this configuration", q=q, measure=kinematic)
         if measure < self.singularity_threshold or measure == 0.0:
-            raise DynamicSingularityError(q, v, measure, self.singularity_threshold, t)
+            raise DynamicSingularityError(q, v, measure, self.singularity_threshold, t,
+                                          regular=self.regular_sets(q, terms.M_p))
         xdd_cmd = self.pid.acceleration(xdd_des, e, ed, self.dt)  # only commands that are issued advance it
         tau, qdd = square_system(J_x, state.bias[rows], terms.M_a, terms.b_a, terms.M_p, terms.b_p, xdd_cmd)
         return ControlCommand(tau, qdd, xdd_cmd, state.value, e, measure)
@@ -233,6 +236,23 @@ class OperationalSpaceController:
         state = self.coords.evaluate(q, zero)
         M_p = self.model_terms(np.asarray(q, dtype=float), zero).M_p
         return coupling_measure(state.jacobian[self.active_rows], M_p)
+
+    def regular_sets(self, q, M_p: np.ndarray | None = None) -> list[tuple[tuple[str, ...], float]] | None:
+        """The advisor's candidate active-component sets that are regular at configuration q, best first.
+
+        ``[(components, coupling measure)]`` with this controller's thresholds, on the controller's model (or the
+        passive inertia rows ``M_p`` given); None when the candidates cannot be evaluated for this robot. Every
+        :class:`DynamicSingularityError` the controller raises carries them.
+        """
+        try:
+            if self._set_pool is None:
+                self._set_pool = SetPool(self.robot)
+            if M_p is None:
+                M_p = self.model_terms(np.asarray(q, dtype=float), np.zeros(self.robot.nv)).M_p
+            return regular_sets(self.robot, q, threshold=self.singularity_threshold,
+                                kinematic_threshold=self.kinematic_threshold, pool=self._set_pool, M_p=M_p)
+        except (UnderactuatedError, ValueError):  # an arm the candidates do not cover: the error says less
+            return None
 
     def eq11(self, q, v, xdd: np.ndarray) -> np.ndarray:
         """The literal eq. (11) torque for the commanded acceleration ``xdd`` (needs n components for n joints)."""
