@@ -171,14 +171,16 @@ def _batched_measures(J_x: np.ndarray, M_p: np.ndarray, signed: bool = False) ->
     return out
 
 
-def batched_measures(J_x: np.ndarray, M_p: np.ndarray, row_scale: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def batched_measures(J_x: np.ndarray, M_p: np.ndarray, row_scale: np.ndarray | None = None, *,
+                     signed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     r"""(kinematic, dynamic) measures of :func:`singularity_measures` at K configurations at once.
 
     Args:
         J_x: Jacobian rows of the active components, shape (K, r, n).
         M_p: passive rows of the inertia matrix, shape (K, n - r, n).
         row_scale: typical norm of each row of J_x, shape (r,) (default: each row's own norm).
+        signed: multiply the dynamic measure by the sign of :math:`\det[J_x; M_p]`, so that a path of
+            configurations crosses a dynamic singularity where it changes sign (as :func:`singularity_map`).
 
     Returns:
         (kinematic (K,), dynamic (K,)): the same numbers as :func:`singularity_measures` point by point (to
@@ -186,7 +188,7 @@ def batched_measures(J_x: np.ndarray, M_p: np.ndarray, row_scale: np.ndarray | N
     """
     J_x = np.asarray(J_x, dtype=float)
     M_p = np.asarray(M_p, dtype=float)
-    dynamic = _batched_measures(J_x, M_p)
+    dynamic = _batched_measures(J_x, M_p, signed)
     row = np.linalg.norm(J_x, axis=2)
     if row_scale is None:
         scaled = J_x / np.where(row > 0, row, 1.0)[:, :, None]

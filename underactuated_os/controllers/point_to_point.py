@@ -13,6 +13,13 @@ delay), so the supervisor goes through five modes for each target:
 4. ``"stopping"``: the brakes are commanded on while the joint loop holds the passive joints still;
 5. ``"positioning"`` (brakes on): the active joints move by joint control to the target configuration, then
    ``"hold"`` until the next target.
+
+The operational mode is planned with the advisor (:mod:`.p2p_planning`): the motion is predicted on the model and,
+where the active components would come near a dynamic singularity, another candidate set takes over, so the move
+stays regular whichever set it starts with. A singularity that is met anyway (a plant that differs from the model)
+is handled by the policy, as in :class:`~.supervisor.TrackingSupervisor`: ``"raise"``, ``"brake"`` (the brakes are
+engaged and the active joints hold still for the rest of the run) or ``"switch"`` (another set takes over now:
+``switch_to``, or the advisor's choice).
 """
 
 from __future__ import annotations
@@ -23,29 +30,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates
-from ..exceptions import CoordinateError
+from ..exceptions import CoordinateError, DynamicSingularityError
 from ..kinematics import inverse_kinematics
 from ..model import Robot
 from .gains import PIDGains
 from .operational_space import OperationalSpaceController
-from .supervisor import BrakedJointControl, StepOutput, Supervisor
+from .p2p_planning import OperationalPlanner, PlannedSegment, Segment, describe, quintic
+from .supervisor import POLICIES, BrakedJointControl, StepOutput, Supervisor
 
 __all__ = ["PointToPointSupervisor", "PointToPointTimes", "quintic"]
-
-
-def quintic(p0, v0, a0, p1, T: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quintic from (p0, v0, a0) at 0 to (p1, 0, 0) at T, evaluated at t (clamped): position, velocity, accel."""
-    p0, v0, a0, p1 = (np.asarray(x, dtype=float) for x in (p0, v0, a0, p1))
-    t = min(max(t, 0.0), T)
-    d = p1 - p0
-    # p(t) = p0 + v0 t + a0 t^2/2 + c3 t^3 + c4 t^4 + c5 t^5 with p(T) = p1, p'(T) = p''(T) = 0
-    c3 = (20 * d - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
-    c4 = (-30 * d + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
-    c5 = (12 * d - 6 * v0 * T - a0 * T**2) / (2 * T**5)
-    p = p0 + v0 * t + a0 * t**2 / 2 + c3 * t**3 + c4 * t**4 + c5 * t**5
-    v = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-    a = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
-    return p, v, a
 
 
 @dataclass(frozen=True)
@@ -73,10 +66,20 @@ class PointToPointSupervisor(Supervisor):
         coords: operational coordinates of the targets (default: Cartesian x, y of the tip).
         operational_coords: coordinates of the operational mode (default: ``coords``); for instance
             :class:`~underactuated_os.coordinates.Polar` with ``phi`` active swings the arm about its base.
-        active: the components of ``operational_coords`` active in the operational mode (default: its first r).
+        active: the components of ``operational_coords`` that start each operational mode. Default: the first r
+            of ``operational_coords`` when they are given, else the advisor's choice at each leg's start.
         gains: PID gains of the operational and joint modes (default: triple pole at 10 rad/s).
         times: durations of the modes.
         joint_gains: PD gains of the braked joint control.
+        plan: plan the operational mode with the advisor (switch sets before a singularity); False runs the
+            starting set alone, as the paper does.
+        switch_level: the plan replaces a set whose coupling measure falls below this (> the threshold).
+        policy: one of :data:`~.supervisor.POLICIES`, for a singularity met despite the plan.
+        switch_to: the components of ``operational_coords`` the ``"switch"`` policy makes active (default: the
+            advisor's choice at that state).
+
+    Attributes:
+        plans: per leg, the plan of its operational mode (a list of :class:`~.p2p_planning.PlannedSegment`).
 
     Raises:
         CoordinateError: fewer motors than passive joints (the joint mode needs one active component per passive
@@ -96,6 +99,10 @@ class PointToPointSupervisor(Supervisor):
         gains: PIDGains | None = None,
         times: PointToPointTimes | None = None,
         joint_gains: PIDGains | None = None,
+        plan: bool = True,
+        switch_level: float = 0.03,
+        policy: str = "raise",
+        switch_to: Sequence[str] | None = None,
     ):
         if robot.nq != robot.nv:
             raise CoordinateError("point-to-point positioning needs revolute/prismatic joints (nq == nv)")
@@ -103,22 +110,38 @@ class PointToPointSupervisor(Supervisor):
             raise CoordinateError(
                 f"{robot.n_active} motors cannot stop {robot.n_passive} passive joints at once: the joint mode "
                 "needs at least as many motors as passive joints")
+        if policy not in POLICIES:
+            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
         self.robot = robot
         self.target_coords = coords if coords is not None else Cartesian(robot, axes="xy")
         # the logged components are those of the operational mode
         self.coords = self.op_coords = operational_coords if operational_coords is not None else self.target_coords
-        self.active = tuple(active) if active is not None else tuple(self.op_coords.names[: robot.n_active])
+        self.auto = active is None and operational_coords is None
+        """Whether the advisor chooses the set that starts each operational mode."""
+        names = self.op_coords.names
+        self.active = tuple(active) if active is not None else tuple(names[: robot.n_active])
         self.gains = gains if gains is not None else PIDGains.triple_pole(10.0)
         self.times = times if times is not None else PointToPointTimes()
         self.targets = [np.asarray(t, dtype=float).reshape(self.target_coords.size) for t in targets]
         self.q_guess = q_guess
         self.start = start
-        self.op = OperationalSpaceController(robot, self.op_coords, self.active, self.gains)
+        self.policy = policy
+        self.planning = bool(plan)
+        self.op = (OperationalSpaceController(robot, self.op_coords, self.active, self.gains)
+                   if not self.auto or len(self.active) == robot.n_active else None)
+        self.switch_to = None
+        if switch_to is not None:
+            self.switch_to = OperationalSpaceController(robot, self.op_coords, list(switch_to), self.gains)
         extra = list(robot.active_joints[: robot.n_active - robot.n_passive])
         self.joint_coords = JointCoordinates(robot, list(robot.passive_joints) + extra)
         self.jc = OperationalSpaceController(robot, self.joint_coords, list(self.joint_coords.names), self.gains)
         self.braked = BrakedJointControl(robot, joint_gains)
+        self.planner = OperationalPlanner(robot, self.gains, switch_level=switch_level,
+                                          threshold=self.jc.singularity_threshold, joint_controller=self.jc,
+                                          joint_duration=self.times.joint)
+        """Predicts the operational mode on the model and chooses the sets (:mod:`.p2p_planning`)."""
         self.goals: list[np.ndarray] = []
+        self.plans: list[list[PlannedSegment]] = []
         self.reset()
 
     # ------------------------------------------------------------------ planning
@@ -133,7 +156,7 @@ class PointToPointSupervisor(Supervisor):
         """Active joints' goal of the setup mode: where the active components reach the leg's start values."""
         if "qa_setup" not in self._start:
             start = self.start if self._k == 0 else None
-            if start is None:
+            if start is None or self.op is None:
                 self._start["qa_setup"] = self._start["q"][self.robot.active_idx]
             else:
                 x_start = self.op_coords.value(inverse_kinematics(self.target_coords, start, self._start["q"]))
@@ -143,16 +166,69 @@ class PointToPointSupervisor(Supervisor):
                 self._start["qa_setup"] = qs[self.robot.active_idx]
         return self._start["qa_setup"]
 
+    def _start_operational(self, q, v, events: list) -> None:
+        """Plan the leg's operational mode from the state where the brakes came free."""
+        goal = self.goals[min(self._k, len(self.goals) - 1)]
+        T = self.times.operational
+        first = None if self.auto else self.planner.segment(self.op, q, v, 0.0, T, goal, first=True)
+        if self.planning or first is None:
+            segs, plan = self.planner.plan(first, q, v, 0.0, T, goal)
+        else:
+            segs, plan = [first], [PlannedSegment(0.0, first.components, T, float("nan"))]
+        if not segs:  # the advisor found no regular set here: the policy decides at the first command
+            ctrl = self.op if self.op is not None else self.planner.controller(self.planner.pool.sets[0].components)
+            segs = [self.planner.segment(ctrl, q, v, 0.0, T, goal, first=True)]
+        self._planned = plan
+        self._seg_i = 0
+        self._seg = segs[0]
+        self._seg.controller.reset()
+        self._report = self._seg.controller
+        self.plans.append(plan)
+        events.append({"kind": "plan", "target": self._k, "plan": describe(plan),
+                       "segments": [p.as_event() for p in plan]})
+
+    def _switch(self, seg: Segment, tau: float, q, v, events: list, reason: str, measure: float) -> None:
+        events.append({"kind": "switch", "from": list(self._seg.components), "to": list(seg.components),
+                       "reason": reason, "measure": float(measure)})
+        self._seg = seg
+        seg.controller.reset()
+
+    def _replan(self, tau: float, q, v, events: list, reason: str, measure: float) -> bool:
+        """Let the advisor choose the set that takes over now; False when none is regular."""
+        goal = self.goals[min(self._k, len(self.goals) - 1)]
+        segs, plan = self.planner.plan(None, q, v, tau, self.times.operational, goal,
+                                       exclude=[self._seg.components])
+        if not segs:
+            return False
+        self._switch(segs[0], tau, q, v, events, reason, measure)
+        self._planned = self._planned[: self._seg_i + 1] + plan
+        self._seg_i += 1
+        events.append({"kind": "plan", "target": self._k, "plan": describe(plan),
+                       "segments": [p.as_event() for p in plan]})
+        return True
+
     def controllers(self) -> list:
-        return [self.op, self.jc]
+        own = [c for c in (self.op, self.jc, self.switch_to) if c is not None]
+        return own + [c for c in self.planner.controllers() if c not in own]
+
+    def set_control_dt(self, dt: float) -> None:
+        self.planner.dt = float(dt)
+        super().set_control_dt(dt)
 
     def reset(self) -> None:
-        self.op.reset()
-        self.jc.reset()
+        for c in self.controllers():
+            c.reset()
         self._k = 0  # target index
         self._mode = None
         self._t0 = 0.0
         self._start: dict = {}
+        self.plans = []
+        self._planned: list[PlannedSegment] = []
+        self._seg: Segment | None = None
+        self._seg_i = 0
+        self._report = self.op
+        self._braked_for_good = False
+        self._hold: np.ndarray | None = None
 
     def _enter(self, mode: str, t: float, q, v, events: list, **info) -> None:
         self._mode = mode
@@ -161,6 +237,65 @@ class PointToPointSupervisor(Supervisor):
         events.append({"kind": "mode", "mode": mode, "target": self._k})
 
     # ------------------------------------------------------------------ control
+    def _operational(self, t, tau_elapsed, q, v, p, events):
+        """One period of the operational mode (planned switches, the guard, the policy).
+
+        Returns:
+            (tau, x_des, xd_des, error, measure, whether the mode is over), or None when the 'brake' policy acts.
+        """
+        planned = self._planned
+        nxt = self._seg_i + 1
+        if nxt < len(planned) and tau_elapsed >= planned[nxt].t0 - 1e-9:
+            goal = self.goals[min(self._k, len(self.goals) - 1)]
+            p = planned[nxt]
+            seg = self.planner.segment(self.planner.controller(p.components), q, v, tau_elapsed, p.duration, goal)
+            self._switch(seg, tau_elapsed, q, v, events, "planned", self._seg.controller.measure(q))
+            self._seg_i = nxt
+        seg = self._seg
+        x_des, xd_des, xdd = seg.reference(tau_elapsed)
+        try:
+            cmd = seg.controller.command(q, v, x_des, xd_des, xdd, t=t)
+        except DynamicSingularityError as e:
+            if self.policy == "raise":
+                raise
+            events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
+                           "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
+            if self.policy == "switch":
+                if self.switch_to is not None and self._seg.controller is not self.switch_to:
+                    goal = self.goals[min(self._k, len(self.goals) - 1)]
+                    rest = max(seg.t_end - tau_elapsed, self.planner.min_duration)
+                    self._switch(self.planner.segment(self.switch_to, q, v, tau_elapsed, rest, goal), tau_elapsed,
+                                 q, v, events, "policy", e.measure)
+                    self._planned = self._planned[: self._seg_i + 1]
+                elif not self._replan(tau_elapsed, q, v, events, "policy", e.measure):
+                    raise
+                return self._operational(t, tau_elapsed, q, v, p, events)
+            return None  # brake
+        # the guard: a plant that differs from the model nears a singularity the plan did not foresee
+        soon = nxt < len(planned) and planned[nxt].t0 - tau_elapsed < 0.05
+        if (self.planning and cmd.measure < self.planner.switch_level and not soon
+                and self._seg_i < self.planner.max_switches):
+            self._replan(tau_elapsed, q, v, events, "guard", cmd.measure)
+        seg_end = max(s.t0 + s.duration for s in self._planned) if self._planned else seg.t_end
+        return cmd.tau, x_des, xd_des, x_des - self._values(seg.controller, p, q), cmd.measure, (
+            tau_elapsed >= max(seg_end, seg.t_end))
+
+    def _values(self, ctrl: OperationalSpaceController | None, p: np.ndarray, q) -> np.ndarray:
+        """The values of ``ctrl``'s active components at q (``p`` holds those of the logged coordinates)."""
+        if ctrl is None:
+            return np.full(self.robot.n_active, np.nan)
+        if ctrl.coords is self.op_coords:
+            return p[ctrl.active_rows]
+        return ctrl.coords.value(q)[ctrl.active_rows]
+
+    def _brake_for_good(self, q, v, events) -> np.ndarray:
+        if not self._braked_for_good:
+            self._braked_for_good = True
+            self._hold = self.robot.angles(q)[self.robot.active_idx].copy()
+            events.append({"kind": "mode", "mode": "braked", "target": self._k})
+        z = np.zeros_like(self._hold)
+        return self.braked.torque(q, v, self._hold, z, z)
+
     def step(self, t, q, v, brake_engaged):
         events: list[dict] = []
         r = self.robot
@@ -170,25 +305,28 @@ class PointToPointSupervisor(Supervisor):
             if brake_engaged:
                 self._enter("setup", t, q, v, events)
             else:  # released from the start: the operational move starts here
-                self._enter("operational", t, q, v, events, x0=self.op_coords.value(q)[self.op.active_rows])
+                self._enter("operational", t, q, v, events)
+                self._start_operational(q, v, events)
         goal = self.goals[min(self._k, len(self.goals) - 1)]
         tau_elapsed = t - self._t0
         T = self.times
-        rows = self.op.active_rows
         p = self.op_coords.evaluate(q, v).value
-        x_goal = self.op_coords.value(goal)[rows]
-        nan = np.full(len(rows), np.nan)
+        report = self._report
+        nan = np.full(r.n_active, np.nan)
+        x_goal = report.coords.value(goal)[report.active_rows] if report is not None else nan
         brake_cmd = None
         measure = float("nan")
-        x_des, xd_des = nan, nan  # set by the operational mode
+        x_des, xd_des, err = nan, nan, nan  # set by the operational mode
 
-        mode = self._mode
+        mode = "braked" if self._braked_for_good else self._mode
         zero_a = np.zeros(len(ia))
         if mode == "released_wait" and not brake_engaged:
-            self.op.reset()
-            self._enter("operational", t, q, v, events, x0=p[rows].copy())
+            self._enter("operational", t, q, v, events)
+            self._start_operational(q, v, events)
             mode, tau_elapsed = "operational", 0.0
-        if mode in ("setup", "released_wait", "positioning", "hold"):
+        if mode == "braked":  # the 'brake' policy engaged the brakes for the rest of the run
+            tau = self._brake_for_good(q, v, events)
+        elif mode in ("setup", "released_wait", "positioning", "hold"):
             # brakes on: the active joints follow a quintic to their mode's goal
             if mode in ("setup", "positioning"):
                 qa_to, dur = (self._setup_goal(q), T.setup) if mode == "setup" else (goal[ia], T.positioning)
@@ -205,18 +343,15 @@ class PointToPointSupervisor(Supervisor):
                 self._k += 1
                 self._enter("setup", t, q, v, events)
         elif mode == "operational":
-            x0 = self._start.get("x0", p[rows])
-            s = min(tau_elapsed / T.operational, 1.0)
-            d = x_goal - x0
-            x_des = x0 + d * (10 * s**3 - 15 * s**4 + 6 * s**5)
-            xd_des = d * (30 * s**2 - 60 * s**3 + 30 * s**4) / T.operational
-            xdd = d * (60 * s - 180 * s**2 + 120 * s**3) / T.operational**2
-            cmd = self.op.command(q, v, x_des, xd_des, xdd, t=t)
-            tau, measure = cmd.tau, cmd.measure
-            if tau_elapsed >= T.operational:
-                self.jc.reset()
-                js = self.joint_coords.evaluate(q, v)
-                self._enter("joint", t, q, v, events, j0=js.value.copy(), jd0=js.velocity.copy())
+            out = self._operational(t, tau_elapsed, q, v, p, events)
+            if out is None:  # the 'brake' policy
+                tau, mode, brake_cmd = self._brake_for_good(q, v, events), "braked", True
+            else:
+                tau, x_des, xd_des, err, measure, done = out
+                if done:
+                    self.jc.reset()
+                    js = self.joint_coords.evaluate(q, v)
+                    self._enter("joint", t, q, v, events, j0=js.value.copy(), jd0=js.velocity.copy())
         elif mode in ("joint", "stopping"):
             j_goal = self.joint_coords.value(goal)
             if mode == "joint":
@@ -224,16 +359,25 @@ class PointToPointSupervisor(Supervisor):
                                         T.joint, tau_elapsed)
             else:
                 jr, jdr, jddr = j_goal, np.zeros_like(j_goal), np.zeros_like(j_goal)
-            cmd = self.jc.command(q, v, jr, jdr, jddr, t=t)
-            tau, measure = cmd.tau, cmd.measure
-            if mode == "joint" and tau_elapsed >= T.joint:
-                brake_cmd = True
-                self._enter("stopping", t, q, v, events)
-            elif mode == "stopping" and brake_engaged:
-                self._enter("positioning", t, q, v, events)
+            try:
+                cmd = self.jc.command(q, v, jr, jdr, jddr, t=t)
+            except DynamicSingularityError as e:  # no other set can stop the passive joints: brake
+                if self.policy == "raise":
+                    raise
+                events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
+                               "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
+                tau, mode, brake_cmd = self._brake_for_good(q, v, events), "braked", True
+            else:
+                tau, measure = cmd.tau, cmd.measure
+                if mode == "joint" and tau_elapsed >= T.joint:
+                    brake_cmd = True
+                    self._enter("stopping", t, q, v, events)
+                elif mode == "stopping" and brake_engaged:
+                    self._enter("positioning", t, q, v, events)
         else:  # pragma: no cover - exhaustive
             raise RuntimeError(mode)
         if mode != "operational":
-            x_des, xd_des = x_goal, np.zeros(len(rows))
-        return StepOutput(np.asarray(tau, dtype=float), mode, p, x_des, xd_des, x_des - p[rows], measure,
+            x_des, xd_des = x_goal, np.zeros(r.n_active)
+            err = x_des - self._values(report, p, q)
+        return StepOutput(np.asarray(tau, dtype=float), mode, p, x_des, xd_des, err, measure,
                           brake_command=brake_cmd, events=events)
