@@ -4,6 +4,7 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 (IEEE T-RA 1993) for any fixed-base URDF arm loaded into Pinocchio.
 """
 
+from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
 from .controllers import ControlCommand, OperationalSpaceController, PIDGains, eq11_torque, square_system_torque
 from .controllers.path_tracking import (
     PathTrackingController,
@@ -77,11 +78,13 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ActuationError",
+    "Advice",
     "ArcPath",
     "BrakedJointControl",
     "Brakes",
     "Cartesian",
     "ComponentNotFound",
+    "ComponentSet",
     "CompositePath",
     "Constant",
     "ControlCommand",
@@ -135,7 +138,9 @@ __all__ = [
     "UnderactuatedError",
     "UnsupportedJoint",
     "__version__",
+    "advise",
     "bundled_robots",
+    "candidate_sets",
     "coupling_measure",
     "damped_pinv",
     "dynamic_singularity",
@@ -150,6 +155,7 @@ __all__ = [
     "minimum_initial_speed",
     "plan_launch",
     "planar_chain",
+    "regular_sets",
     "scaled_jacobian",
     "simulate",
     "singularity_map",

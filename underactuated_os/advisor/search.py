@@ -15,7 +15,13 @@ The search is seeded and of fixed size, so it is deterministic for a seed and it
 3. the ``improve`` best sets are improved by a seeded local search (random steps of shrinking size, a step kept
    when it raises the margin).
 
-Sets are ranked by: margin at least ``acceptable`` first; among those, more tip components first; then by margin.
+Under gravity, holding the active components still is an equilibrium only where the passive joints carry no
+gravity torque (else they accelerate and the arm drifts, typically into a singularity), so the advisor
+maximises the **score** :math:`\min(\text{margin}, \max(0, 1 - \text{load}/0.1))`, with the load the passive
+joints' gravity torque relative to its largest value over the joint box (0 for a horizontal arm): a posture whose
+passive joints carry a tenth of their largest gravity torque scores 0.
+
+Sets are ranked by: score at least ``acceptable`` first; among those, more tip components first; then by score.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from ..coordinates import OperationalCoordinates
 from ..model import Robot
@@ -32,6 +39,15 @@ from ..singularity import batched_measures
 from .candidates import ComponentSet, SetPool, candidate_sets, joint_box
 
 __all__ = ["Advice", "Choice", "advise"]
+
+LOAD_TOL = 0.1
+"""A passive gravity load (relative to its largest) at which the balance, and so the score, is 0."""
+
+
+def _balance(load):
+    """1 for balanced passive joints, falling linearly to 0 at a load of ``LOAD_TOL``."""
+    return np.clip(1.0 - np.asarray(load, dtype=float) / LOAD_TOL, 0.0, 1.0)
+
 
 DEFAULT_RADIUS_RAD = 0.1
 """Default radius of the neighbourhood over which a posture must stay regular [rad (or m for a slider)]."""
@@ -55,6 +71,14 @@ class Choice:
     """Kinematic measure at the posture (smallest singular value of the row-scaled active Jacobian)."""
     margin: float
     """Worst of both measures over the neighbourhood of the posture."""
+    passive_load: float = 0.0
+    """Gravity torque on the passive joints at the posture, relative to its largest value over the joint box, in
+    [0, 1] (0: the passive joints are balanced, so holding the active components still is an equilibrium)."""
+
+    @property
+    def score(self) -> float:
+        """What the advisor maximises: the margin, capped by the balance ``1 - passive_load / LOAD_TOL``."""
+        return min(self.margin, float(_balance(self.passive_load)))
 
     @property
     def components(self) -> tuple[str, ...]:
@@ -97,12 +121,14 @@ class Advice:
                 f"margin = worst measure over a {self.radius_rad:g} rad ball (seed {self.seed}, "
                 f"{len(self.choices)} sets, {self.elapsed_s:.2f} s)")
         lines = [head, f"{'#':>2}  {'active components':<{w}}  {'measure':>8}  {'kinem.':>8}  {'margin':>8}  "
-                       "posture [rad]"]
+                       f"{'load':>6}  posture [rad]"]
         for k, c in enumerate(rows, 1):
             posture = "[" + ", ".join(f"{a:.3f}" for a in c.angles) + "]"
             lines.append(f"{k:>2}  {c.set.label:<{w}}  {c.measure:>8.4f}  {c.kinematic:>8.4f}  {c.margin:>8.4f}  "
-                         f"{posture}")
-        if self.choices and self.best.margin < self.threshold:
+                         f"{c.passive_load:>6.3f}  {posture}")
+        lines.append("measure: coupling measure at the posture; kinem.: kinematic measure; margin: the worst of both "
+                     "over the ball; load: gravity torque on the passive joints / its largest value")
+        if self.choices and self.best.score < self.threshold:
             lines.append(f"no set keeps both measures above {self.threshold:g} over the ball: try a smaller "
                          "radius, other passive joints, or more starts")
         return "\n".join(lines)
@@ -131,6 +157,15 @@ class _Search:
 
     def __init__(self, pool: SetPool, offsets: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         self.pool, self.offsets, self.lo, self.hi = pool, offsets, lo, hi
+        robot = pool.robot
+        self.g_scale = np.ones(robot.n_passive)
+
+    def load(self, angles: np.ndarray) -> np.ndarray:
+        """Gravity torque on the passive joints / ``g_scale`` (the worst passive joint), shape (K,)."""
+        robot = self.pool.robot
+        g = np.array([pin.computeGeneralizedGravity(robot.model, robot.data, robot.configuration(a))[robot.passive_idx]
+                      for a in np.atleast_2d(angles)])
+        return np.abs(g / self.g_scale).max(axis=1)
 
     def margins(self, center: np.ndarray, sets: Sequence[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(margin, measure, kinematic) of the given sets at ``center``, shape (len(sets),) each."""
@@ -203,11 +238,15 @@ def advise(
     extra = [np.clip(np.asarray(s, dtype=float).reshape(nv), lo, hi) for s in starts]
     centres = np.vstack([rng.uniform(lo, hi, size=(n_starts, nv))] + ([np.array(extra)] if extra else []))
     kin, dyn = pool.at(centres)
-    score = np.minimum(kin, dyn)  # (K, S)
+    g = search.load(centres)  # with g_scale 1: the passive joints' gravity torques [N m]
+    search.g_scale = np.full(robot.n_passive, max(float(g.max()), 1e-300)) if g.max() > 1e-9 else np.full(
+        robot.n_passive, np.inf)
+    load = search.load(centres)
+    score = np.minimum(np.minimum(kin, dyn), _balance(load)[:, None])  # (K, S)
 
     # 2. the neighbourhood of each set's best postures
     S = pool.size
-    best_margin = np.full(S, -1.0)
+    best_score = np.full(S, -1.0)
     best = [None] * S
     wanted: dict[int, list[int]] = {}
     for s in range(S):
@@ -216,32 +255,33 @@ def advise(
     for k, ss in sorted(wanted.items()):
         margin, meas, kn = search.margins(centres[k], ss)
         for i, s in enumerate(ss):
-            if margin[i] > best_margin[s]:
-                best_margin[s] = margin[i]
-                best[s] = (centres[k].copy(), meas[i], kn[i])
+            if min(margin[i], _balance(load[k])) > best_score[s]:
+                best_score[s] = min(margin[i], _balance(load[k]))
+                best[s] = (centres[k].copy(), meas[i], kn[i], margin[i], load[k])
 
     def rank_key(s: int):
-        m = best_margin[s]
+        m = best_score[s]
         return (-int(m >= acceptable), -len(pool.sets[s].tip + pool.sets[s].extra), -m, s)
 
     # 3. local search on the best sets
     for s in sorted(range(S), key=rank_key)[:improve]:
-        a, meas, kn = best[s]
-        m = best_margin[s]
+        a, meas, kn, margin, ld = best[s]
         step = 0.3
         for _ in range(iterations):
             trial = np.clip(a + step * rng.normal(size=nv), lo, hi)
             tm, tmeas, tk = search.margins(trial, [s])
-            if tm[0] > m:
-                a, m, meas, kn = trial, tm[0], tmeas[0], tk[0]
+            tl = float(search.load(trial)[0])
+            if min(tm[0], _balance(tl)) > best_score[s]:
+                a, meas, kn, margin, ld = trial, tmeas[0], tk[0], tm[0], tl
+                best_score[s] = min(margin, _balance(ld))
             else:
                 step *= 0.8
-        best_margin[s], best[s] = m, (a, meas, kn)
+        best[s] = (a, meas, kn, margin, ld)
 
     choices = []
     for s in sorted(range(S), key=rank_key):
-        a, meas, kn = best[s]
+        a, meas, kn, margin, ld = best[s]
         cs = pool.sets[s]
         choices.append(Choice(cs, cs.coordinates(robot, frame, extra_parts), robot.configuration(a), a,
-                              float(meas), float(kn), float(best_margin[s])))
+                              float(meas), float(kn), float(margin), float(ld)))
     return Advice(robot, choices, float(radius_rad), int(seed), float(threshold), time.perf_counter() - t0, pool)

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from ..exceptions import UnderactuatedError
+from .advise import add_advise_command
 from .bench import add_bench_command
 from .info import add_info_commands
 from .models import add_models_command
@@ -30,6 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_info_commands(sub)
     add_reproduce_command(sub)
     add_simulate_command(sub)
+    add_advise_command(sub)
     add_bench_command(sub)
     add_models_command(sub)
     add_opcount_command(sub)

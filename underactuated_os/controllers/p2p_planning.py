@@ -186,7 +186,8 @@ class OperationalPlanner:
     def __init__(self, robot: Robot, gains: PIDGains, *, dt: float = 0.002, switch_level: float = 0.03,
                  threshold: float = 1e-2, tries: int = 3, max_switches: int = 4, min_duration: float = 0.5,
                  joint_controller: OperationalSpaceController | None = None, joint_duration: float = 1.0,
-                 max_speed: float = 50.0, stop_speed: float = 2e-4, trace_s: float = 0.1, good: float = 0.1, pool: SetPool | None = None):
+                 max_speed: float = 50.0, stop_speed: float = 2e-4, trace_s: float = 0.1, good: float = 0.1,
+                 pool: SetPool | None = None):
         self.robot = robot
         self.gains = gains
         self.dt = float(dt)
