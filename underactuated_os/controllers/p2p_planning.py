@@ -121,10 +121,13 @@ class PlannedSegment:
     """Length of its reference [s]."""
     min_measure: float
     """Predicted smallest coupling measure while it is active (on the model)."""
+    complete: bool = True
+    """For the last segment: the prediction reaches the target regular, with a joint mode that stops the passive
+    joints (False: the best the planner found does not)."""
 
     def as_event(self) -> dict:
         return {"t0": self.t0, "components": list(self.components), "duration": self.duration,
-                "min_measure": self.min_measure}
+                "min_measure": self.min_measure, "complete": self.complete}
 
 
 @dataclass
@@ -367,7 +370,7 @@ class OperationalPlanner:
             current = opt
         segs.append(current.seg)
         plan.append(PlannedSegment(current.seg.t0, current.seg.components, current.seg.duration,
-                                   current.pred.min_measure))
+                                   current.pred.min_measure, bool(current.key[0])))
         return segs, plan
 
 def describe(plan: Sequence[PlannedSegment]) -> str:

@@ -191,14 +191,18 @@ class PointToPointSupervisor(Supervisor):
         events.append({"kind": "switch", "from": list(self._seg.components), "to": list(seg.components),
                        "reason": reason, "measure": float(measure)})
         self._seg = seg
+        self._guard_failed = False
         seg.controller.reset()
 
     def _replan(self, tau: float, q, v, events: list, reason: str, measure: float) -> bool:
-        """Let the advisor choose the set that takes over now; False when none is regular."""
+        """Let the advisor choose the set that takes over now; False (nothing changed) when no set is predicted to
+        complete the move from here.
+        """
         goal = self.goals[min(self._k, len(self.goals) - 1)]
         segs, plan = self.planner.plan(None, q, v, tau, self.times.operational, goal,
                                        exclude=[self._seg.components])
-        if not segs:
+        if not segs or not plan[-1].complete:
+            events.append({"kind": "replan_failed", "reason": reason, "measure": float(measure)})
             return False
         self._switch(segs[0], tau, q, v, events, reason, measure)
         self._planned = self._planned[: self._seg_i + 1] + plan
@@ -228,7 +232,8 @@ class PointToPointSupervisor(Supervisor):
         self._seg_i = 0
         self._report = self.op
         self._braked_for_good = False
-        self._hold: np.ndarray | None = None
+        self._guard_failed = False  # the guard found no set to take over the current segment: it does not retry
+        self._hold: tuple | None = None
 
     def _enter(self, mode: str, t: float, q, v, events: list, **info) -> None:
         self._mode = mode
@@ -268,14 +273,14 @@ class PointToPointSupervisor(Supervisor):
                                  q, v, events, "policy", e.measure)
                     self._planned = self._planned[: self._seg_i + 1]
                 elif not self._replan(tau_elapsed, q, v, events, "policy", e.measure):
-                    raise
+                    return None  # no set completes the move from here: brake
                 return self._operational(t, tau_elapsed, q, v, p, events)
             return None  # brake
         # the guard: a plant that differs from the model nears a singularity the plan did not foresee
         soon = nxt < len(planned) and planned[nxt].t0 - tau_elapsed < 0.05
-        if (self.planning and cmd.measure < self.planner.switch_level and not soon
+        if (self.planning and cmd.measure < self.planner.switch_level and not soon and not self._guard_failed
                 and self._seg_i < self.planner.max_switches):
-            self._replan(tau_elapsed, q, v, events, "guard", cmd.measure)
+            self._guard_failed = not self._replan(tau_elapsed, q, v, events, "guard", cmd.measure)
         seg_end = max(s.t0 + s.duration for s in self._planned) if self._planned else seg.t_end
         return cmd.tau, x_des, xd_des, x_des - self._values(seg.controller, p, q), cmd.measure, (
             tau_elapsed >= max(seg_end, seg.t_end))
@@ -288,13 +293,21 @@ class PointToPointSupervisor(Supervisor):
             return p[ctrl.active_rows]
         return ctrl.coords.value(q)[ctrl.active_rows]
 
-    def _brake_for_good(self, q, v, events) -> np.ndarray:
+    def _brake_for_good(self, t: float, q, v, events, brake_engaged: bool = False) -> np.ndarray:
+        """Brakes on for the rest of the run; the active joints come to rest smoothly (a quintic over
+        ``times.stopping`` x 3 from their velocity, not a jump to a hold) and stay there.
+        """
+        ia = self.robot.active_idx
         if not self._braked_for_good:
             self._braked_for_good = True
-            self._hold = self.robot.angles(q)[self.robot.active_idx].copy()
             events.append({"kind": "mode", "mode": "braked", "target": self._k})
-        z = np.zeros_like(self._hold)
-        return self.braked.torque(q, v, self._hold, z, z)
+        if self._hold is None or (brake_engaged and not self._hold[5]):  # again once the brakes hold
+            qa, va = self.robot.angles(q)[ia].copy(), np.asarray(v, dtype=float)[ia].copy()
+            T = 3 * self.times.stopping
+            self._hold = (t, qa, va, qa + 0.5 * va * T, T, brake_engaged)
+        t0, qa, va, q_stop, T, _ = self._hold
+        ref = quintic(qa, va, np.zeros_like(qa), q_stop, T, t - t0)
+        return self.braked.torque(q, v, *ref)
 
     def step(self, t, q, v, brake_engaged):
         events: list[dict] = []
@@ -325,7 +338,7 @@ class PointToPointSupervisor(Supervisor):
             self._start_operational(q, v, events)
             mode, tau_elapsed = "operational", 0.0
         if mode == "braked":  # the 'brake' policy engaged the brakes for the rest of the run
-            tau = self._brake_for_good(q, v, events)
+            tau = self._brake_for_good(t, q, v, events, brake_engaged)
         elif mode in ("setup", "released_wait", "positioning", "hold"):
             # brakes on: the active joints follow a quintic to their mode's goal
             if mode in ("setup", "positioning"):
@@ -345,7 +358,7 @@ class PointToPointSupervisor(Supervisor):
         elif mode == "operational":
             out = self._operational(t, tau_elapsed, q, v, p, events)
             if out is None:  # the 'brake' policy
-                tau, mode, brake_cmd = self._brake_for_good(q, v, events), "braked", True
+                tau, mode, brake_cmd = self._brake_for_good(t, q, v, events), "braked", True
             else:
                 tau, x_des, xd_des, err, measure, done = out
                 if done:
@@ -366,7 +379,7 @@ class PointToPointSupervisor(Supervisor):
                     raise
                 events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
                                "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
-                tau, mode, brake_cmd = self._brake_for_good(q, v, events), "braked", True
+                tau, mode, brake_cmd = self._brake_for_good(t, q, v, events), "braked", True
             else:
                 tau, measure = cmd.tau, cmd.measure
                 if mode == "joint" and tau_elapsed >= T.joint:
