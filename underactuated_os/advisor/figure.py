@@ -56,7 +56,7 @@ def plot_advice(advice, path, top: int = 12):
     bx.set_xlabel("joint offset from the chosen posture [rad]")
     bx.set_ylabel("coupling measure")
     bx.set_ylim(0, 1.02)
-    bx.set_title(f"best: {best.set.label} (one joint swept at a time)", fontsize=10)
+    bx.set_title(f"best: {best.set.label}\n(one joint swept at a time)", fontsize=9)
     bx.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     out = save_figure(fig, path, dpi=110)
