@@ -41,6 +41,7 @@ from .exceptions import (
     RobotNotFound,
     SimulationError,
     SpecError,
+    StiffnessError,
     UnderactuatedError,
     UnsupportedJoint,
     URDFError,
@@ -59,10 +60,12 @@ from .simulation import (
     SimulationLog,
     SingularityWarning,
     Step,
+    Stiffness,
     engine_names,
     lock_impact,
     look_ahead,
     simulate,
+    stiffness,
 )
 from .singularity import (
     coupling_measure,
@@ -128,6 +131,8 @@ __all__ = [
     "Stack",
     "Step",
     "StepOutput",
+    "Stiffness",
+    "StiffnessError",
     "Supervisor",
     "Terms",
     "TrackingSupervisor",
@@ -154,6 +159,7 @@ __all__ = [
     "simulate",
     "singularity_map",
     "square_system_torque",
+    "stiffness",
     "velocity_along_path",
     "write_planar_chain",
 ]

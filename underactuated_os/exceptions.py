@@ -174,6 +174,52 @@ class SimulationError(UnderactuatedError, RuntimeError):
     """The simulation could not go on (non-finite state, failed integration)."""
 
 
+class StiffnessError(SimulationError):
+    r"""The integration step is too large for the plant's stiffness: RK4 blew up (numerically, not physically).
+
+    Attributes:
+        stiffness_1_s: the fastest mode of the plant's linearization at the period's start [1/s].
+        damping_rate_1_s: the largest eigenvalue of :math:`M^{-1}D` there [1/s].
+        step_s: the step h that blew up [s]; substeps: the steps per control period it came from.
+        h_lambda: h * stiffness (RK4 is stable up to 2.785 on the real axis).
+        substeps_needed: the fewest substeps that keep h * stiffness <= 2.0.
+        predicted: True when the step was refused before it blew up (RK4 would make a decaying mode grow).
+        t: the time [s], when known (set by the simulator).
+    """
+
+    def __init__(self, stiffness_1_s: float, damping_rate_1_s: float, step_s: float, substeps: int,
+                 substeps_needed: int, *, engine: str = "pinocchio", automatic: bool = False, predicted: bool = False,
+                 t: float | None = None):
+        self.stiffness_1_s = float(stiffness_1_s)
+        self.damping_rate_1_s = float(damping_rate_1_s)
+        self.step_s = float(step_s)
+        self.substeps = int(substeps)
+        self.h_lambda = self.step_s * self.stiffness_1_s
+        self.substeps_needed = int(substeps_needed)
+        self.engine = engine
+        self.automatic = automatic
+        self.predicted = predicted
+        self.t = t
+        when = f" at t = {t:.4f} s" if t is not None else ""
+        how = f"{substeps} substeps, the automatic choice's cap" if automatic else f"substeps={substeps}"
+        what = (f"The {engine} plant would blow up numerically (refused{when}, before it does)" if predicted
+                else f"Numerical blow-up{when} ({engine} plant)")
+        super().__init__(
+            f"{what}: the integration step h = {self.step_s * 1e3:.4g} ms "
+            f"({how}) is too large for the plant's stiffness: its fastest mode is {self.stiffness_1_s:.4g} 1/s "
+            f"(viscous decay rate of M^-1 D: {self.damping_rate_1_s:.4g} 1/s), so h*lambda = {self.h_lambda:.3g}, "
+            f"beyond RK4's stability limit (2.785 on the real axis). Pass substeps={self.substeps_needed} or more "
+            f"(h*lambda <= 2.0; --substeps {self.substeps_needed} on the command line), leave substeps=None (the "
+            "default) to let the simulator choose, or add rotor inertia (armature) to the light links."
+        )
+
+    def at(self, t: float) -> StiffnessError:
+        """The same error, with the time of the blow-up in its message."""
+        return StiffnessError(self.stiffness_1_s, self.damping_rate_1_s, self.step_s, self.substeps,
+                              self.substeps_needed, engine=self.engine, automatic=self.automatic,
+                              predicted=self.predicted, t=t)
+
+
 class EngineError(UnderactuatedError, ValueError):
     """A simulation engine cannot run what was asked: an unknown engine, or brakes it does not model."""
 

@@ -54,13 +54,27 @@ def _cmd_simulate(args) -> int:
     reference = MinimumJerk(x0, goal, min(0.5, args.duration))
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
     log = simulate(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
-                   switch_to=args.switch_to, engine=args.engine)
+                   switch_to=args.switch_to, engine=args.engine, substeps=args.substeps)
     out = Path(args.out)
     log.save(out / "simulate")
     plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {active[0]} moves {args.step}")
     print(f"{robot.name} on {args.engine}: passive {list(robot.passive_joints)}, active components {active}; final "
-          f"error {np.abs(log.error[-1]).max():.3e} after {args.duration} s; wrote {out / 'simulate.npz'}, .csv, .png")
+          f"error {np.abs(log.error[-1]).max():.3e} after {args.duration} s ({log.meta['substeps']} integration "
+          f"substeps per period, {log.meta['substeps_mode']}); wrote {out / 'simulate.npz'}, .csv, .png")
     return 0
+
+
+def _substeps(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return n
 
 
 def add_simulate_command(sub) -> None:
@@ -82,5 +96,8 @@ def add_simulate_command(sub) -> None:
     s.add_argument("--switch-to", nargs="+", metavar="COMPONENT", help="components made active by --policy switch")
     s.add_argument("--q0", type=float, nargs="+",
                    help="initial joint angles [rad] (default: the arm's scenario posture, else 0.4 each)")
+    s.add_argument("--substeps", type=_substeps, default=None,
+                   help="integration steps per 2 ms control period (default: chosen from the plant's stiffness, at "
+                        "least 4)")
     s.add_argument("--out", default="results/simulate", help="output directory")
     s.set_defaults(func=_cmd_simulate)

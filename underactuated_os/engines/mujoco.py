@@ -32,6 +32,7 @@ import numpy as np
 from ..exceptions import (
     FrameNotFound,
     SimulationError,
+    StiffnessError,
     UnsupportedJoint,
     URDFError,
 )
@@ -39,6 +40,7 @@ from ..model import Robot
 from ..simulation.log import SimulationLog
 from ..simulation.plant import register_engine
 from ..simulation.simulator import simulate
+from ..simulation.stiffness import StepControl
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     import mujoco
@@ -364,27 +366,43 @@ class MujocoPlant:
     """The MuJoCo plant of a run: ``simulate(..., engine="mujoco")``.
 
     The torque of the active joints is held over each control period (``substeps`` calls of ``mj_step`` with the
-    same ``ctrl``), integrated by MuJoCo's classical RK4 at ``control_dt / substeps``. It has no brakes.
+    same ``ctrl``), integrated by MuJoCo's classical RK4 at ``control_dt / substeps``. The substeps are explicit or
+    chosen from the plant's stiffness as for the Pinocchio engine, and every period passes the same energy guard
+    (:class:`~underactuated_os.simulation.stiffness.StepControl`): a period that blows up is redone with more
+    substeps (automatic) or raises :class:`~underactuated_os.exceptions.StiffnessError` (explicit) before MuJoCo's
+    own checks (``mjWARN_BADQACC``) fire. It has no brakes.
 
     Args:
         robot: the simulated arm (the model is built from its URDF, see :func:`build_mujoco_model`).
-        control_dt: control period [s]; substeps: MuJoCo steps per period.
+        control_dt: control period [s]; substeps: MuJoCo steps per period, or None for the automatic choice.
     """
 
     engine = "mujoco"
     has_brakes = False
 
-    def __init__(self, robot: Robot, control_dt: float, substeps: int):
+    def __init__(self, robot: Robot, control_dt: float, substeps: int | None = None):
         self._mujoco = _import_mujoco()
         self.robot = robot
-        self.substeps = int(substeps)
-        h = control_dt / self.substeps
-        self.model, self.jmap = build_mujoco_model(robot, timestep=h)
+        self.control_dt = float(control_dt)
+        self.step = StepControl(robot, control_dt, substeps, engine=self.engine)
+        self.model, self.jmap = build_mujoco_model(robot, timestep=self.step.h)
         self.data = self._mujoco.MjData(self.model)
-        self.meta = {"mujoco_version": self._mujoco.__version__, "integrator": "RK4", "timestep_s": h}
+
+    @property
+    def substeps(self) -> int:
+        """MuJoCo steps per control period (the current choice)."""
+        return self.step.substeps
+
+    @property
+    def meta(self) -> dict:
+        """MuJoCo's version and integrator, the step's settings and the stiffness met, for ``log.meta``."""
+        return {"mujoco_version": self._mujoco.__version__, "integrator": "RK4", "timestep_s": self.step.h,
+                **self.step.meta}
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         self.data.qpos[:], self.data.qvel[:] = self.jmap.to_mujoco(q, v)
+        self.step.start(q, v)
+        self.model.opt.timestep = self.step.h
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.jmap.from_mujoco(self.data.qpos, self.data.qvel)
@@ -392,18 +410,44 @@ class MujocoPlant:
     def lock(self) -> None:  # pragma: no cover - simulate refuses brakes for this engine
         raise SimulationError("the MuJoCo engine has no brakes")
 
+    def _period(self) -> bool:
+        """``substeps`` MuJoCo steps; False when the state diverged or MuJoCo warned."""
+        mujoco, model, data = self._mujoco, self.model, self.data
+        for _ in range(self.step.substeps):
+            mujoco.mj_step(model, data)
+            # Stop before MuJoCo's own check (|x| > 1e10) resets the state and writes MUJOCO_LOG.TXT.
+            if not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE)):
+                return False
+            if _mujoco_warnings(mujoco, data):
+                return False
+        return True
+
     def advance(self, tau: np.ndarray, engaged: bool) -> None:
         if engaged:  # pragma: no cover - simulate refuses brakes for this engine
             raise SimulationError("the MuJoCo engine has no brakes")
-        mujoco, model, data = self._mujoco, self.model, self.data
+        data, step = self.data, self.step
+        q, v = self.state()
+        if step.before_period(q, v, tau):
+            self.model.opt.timestep = step.h
+        saved = (data.qpos.copy(), data.qvel.copy(), float(data.time))
         data.ctrl[self.jmap.actuator_idx] = tau
-        for _ in range(self.substeps):
-            mujoco.mj_step(model, data)
-            # Stop before MuJoCo's own check (|x| > 1e10) resets the state and writes MUJOCO_LOG.TXT.
-            diverged = not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE))
-            warnings = _mujoco_warnings(mujoco, data)
-            if diverged or warnings:
-                raise SimulationError(f"MuJoCo's state became non-finite or diverged (warnings: {warnings or 'none'})")
+        while True:
+            finished = self._period()
+            warnings = _mujoco_warnings(self._mujoco, data)
+            if finished:
+                q1, v1 = self.state()
+                if step.accept(q, v, q1, v1, tau):
+                    return
+            if not step.refine(q, v, tau):
+                error = step.error(q, v, tau, self.engine)
+                if warnings and not isinstance(error, StiffnessError):
+                    error = SimulationError(f"{error} (MuJoCo warnings: {', '.join(warnings)})")
+                raise error
+            self.model.opt.timestep = step.h
+            data.qpos[:], data.qvel[:], data.time = saved
+            for w in data.warning:
+                w.number = 0
+            data.ctrl[self.jmap.actuator_idx] = tau
 
 
 register_engine("mujoco", MujocoPlant)

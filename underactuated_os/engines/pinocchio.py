@@ -4,6 +4,10 @@ Engine ``"pinocchio"``: over a free control period the matrix form of RK4 (:clas
 FreeRK4`; the stage-wise :func:`~..simulation.integrators.rk4` for continuous joints); with the passive joints locked
 the reduced dynamics, stage-wise. Engine ``"compiled"``: the same, with the free period generated to C
 (:func:`underactuated_os.engines.compiled.compile_plant`, equal to round-off), imported only when asked for.
+
+The number of RK4 steps per period is explicit or chosen from the plant's stiffness, and every period passes the
+energy guard (:class:`~..simulation.stiffness.StepControl`): a numerical blow-up is caught before the controller
+sees the state.
 """
 
 from __future__ import annotations
@@ -12,14 +16,15 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..exceptions import SimulationError
 from ..model import Robot
 from ..simulation.integrators import FreeRK4, lock_impact, rk4
 from ..simulation.plant import register_engine
+from ..simulation.stiffness import StepControl
 
 __all__ = ["PinocchioPlant"]
 
 FreePeriod = Callable[[np.ndarray, np.ndarray, np.ndarray], "tuple[np.ndarray, np.ndarray] | None"]
+PeriodFactory = Callable[[int], "FreePeriod | None"]
 
 
 class PinocchioPlant:
@@ -27,54 +32,94 @@ class PinocchioPlant:
 
     Args:
         robot: the simulated arm.
-        control_dt: control period [s]; substeps: RK4 steps per period.
-        free_period: ``period(q, v, tau) -> (q, v) | None`` of a free period (None when not finite); default the
-            matrix RK4 (nq == nv) or the stage-wise one.
+        control_dt: control period [s]; substeps: RK4 steps per period, or None to choose them from the plant's
+            stiffness (at least 4; see :mod:`underactuated_os.simulation.stiffness`).
+        period_factory: ``period_factory(substeps)`` gives the ``period(q, v, tau) -> (q, v) | None`` of a free
+            period (None when not finite), or None for the stage-wise RK4; default the matrix RK4 (nq == nv).
         engine: the name logged in ``log.meta["engine"]``.
+
+    Attributes:
+        step: the run's :class:`~underactuated_os.simulation.stiffness.StepControl` (substeps, stiffness).
     """
 
     has_brakes = True
 
-    def __init__(self, robot: Robot, control_dt: float, substeps: int, *, free_period: FreePeriod | None = None,
-                 engine: str = "pinocchio"):
+    def __init__(self, robot: Robot, control_dt: float, substeps: int | None = None, *,
+                 period_factory: PeriodFactory | None = None, engine: str = "pinocchio"):
         self.robot = robot
         self.engine = engine
-        self.meta: dict = {}
-        self.substeps = int(substeps)
-        self.h = control_dt / self.substeps
-        if free_period is None and robot.nq == robot.nv:
-            free_period = FreeRK4(robot, self.h, self.substeps).period
-        self.free_period = free_period
+        self.control_dt = float(control_dt)
+        self.step = StepControl(robot, control_dt, substeps, engine=engine)
+        if period_factory is None:
+            def period_factory(m: int):
+                return FreeRK4(robot, self.control_dt / m, m).period if robot.nq == robot.nv else None
+        self.period_factory = period_factory
+        self.free_period: FreePeriod | None = None
+        self._built_for = 0
         self.q = robot.neutral()
         self.v = np.zeros(robot.nv)
 
+    @property
+    def substeps(self) -> int:
+        """RK4 steps per control period (the current choice)."""
+        return self.step.substeps
+
+    @property
+    def h(self) -> float:
+        """The RK4 step [s]."""
+        return self.step.h
+
+    @property
+    def meta(self) -> dict:
+        """The step's settings and the stiffness met, for ``log.meta``."""
+        return self.step.meta
+
+    def _build(self) -> None:
+        if self._built_for != self.step.substeps:
+            self.free_period = self.period_factory(self.step.substeps)
+            self._built_for = self.step.substeps
+
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         self.q, self.v = q, v
+        self.step.start(q, v)
+        self._build()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.q, self.v
 
     def lock(self) -> None:
         self.v = lock_impact(self.robot, self.q, self.v)
+        self.step.state_changed()
 
-    def advance(self, tau: np.ndarray, engaged: bool) -> None:
-        q, v = self.q, self.v
+    def _period(self, q, v, tau, engaged: bool):
         if self.free_period is not None and not engaged:
             state = self.free_period(q, v, tau)
-        else:
-            u = self.robot.actuate(tau)
-            for _ in range(self.substeps):
-                q, v = rk4(self.robot, q, v, u, self.h, engaged)
-            state = (q, v) if np.isfinite(q).all() and np.isfinite(v).all() else None
-        if state is None:
-            raise SimulationError("the state became non-finite")
-        self.q, self.v = state
+            return (np.full_like(q, np.nan), v) if state is None else state
+        u = self.robot.actuate(tau)
+        h = self.step.h
+        for _ in range(self.step.substeps):
+            q, v = rk4(self.robot, q, v, u, h, engaged)
+        return q, v
+
+    def advance(self, tau: np.ndarray, engaged: bool) -> None:
+        q, v, step = self.q, self.v, self.step
+        if step.before_period(q, v, tau):
+            self._build()
+        while True:
+            q1, v1 = self._period(q, v, tau, engaged)
+            if step.accept(q, v, q1, v1, tau):
+                break
+            if not step.refine(q, v, tau):
+                raise step.error(q, v, tau, self.engine)
+            self._build()
+        self.q, self.v = q1, v1
 
 
-def _compiled_plant(robot: Robot, control_dt: float, substeps: int) -> PinocchioPlant:
+def _compiled_plant(robot: Robot, control_dt: float, substeps: int | None) -> PinocchioPlant:
     from .compiled import compile_plant
 
-    return PinocchioPlant(robot, control_dt, substeps, free_period=compile_plant(robot, control_dt, substeps).period,
+    return PinocchioPlant(robot, control_dt, substeps,
+                          period_factory=lambda m: compile_plant(robot, control_dt, m).period,
                           engine="pinocchio, compiled plant")
 
 

@@ -1,4 +1,6 @@
-"""Closed-loop simulation: one loop for every engine, its plant protocol, sensors, references and logs."""
+"""Closed-loop simulation: one loop for every engine, its plant protocol, sensors, references, logs, and the
+integration step chosen from the plant's stiffness.
+"""
 
 from ..controllers.references import Constant, MinimumJerk, Ramp, Step
 from .integrators import lock_impact
@@ -7,6 +9,7 @@ from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
 from .sensors import Sensor
 from .simulator import Brakes, simulate
+from .stiffness import StepControl, Stiffness, closed_loop_pole, linearized_dynamics, rk4_amplification, stiffness
 
 __all__ = [
     "Brakes",
@@ -19,9 +22,15 @@ __all__ = [
     "SimulationLog",
     "SingularityWarning",
     "Step",
+    "StepControl",
+    "Stiffness",
+    "closed_loop_pole",
     "engine_names",
+    "linearized_dynamics",
     "lock_impact",
     "look_ahead",
     "register_engine",
+    "rk4_amplification",
     "simulate",
+    "stiffness",
 ]

@@ -49,21 +49,26 @@ class Plant(Protocol):
     def advance(self, tau: np.ndarray, engaged: bool) -> None:
         """Advance one control period with the active torques tau (r,) [N m or N] held, the passive joints
         locked while ``engaged``; raise :class:`~underactuated_os.exceptions.SimulationError` on a non-finite or
-        diverging state.
+        diverging state (:class:`~underactuated_os.exceptions.StiffnessError` when the step is too large for the
+        plant's stiffness).
         """
 
     def lock(self) -> None:
         """The passive brakes engage now: the inelastic impact that stops the passive joints."""
 
 
-PlantFactory = Callable[[Robot, float, int], Plant]
-"""``factory(robot, control_dt [s], substeps) -> Plant``."""
+PlantFactory = Callable[[Robot, float, "int | None"], Plant]
+"""``factory(robot, control_dt [s], substeps) -> Plant``; substeps None asks the engine to choose them from the
+plant's stiffness (:class:`~underactuated_os.simulation.stiffness.StepControl` does it for the package's engines;
+an engine with a fixed step may take 4)."""
 
 _ENGINES: dict[str, PlantFactory] = {}
 
 
 def register_engine(name: str, factory: PlantFactory) -> None:
-    """Make ``simulate(..., engine=name)`` build its plant with ``factory(robot, control_dt, substeps)``."""
+    """Make ``simulate(..., engine=name)`` build its plant with ``factory(robot, control_dt, substeps)`` (substeps
+    an int >= 1, or None for the engine's automatic choice).
+    """
     _ENGINES[name] = factory
 
 
@@ -72,7 +77,7 @@ def engine_names() -> list[str]:
     return sorted(_ENGINES)
 
 
-def make_plant(engine: str | Plant, robot: Robot, control_dt: float, substeps: int) -> Plant:
+def make_plant(engine: str | Plant, robot: Robot, control_dt: float, substeps: int | None) -> Plant:
     """The plant of a run: a registered engine's, by name, or ``engine`` itself when it is a :class:`Plant`.
 
     Raises:

@@ -2,9 +2,10 @@ r"""Closed-loop simulation of an arm with passive joints and holding brakes: one
 
 The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every joint. The controller's torque is
 held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
-period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`). The loop
-here is the same for every engine: the brake schedule and its delays, the sensors, the supervisor and its
-singularity policies, the torque limit, the events and the log.
+period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`; the substeps
+chosen from the plant's stiffness unless given, see :mod:`.stiffness`). The loop here is the same for every engine:
+the brake schedule and its delays, the sensors, the supervisor and its singularity policies, the torque limit, the
+events and the log. When the plant's state diverges, the error names the cause (:func:`divergence_cause`).
 """
 
 from __future__ import annotations
@@ -16,14 +17,15 @@ import numpy as np
 
 from ..controllers.operational_space import OperationalSpaceController
 from ..controllers.supervisor import Supervisor, TrackingSupervisor
-from ..exceptions import DynamicSingularityError, EngineError, SimulationError, UnderactuatedError
+from ..exceptions import DynamicSingularityError, EngineError, SimulationError, StiffnessError, UnderactuatedError
 from ..kinematics import Launch
 from ..model import Robot
 from .log import SimulationLog
 from .plant import Plant, make_plant
 from .sensors import Sensor, SensorState
+from .stiffness import closed_loop_pole
 
-__all__ = ["Brakes", "control_step", "prepare_run", "simulate"]
+__all__ = ["Brakes", "control_step", "divergence_cause", "prepare_run", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -54,13 +56,14 @@ def _check_compatible(plant: Robot, model: Robot) -> None:
         )
 
 
-def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: float, substeps: int, *,
+def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: float, substeps: int | None, *,
                 reference=None, launch=None, stop_when=None, policy: str = "raise", switch_to=None,
                 torque_limit=None):
     """Validate a run's arguments and wrap a bare controller in its supervisor (shared by the engines).
 
     Returns:
-        (supervisor, q0, v0, torque limit array or None, number of control periods, substeps as an int).
+        (supervisor, q0, v0, torque limit array or None, number of control periods, substeps as an int or None
+        for the automatic choice).
     """
     if isinstance(controller, OperationalSpaceController):
         if reference is None:
@@ -76,8 +79,12 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
         if hasattr(sup, "set_control_dt"):
             sup.set_control_dt(float(control_dt))
     _check_compatible(plant, sup.robot)
-    if not (np.isfinite(control_dt) and control_dt > 0) or int(substeps) != substeps or substeps < 1:
-        raise ValueError("control_dt must be positive [s] and substeps an integer >= 1")
+    if not (np.isfinite(control_dt) and control_dt > 0):
+        raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt}")
+    if substeps is not None and (isinstance(substeps, bool) or not np.isscalar(substeps) or not np.isfinite(substeps)
+                                 or int(substeps) != substeps or substeps < 1):
+        raise ValueError(f"substeps must be an integer >= 1 (RK4 steps per control period) or None for the "
+                         f"automatic choice from the plant's stiffness, got {substeps!r}")
     if not (np.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be a finite number of seconds >= 0, got {duration}")
     q = plant.check_q(np.array(q0, dtype=float))
@@ -85,7 +92,7 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
     limit = None
     if torque_limit is not None:
         limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (plant.n_active,))
-    return sup, q, v, limit, int(round(duration / control_dt)), int(substeps)
+    return sup, q, v, limit, int(round(duration / control_dt)), None if substeps is None else int(substeps)
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
@@ -113,7 +120,7 @@ def simulate(
     control_dt: float = 0.002,
     *,
     reference: Callable | None = None,
-    substeps: int = 4,
+    substeps: int | None = None,
     brakes: Brakes | None = None,
     launch: Launch | None = None,
     sensor: Sensor | None = None,
@@ -134,7 +141,10 @@ def simulate(
             controllers' ``dt`` to it).
         reference: ``reference(t) -> (x_d, xd_d, xdd_d)`` when ``controller`` is an operational-space controller.
         substeps: integration steps per control period (RK4 steps for the Pinocchio and compiled engines, MuJoCo
-            steps for MuJoCo).
+            steps for MuJoCo); None (default) chooses them from the plant's stiffness: 4, or more for a stiff plant
+            (h times its fastest mode <= 2.0, re-checked along the run; :mod:`underactuated_os.simulation.stiffness`).
+            ``log.meta`` records the choice (``substeps``, ``substeps_mode``, ``substeps_history``) and the
+            stiffness met (``stiffness_1_s``, ``damping_rate_1_s``, ``h_lambda``).
         brakes: brake state and schedule (default: released; with a launch, here or in the supervisor: engaged,
             released at its end).
         launch: a braked acceleration phase (Sec. II-C); ``q0`` should then be ``launch.q_start``.
@@ -155,8 +165,11 @@ def simulate(
 
     Raises:
         DynamicSingularityError: the controller met a singularity (its ``log`` attribute holds the run so far).
-        SimulationError: the state became non-finite or diverged, or a supervisor commanded brakes an engine does
-            not model (its ``log`` attribute holds the run so far).
+        StiffnessError: the integration blew up because the step is too large for the plant's stiffness (an
+            explicit ``substeps``); the message gives the stiffness, h*lambda and the substeps that would do.
+        SimulationError: the state became non-finite or diverged for another cause (named: the torque, a
+            singularity, the closed loop's gains), or a supervisor commanded brakes an engine does not model (its
+            ``log`` attribute holds the run so far).
         EngineError: an unknown engine, or a brake schedule, braked launch or 'brake' policy for an engine
             without brakes.
     """
@@ -170,12 +183,14 @@ def simulate(
         plan = launch if launch is not None else getattr(sup, "launch", None)
         brakes = Brakes(engaged=True, release_at=plan.t_release) if plan is not None else Brakes()
     N = n_steps + 1
-    log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
-                                              "duration_s": duration, "engine": physics.engine, **physics.meta})
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
-    physics.reset(q, v)
+    poles = [closed_loop_pole(c.pid) for c in _controllers(sup) if getattr(c, "pid", None) is not None]
+    log = SimulationLog.empty(plant, sup, N, {"control_dt_s": control_dt, "substeps": substeps,
+                                              "duration_s": duration, "engine": physics.engine,
+                                              "closed_loop_pole_rad_s": max(poles) if poles else None,
+                                              **physics.meta})
     pending: list[tuple[float, bool]] = []  # (effective time, engaged)
     commands: list[tuple[float, bool]] = []
     if brakes.release_at is not None:
@@ -197,6 +212,10 @@ def simulate(
 
     i = 0
     try:
+        try:
+            physics.reset(q, v)  # the automatic substeps are chosen here; an unstable explicit step is refused
+        except StiffnessError as e:
+            raise e.at(0.0) from e
         for i in range(N):
             t = i * control_dt
             while commands and commands[0][0] <= t + eps:
@@ -228,12 +247,59 @@ def simulate(
                 break
             try:
                 physics.advance(tau, engaged)
+            except StiffnessError as e:
+                raise e.at(t + control_dt) from e
             except SimulationError as e:
-                raise SimulationError(f"{e} at t = {t + control_dt:.4f} s") from e
+                raise SimulationError(f"The run diverged at t = {t + control_dt:.4f} s: {e}; "
+                                      f"{divergence_cause(plant, sup, tau, out, control_dt)}") from e
     except (DynamicSingularityError, SimulationError) as e:
+        log.meta.update(physics.meta)
         log.attach_to(e, float(i * control_dt), count)
         raise
+    log.meta.update(physics.meta)
     return log.truncated(count) if count < N else log
+
+
+def _controllers(sup) -> list:
+    return list(sup.controllers()) if hasattr(sup, "controllers") else []
+
+
+def divergence_cause(plant: Robot, sup, tau, out, control_dt: float) -> str:
+    """What a diverging run's last period says of its cause, with the fix: the torque applied (against the URDF
+    effort limits), the coupling measure (against the threshold), the closed loop's fastest pole (against the
+    control period).
+    """
+    tau = np.asarray(tau, dtype=float)
+    parts = []
+    if tau.size and np.isfinite(tau).all():
+        k = int(np.abs(tau).argmax())
+        joint = plant.active_joints[k]
+        effort = float(plant.model.effortLimit[plant.active_idx[k]])
+        over = 0 < effort < 1e30 and abs(tau[k]) > effort
+        limit = f" (URDF effort limit {effort:.4g} N m)" if 0 < effort < 1e30 else ""
+        parts.append(f"the torque held over the last period was {tau[k]:.4g} N m on {joint}{limit}")
+        fix = ["limit the torque (torque_limit=...)"] if over else []
+    else:
+        parts.append("the torque held over the last period was not finite")
+        fix = []
+    ctrls = _controllers(sup)
+    measure = float(getattr(out, "measure", np.nan))
+    threshold = ctrls[0].singularity_threshold if ctrls and hasattr(ctrls[0], "singularity_threshold") else None
+    if np.isfinite(measure) and threshold is not None:
+        near = measure < 10 * threshold
+        parts.append(f"the coupling measure was {measure:.3g} (threshold {threshold:.3g}"
+                     f"{', near a dynamic singularity, where the torque grows like 1 / measure' if near else ''})")
+        if near:
+            fix.append("choose other active components, a reference that avoids this posture, or the 'brake' or "
+                       "'switch' policy")
+    poles = [closed_loop_pole(c.pid) for c in ctrls if getattr(c, "pid", None) is not None]
+    if poles and max(poles) * control_dt > 0.5:
+        parts.append(f"the closed loop's fastest pole {max(poles):.4g} rad/s is fast for the control period "
+                     f"(pole * control_dt = {max(poles) * control_dt:.3g} > 0.5)")
+        fix.append("lower the gains or the control period")
+    if not fix:
+        fix.append("check the reference and the gains; the run's log (error.log) holds the states up to here")
+    return "; ".join(parts) + ". Fix: " + "; or ".join(fix) + "."
 
 
 def _refuse_brakes(engine: str, brakes: Brakes | None, launch, policy: str) -> None:
