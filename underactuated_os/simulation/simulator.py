@@ -10,6 +10,7 @@ events and the log. When the plant's state diverges, the error names the cause (
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -81,8 +82,8 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
     _check_compatible(plant, sup.robot)
     if not (np.isfinite(control_dt) and control_dt > 0):
         raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt}")
-    if substeps is not None and (isinstance(substeps, bool) or not np.isscalar(substeps) or not np.isfinite(substeps)
-                                 or int(substeps) != substeps or substeps < 1):
+    if substeps is not None and (isinstance(substeps, bool) or not isinstance(substeps, numbers.Real)
+                                 or not np.isfinite(substeps) or int(substeps) != substeps or substeps < 1):
         raise ValueError(f"substeps must be an integer >= 1 (RK4 steps per control period) or None for the "
                          f"automatic choice from the plant's stiffness, got {substeps!r}")
     if not (np.isfinite(duration) and duration >= 0):
