@@ -78,13 +78,16 @@ def rk4_amplification(z) -> np.ndarray:
     return np.abs(1 + z * (1 + z * (0.5 + z * (1 / 6 + z / 24))))
 
 
-def _linearization(robot: Robot, q, v, u) -> tuple[np.ndarray, np.ndarray]:
+def _linearization(robot: Robot, q, v, u, data=None) -> tuple[np.ndarray, np.ndarray]:
+    """(A, M^-1 D) at (q, v, u); ``data`` a Pinocchio data of the robot's model to reuse (or None)."""
     n = robot.nv
     u = np.zeros(n) if u is None else np.asarray(u, dtype=float)
     D = np.asarray(robot.damping, dtype=float)
-    data = robot.model.createData()  # alive while its arrays are read: Pinocchio returns views into it
+    if data is None:
+        data = robot.model.createData()  # alive while its arrays are read: Pinocchio returns views into it
     da_dq, da_dv, minv = (np.array(x) for x in pin.computeABADerivatives(robot.model, data, q, v, u - D * v))
-    minv = np.triu(minv) + np.triu(minv, 1).T  # the upper triangle is the one Pinocchio guarantees
+    if not np.array_equal(minv, minv.T):  # some Pinocchio versions fill only the upper triangle
+        minv = np.triu(minv) + np.triu(minv, 1).T
     A = np.zeros((2 * n, 2 * n))
     A[:n, n:] = np.eye(n)
     A[n:, :n] = da_dq
@@ -139,16 +142,29 @@ class Stiffness:
         return max(int(minimum), need)
 
 
-def stiffness(robot: Robot, q: np.ndarray, v: np.ndarray | None = None, u: np.ndarray | None = None) -> Stiffness:
-    """The plant's :class:`Stiffness` at the state (q, v) under the generalized forces u (default zero, rest)."""
+def stiffness(robot: Robot, q: np.ndarray, v: np.ndarray | None = None, u: np.ndarray | None = None, *,
+              damping: bool = True, data=None) -> Stiffness:
+    """The plant's :class:`Stiffness` at the state (q, v) under the generalized forces u (default zero, rest).
+
+    Args:
+        damping: also compute ``damping_rate_1_s`` (else it is NaN).
+        data: a Pinocchio data of ``robot.model`` to work in (default a new one).
+    """
     q = np.asarray(q, dtype=float)
     v = np.zeros(robot.nv) if v is None else np.asarray(v, dtype=float)
-    A, minv_d = _linearization(robot, q, v, u)
+    return _from_linearization(robot, q, *_linearization(robot, q, v, u, data), damping)
+
+
+def _from_linearization(robot: Robot, q, A, minv_d, damping: bool) -> Stiffness:
     eigenvalues = np.linalg.eigvals(A)
     rate = float(np.abs(eigenvalues).max())
-    # M^-1 D is similar to D^1/2 M^-1 D^1/2: real eigenvalues >= 0
-    damping_rate = float(np.linalg.eigvals(minv_d).real.max()) if np.any(robot.damping) else 0.0
-    return Stiffness(rate, max(damping_rate, 0.0), q.copy(), eigenvalues)
+    if not damping:
+        damping_rate = float("nan")
+    elif np.any(robot.damping):  # M^-1 D is similar to D^1/2 M^-1 D^1/2: real eigenvalues >= 0
+        damping_rate = max(float(np.linalg.eigvals(minv_d).real.max()), 0.0)
+    else:
+        damping_rate = 0.0
+    return Stiffness(rate, damping_rate, q.copy(), eigenvalues)
 
 
 def closed_loop_pole(pid) -> float:
@@ -181,7 +197,7 @@ class StepControl:
     Attributes:
         substeps: the current steps per period; automatic: whether they are chosen here.
         estimate: the last :class:`Stiffness`; rate_max_1_s, damping_max_1_s: the largest rate and viscous decay
-            rate met [1/s].
+            rate computed [1/s] (a re-check that a norm bound of the linearization clears computes neither).
         history: ``[(period index, substeps)]`` of every choice (automatic mode).
     """
 
@@ -204,6 +220,7 @@ class StepControl:
         self.history: list[tuple[int, int]] = []
         self.period = 0
         self._data = robot.model.createData()
+        self._lin_data = robot.model.createData()
         self._active = robot.active_idx
         self._energy: tuple[float, float] | None = None  # (E, T) [J] of the current state, None when unknown
         self._next_check = 0
@@ -218,14 +235,22 @@ class StepControl:
         return self.control_dt / self.substeps
 
     # ------------------------------------------------------------------------------------------- the choice
-    def _estimate(self, q, v, tau=None) -> Stiffness:
-        est = stiffness(self.robot, q, v, None if tau is None else self.robot.actuate(tau))
-        self.estimate = est
-        self.rate_max_1_s = max(self.rate_max_1_s, est.rate_1_s)
-        self.damping_max_1_s = max(self.damping_max_1_s, est.damping_rate_1_s)
+    def _estimate(self, q, v, tau=None, *, screen: bool = False) -> Stiffness | None:
+        """The stiffness at (q, v) under tau; with ``screen``, None when a norm bound on it already clears the
+        step with a factor 2 (no eigenvalues computed, the viscous rate is not computed either).
+        """
+        u = None if tau is None else self.robot.actuate(tau)
+        A, minv_d = _linearization(self.robot, q, v, u, self._lin_data)
         self._q_checked = np.array(q, dtype=float)
         self._next_check = self.period + self.recheck_periods
         self._estimated_at = self.period
+        if screen and np.abs(A).sum(axis=1).max() * self.h <= 0.5 * self.h_lambda_max:  # ||A||_inf >= rho
+            return None
+        est = _from_linearization(self.robot, np.asarray(q, dtype=float), A, minv_d, damping=not screen)
+        self.estimate = est
+        self.rate_max_1_s = max(self.rate_max_1_s, est.rate_1_s)
+        if not screen:
+            self.damping_max_1_s = max(self.damping_max_1_s, est.damping_rate_1_s)
         return est
 
     def start(self, q, v) -> bool:
@@ -273,7 +298,9 @@ class StepControl:
         thin = self.rate_max_1_s * self.h > 0.5 * self.h_lambda_max
         if not (moved or thin or self.period >= self._estimated_at + 5 * self.recheck_periods):
             return False
-        est = self._estimate(q, v, tau)
+        est = self._estimate(q, v, tau, screen=True)
+        if est is None:
+            return False
         if not self.automatic:
             self._refuse_unstable(est)
             return False
