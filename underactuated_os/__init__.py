@@ -44,6 +44,7 @@ from .exceptions import (
     RobotNotFound,
     SimulationError,
     SpecError,
+    StiffnessError,
     TipError,
     UnderactuatedError,
     UnsupportedJoint,
@@ -63,10 +64,12 @@ from .simulation import (
     SimulationLog,
     SingularityWarning,
     Step,
+    Stiffness,
     engine_names,
     lock_impact,
     look_ahead,
     simulate,
+    stiffness,
 )
 from .singularity import (
     coupling_measure,
@@ -136,6 +139,8 @@ __all__ = [
     "Stack",
     "Step",
     "StepOutput",
+    "Stiffness",
+    "StiffnessError",
     "Supervisor",
     "Terms",
     "TipError",
@@ -166,6 +171,7 @@ __all__ = [
     "simulate",
     "singularity_map",
     "square_system_torque",
+    "stiffness",
     "velocity_along_path",
     "write_planar_chain",
 ]
