@@ -214,3 +214,82 @@ class VisualizationError(UnderactuatedError, ValueError):
 
 class ViewerServerError(UnderactuatedError, RuntimeError):
     """The local meshcat server could not be started or does not answer."""
+
+
+class SizeError(UnderactuatedError, ValueError):
+    """A size or a size limit is not valid (see :mod:`underactuated_os.limits`)."""
+
+
+class ResourceLimitError(SizeError):
+    """A size (duration, fps, runs, links, grid points) would need more memory or time than its limit allows.
+
+    Raised before the work starts. Attributes: ``field`` and ``value`` (what was asked), ``memory_bytes`` and
+    ``seconds`` (the estimate), ``limit`` (what it exceeds, e.g. ``"max_memory_gb = 2"``) and ``override`` (how to
+    lift the limit).
+    """
+
+    def __init__(self, field: str, value, *, memory_bytes: float, seconds: float, limit: str, override: str,
+                 detail: str = ""):
+        self.field = field
+        self.value = value
+        self.memory_bytes = float(memory_bytes)
+        self.seconds = float(seconds)
+        self.limit = limit
+        self.override = override
+        more = f" ({detail})" if detail else ""
+        super().__init__(
+            f"{field} = {value!r} is too large: it needs about {_gigabytes(memory_bytes)} of memory and "
+            f"{_duration(seconds)}{more}, past the limit {limit}. Ask for less, or lift the limit: {override}."
+        )
+
+
+def _gigabytes(n_bytes: float) -> str:
+    return f"{n_bytes / 1e9:.3g} GB" if n_bytes >= 1e7 else f"{n_bytes / 1e6:.3g} MB"
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.3g} s"
+    if seconds < 2 * 3600:
+        return f"{seconds / 60:.3g} min"
+    return f"{seconds / 3600:.3g} h"
+
+
+class DurationMismatch(UnderactuatedError, ValueError):
+    """A run's ``duration`` is not a whole number of control periods ``control_dt``; the nearest valid ones are given.
+
+    Attributes: ``duration`` and ``control_dt`` [s], ``shorter`` and ``longer`` (the two nearest valid durations [s]).
+    """
+
+    def __init__(self, duration: float, control_dt: float, shorter: float, longer: float):
+        self.duration = float(duration)
+        self.control_dt = float(control_dt)
+        self.shorter = float(shorter)
+        self.longer = float(longer)
+        super().__init__(
+            f"duration = {duration!r} s is not a whole number of control periods control_dt = {control_dt!r} s "
+            f"({duration / control_dt:.6g} periods), so the run could not end at it. Use duration = {shorter:.12g} "
+            f"or {longer:.12g} s, or a control_dt that divides the duration."
+        )
+
+
+class ResourcePathError(UnderactuatedError, ValueError):
+    """A resource (mesh) path in a URDF points outside the folders it may be read from.
+
+    Attributes: ``path`` (as written in the URDF), ``resolved`` (where it leads, or None), ``urdf`` (the file) and
+    ``roots`` (the allowed folders).
+    """
+
+    def __init__(self, path: str, urdf: str, roots, rule: str, resolved: str | None = None):
+        self.path = path
+        self.urdf = str(urdf)
+        self.roots = [str(r) for r in roots]
+        self.resolved = resolved
+        self.rule = rule
+        where = f" (it resolves to {resolved})" if resolved else ""
+        super().__init__(
+            f"URDF {self.urdf!r} names the resource {path!r}{where}: {rule}. Resources are read only from the "
+            f"URDF's folder and the declared package roots ({', '.join(self.roots) or 'none'}); move the file "
+            "there and name it by a relative path or package://, or declare its package folder in "
+            "robot.package_dirs."
+        )

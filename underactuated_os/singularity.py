@@ -18,9 +18,12 @@ measure, the smallest singular value of the row-normalized :math:`J_x`, tells th
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .exceptions import KinematicSingularityError
+from .limits import SizeLimits, grid_estimate, resolve_limits
 
 __all__ = [
     "coupling_measure",
@@ -170,7 +173,8 @@ def _batched_measures(J_x: np.ndarray, M_p: np.ndarray, signed: bool = False) ->
     return out
 
 
-def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = False) -> np.ndarray:
+def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = False,
+                    limits: SizeLimits | None = None) -> np.ndarray:
     r"""The coupling measure over a grid of joint positions, batched.
 
     Args:
@@ -181,9 +185,14 @@ def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = Fa
         q_fixed: positions of the joints not in ``grid`` (one per joint, nv; default zero).
         signed: multiply by the sign of :math:`\det[J_x; M_p]`, so the singular set is where the map changes sign
             (contour it at 0).
+        limits: the most memory and time the map may need (:class:`~underactuated_os.limits.SizeLimits`; default
+            2 GB and a day), checked on the grid's size before anything is evaluated.
 
     Returns:
         Measures, shape ``tuple(len(values) for values in grid.values())``.
+
+    Raises:
+        ResourceLimitError: the grid would need more memory or time than ``limits`` allow.
 
     Where the first joint is revolute, is swept by the grid and the coordinates are :class:`Cartesian` or
     :class:`Polar`, the map uses that M does not depend on the first joint's angle and that the world-frame
@@ -204,6 +213,13 @@ def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = Fa
         idx and idx[0] == first.idx_v and first.shortname().startswith(("JointModelR", "JointModelRevolute"))
         and isinstance(coords, Cartesian | Polar)
     )
+    points = math.prod(shape)
+    evaluations = points if not fast else math.prod(shape[1:])
+    resolve_limits(limits).check(
+        "grid (its shape)", shape,
+        grid_estimate(points, robot.nv, len(rows), robot.n_passive, evaluations=evaluations),
+        override="pass limits=SizeLimits(max_memory_gb=..., max_seconds=...) or limits=UNLIMITED "
+                 "(from underactuated_os.limits) to singularity_map")
     zero = np.zeros(robot.nv)
     if not fast:
         out = np.empty(int(np.prod(shape)))

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-__all__ = ["add_robot_args", "load_from_args", "positive"]
+__all__ = ["add_limits_arg", "add_robot_args", "limits_from_args", "load_from_args", "positive"]
 
 
 def add_robot_args(p: argparse.ArgumentParser) -> None:
@@ -18,6 +18,19 @@ def add_robot_args(p: argparse.ArgumentParser) -> None:
                    "and friction from the spec, as a failed motor does)")
     p.add_argument("--tip", help="end-effector frame (overrides the sidecar spec)")
     p.add_argument("--payload-kg", type=float, default=None, help="point mass attached at the tip [kg]")
+
+
+def add_limits_arg(p: argparse.ArgumentParser) -> None:
+    """``--allow-large``: lift the size limits (:mod:`underactuated_os.limits`) checked before the work starts."""
+    p.add_argument("--allow-large", action="store_true",
+                   help="run even when the estimated memory (> 2 GB) or time (> a day) is past the default limits")
+
+
+def limits_from_args(args):
+    """The :class:`~underactuated_os.limits.SizeLimits` the arguments ask for: none with ``--allow-large``."""
+    from ..limits import DEFAULT_LIMITS, UNLIMITED
+
+    return UNLIMITED if getattr(args, "allow_large", False) else DEFAULT_LIMITS
 
 
 def load_from_args(args):

@@ -7,7 +7,6 @@
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -19,8 +18,10 @@ from ..studies.robustness import (
     SerialExecutor,
     default_perturbations,
     format_number,
+    process_pool,
     robustness_campaign,
 )
+from .common import add_limits_arg, limits_from_args
 
 __all__ = ["add_robustness_command"]
 
@@ -57,12 +58,13 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         client = Client(args.scheduler)
         executor = client.get_executor(pure=False)
     elif args.workers is not None:
-        executor = SerialExecutor() if args.workers <= 1 else cf.ProcessPoolExecutor(max_workers=args.workers)
+        executor = SerialExecutor() if args.workers <= 1 else process_pool(args.workers)
     print(f"robustness of '{args.scenario}' on {robot.name}: {len(perts)} perturbations, n = {args.n}, "
           f"seed {args.seed}; results in {results}/")
     try:
         res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
-                                  chunk_size=args.chunk_size, progress=None if args.quiet else print)
+                                  chunk_size=args.chunk_size, progress=None if args.quiet else print,
+                                  limits=limits_from_args(args))
     finally:
         if executor is not None and client is None:
             executor.shutdown(wait=True)
@@ -117,5 +119,6 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--out", default="results/robustness", help="output directory (default results/robustness)")
     s.add_argument("--results", default=None, help="resumable results directory (default OUT/runs)")
     s.add_argument("--quiet", action="store_true", help="no progress line per chunk")
+    add_limits_arg(s)
     s.set_defaults(func=_cmd_robustness)
     return s

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_args, load_from_args, positive
+from .common import add_limits_arg, add_robot_args, limits_from_args, load_from_args, positive
 
 __all__ = ["add_simulate_command"]
 
@@ -56,7 +56,7 @@ def _cmd_simulate(args) -> int:
     reference = MinimumJerk(x0, goal, min(0.5, args.duration))
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
     log = simulate(robot, ctrl, q0, None, args.duration, reference=reference, policy=args.policy,
-                   switch_to=args.switch_to, engine=args.engine)
+                   switch_to=args.switch_to, engine=args.engine, limits=limits_from_args(args))
     out = Path(args.out)
     log.save(out / "simulate")
     plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {active[0]} moves {args.step}")
@@ -79,7 +79,8 @@ def add_simulate_command(sub) -> None:
                         "be partial orientation: roll, pitch, yaw (Euler angles) or <a>axis_<c>, the world "
                         "component c of the tip's axis a (e.g. xaxis_x xaxis_y)")
     s.add_argument("--step", type=float, default=0.01, help="move of the first active component [m] (min. jerk)")
-    s.add_argument("--duration", type=positive, default=2.0, help="simulated time [s]")
+    s.add_argument("--duration", type=positive, default=2.0,
+                   help="simulated time [s], a whole number of control periods (0.002 s)")
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole [rad/s]")
     s.add_argument("--policy", choices=["raise", "brake", "switch"], default="raise",
                    help="near a dynamic singularity: stop with an error, engage the brakes, or switch the active "
@@ -88,4 +89,5 @@ def add_simulate_command(sub) -> None:
     s.add_argument("--q0", type=float, nargs="+",
                    help="initial joint angles [rad] (default: the arm's scenario posture, else 0.4 each)")
     s.add_argument("--out", default="results/simulate", help="output directory")
+    add_limits_arg(s)
     s.set_defaults(func=_cmd_simulate)

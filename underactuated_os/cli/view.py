@@ -9,6 +9,7 @@ from ..exceptions import VisualizationError
 from ..simulation.log import SimulationLog
 from ..viz import play, record_html, robot_for_log, start_viewer, stop_viewer
 from ..viz.scene import DEFAULT_FPS, check_rate_fps
+from .common import add_limits_arg, limits_from_args
 
 __all__ = ["add_view_command"]
 
@@ -32,6 +33,7 @@ def add_view_command(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--open", action="store_true", help="open the viewer in the default web browser")
     p.add_argument("--no-wait", action="store_true", help="play at once, without waiting for a browser")
     p.add_argument("--loop", action="store_true", help="replay until Ctrl-C (HTML: loop the animation)")
+    add_limits_arg(p)
     p.set_defaults(func=_cmd_view)
     return p
 
@@ -44,7 +46,8 @@ def _cmd_view(args) -> int:
                                  "SimulationLog.save_npz.") from e
     robot = robot_for_log(log, args.robot, args.passive)
     if args.html:
-        out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop)
+        out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop,
+                          limits=limits_from_args(args))
         print(f"wrote {out}")
         return 0
     check_rate_fps(args.rate, args.fps)
@@ -53,9 +56,10 @@ def _cmd_view(args) -> int:
     try:
         if not args.no_wait:
             print("waiting for a browser to open it (Ctrl-C to quit) ...")
-        play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, wait_for_browser=not args.no_wait)
+        limits = limits_from_args(args)
+        play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, wait_for_browser=not args.no_wait, limits=limits)
         while args.loop:
-            play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, camera=False)
+            play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, camera=False, limits=limits)
         print("done; the viewer stays up until Ctrl-C")
         while True:
             time.sleep(3600)

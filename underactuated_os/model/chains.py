@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..limits import SizeLimits, chain_estimate, resolve_limits
+
 __all__ = ["planar_chain", "write_planar_chain", "write_bundled_models"]
 
 ROD_RADIUS_M = 0.015
@@ -160,16 +162,30 @@ def write_planar_chain(
 
 
 def planar_chain(n: int, *, passive: Sequence[str] | None = None, directory: str | os.PathLike | None = None,
-                 **kwargs):
+                 limits: SizeLimits | None = None, **kwargs):
     """Write an n-link chain with :func:`write_planar_chain` (to a temporary directory by default) and load it.
 
-    Keyword arguments go to :func:`write_planar_chain`; ``passive`` defaults to the last joint.
+    Keyword arguments go to :func:`write_planar_chain`; ``passive`` defaults to the last joint. Pinocchio's data of
+    an n-joint model holds n x n x n tensors (some 35 n^3 bytes: 0.28 GB at n = 200, 4.3 GB at n = 500, and 0.6 s
+    and 10 s to create), so ``n`` is checked against ``limits`` before anything is written
+    (:func:`underactuated_os.limits.chain_estimate`; with the default 2 GB, n <= 300).
+
+    Args:
+        limits: the most memory and time loading may take (default :data:`~underactuated_os.limits.DEFAULT_LIMITS`;
+            :data:`~underactuated_os.limits.UNLIMITED` lifts them).
 
     Returns:
         The loaded :class:`~underactuated_os.model.robot.Robot`.
+
+    Raises:
+        ResourceLimitError: the chain would need more memory or time than ``limits`` allow.
     """
     from .loading import load_robot
 
+    if isinstance(n, int | np.integer) and not isinstance(n, bool):
+        resolve_limits(limits).check("n", n, chain_estimate(int(n)),
+                                     override="pass limits=SizeLimits(max_memory_gb=...) or limits=UNLIMITED "
+                                              "(from underactuated_os.limits) to planar_chain")
     directory = Path(directory) if directory is not None else Path(tempfile.mkdtemp(prefix="uos_chain_"))
     path = write_planar_chain(directory / f"chain{n}.urdf", n, passive=passive, **kwargs)
     return load_robot(path)

@@ -5,6 +5,7 @@ from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
+from .run_size import check_run_size, run_periods
 from .sensors import Sensor
 from .simulator import Brakes, simulate
 
@@ -19,9 +20,11 @@ __all__ = [
     "SimulationLog",
     "SingularityWarning",
     "Step",
+    "check_run_size",
     "engine_names",
     "lock_impact",
     "look_ahead",
     "register_engine",
+    "run_periods",
     "simulate",
 ]

@@ -18,9 +18,11 @@ from ..controllers.operational_space import OperationalSpaceController
 from ..controllers.supervisor import Supervisor, TrackingSupervisor
 from ..exceptions import DynamicSingularityError, EngineError, SimulationError, UnderactuatedError
 from ..kinematics import Launch
+from ..limits import SizeLimits
 from ..model import Robot
 from .log import SimulationLog
 from .plant import Plant, make_plant
+from .run_size import check_run_size, run_periods
 from .sensors import Sensor, SensorState
 
 __all__ = ["Brakes", "control_step", "prepare_run", "simulate"]
@@ -56,8 +58,11 @@ def _check_compatible(plant: Robot, model: Robot) -> None:
 
 def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: float, substeps: int, *,
                 reference=None, launch=None, stop_when=None, policy: str = "raise", switch_to=None,
-                torque_limit=None):
+                torque_limit=None, limits=None):
     """Validate a run's arguments and wrap a bare controller in its supervisor (shared by the engines).
+
+    ``duration`` must be a whole number of ``control_dt`` and the run's size must fit ``limits``
+    (:mod:`.run_size`).
 
     Returns:
         (supervisor, q0, v0, torque limit array or None, number of control periods, substeps as an int).
@@ -85,7 +90,9 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
     limit = None
     if torque_limit is not None:
         limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (plant.n_active,))
-    return sup, q, v, limit, int(round(duration / control_dt)), int(substeps)
+    n_steps = run_periods(duration, control_dt)
+    check_run_size(plant, len(sup.coords.names), n_steps, int(substeps), limits, value=duration)
+    return sup, q, v, limit, n_steps, int(substeps)
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
@@ -122,6 +129,7 @@ def simulate(
     policy: str = "raise",
     switch_to: Sequence[str] | None = None,
     engine: str | Plant = "pinocchio",
+    limits: SizeLimits | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -129,7 +137,7 @@ def simulate(
         plant: the simulated arm (it may carry a payload the controller does not know).
         controller: an :class:`OperationalSpaceController` (with ``reference``) or a supervisor.
         q0: initial configuration, shape (nq,); v0: initial velocities (default zero), shape (nv,).
-        duration: simulated time [s].
+        duration: simulated time [s], a whole number of control periods.
         control_dt: control period, zero-order hold [s]; the controller's integrator uses it (the run sets the
             controllers' ``dt`` to it).
         reference: ``reference(t) -> (x_d, xd_d, xdd_d)`` when ``controller`` is an operational-space controller.
@@ -149,6 +157,8 @@ def simulate(
             needed, compiled once and cached; braked periods stay in Python), ``"mujoco"`` (MuJoCo built from the
             same URDF, :mod:`underactuated_os.engines.mujoco`; no brakes), another registered engine's name, or a
             :class:`~underactuated_os.simulation.plant.Plant` object.
+        limits: the most memory and time the run may need (:class:`~underactuated_os.limits.SizeLimits`; default
+            2 GB and a day; ``UNLIMITED`` lifts them), checked before the log is allocated.
 
     Returns:
         The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine.
@@ -159,10 +169,12 @@ def simulate(
             not model (its ``log`` attribute holds the run so far).
         EngineError: an unknown engine, or a brake schedule, braked launch or 'brake' policy for an engine
             without brakes.
+        DurationMismatch: ``duration`` is not a whole number of ``control_dt``.
+        ResourceLimitError: the run would need more memory or time than ``limits`` allow.
     """
     sup, q, v, limit, n_steps, substeps = prepare_run(
         plant, controller, q0, v0, duration, control_dt, substeps, reference=reference, launch=launch,
-        stop_when=stop_when, policy=policy, switch_to=switch_to, torque_limit=torque_limit)
+        stop_when=stop_when, policy=policy, switch_to=switch_to, torque_limit=torque_limit, limits=limits)
     physics = make_plant(engine, plant, control_dt, substeps)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..io import atomic_path
+from ..limits import SizeLimits
 from ..model import Robot
 from ..simulation.log import SimulationLog
 from ._lazy import INSTALL_HINT, import_meshcat
@@ -31,6 +32,7 @@ from .scene import (
     _as_actors,
     _draw_static,
     _prepare,
+    check_frames,
     check_rate_fps,
 )
 
@@ -64,14 +66,17 @@ def scene_commands(
     camera: bool = True,
     loop: bool = False,
     passive_rgba: Sequence[float] = PASSIVE_RGBA,
+    limits: SizeLimits | None = None,
 ) -> list[bytes]:
     """The meshcat commands (msgpack-encoded, in order) that draw the scene and set its animation.
 
-    The arguments are those of :func:`play`; ``loop`` repeats the animation forever instead of once.
+    The arguments are those of :func:`play`; ``loop`` repeats the animation forever instead of once. The frames
+    (``fps``) are checked against ``limits`` first (:func:`~underactuated_os.viz.scene.check_frames`).
     """
     check_rate_fps(rate, fps)
     mc = import_meshcat()
     actors = _as_actors(robot, log, prefix=prefix, offset=offset, path_points=path_points, frame=frame)
+    check_frames(actors, fps, rate, html=True, limits=limits)
     scenes = [_prepare(a, fps, passive_rgba) for a in actors]
     window = _RecordingWindow()
     vis = mc.Visualizer(window=window)
@@ -179,6 +184,7 @@ def record_html(
     loop: bool = False,
     controls_open: bool = True,
     passive_rgba: Sequence[float] = PASSIVE_RGBA,
+    limits: SizeLimits | None = None,
 ) -> Path:
     """Write a self-contained HTML file that plays the run in a browser, atomically.
 
@@ -195,16 +201,21 @@ def record_html(
         title: the page's title (default: the log's ``meta["title"]`` or the robot's name).
         loop: repeat the animation forever.
         controls_open: show meshcat's control panel open (else collapsed).
+        limits: the most memory and time the frames may need (default 2 GB and a day;
+            :data:`~underactuated_os.limits.UNLIMITED` lifts them), see
+            :func:`~underactuated_os.viz.scene.check_frames`.
 
     Returns:
         The path written.
 
     Raises:
         VisualizationError: a log does not match its robot, or the path points are malformed.
+        ResourceLimitError: too many frames (``fps``) for ``limits``.
         ImportError: meshcat is not installed.
     """
     actors = _as_actors(robot, log, prefix=prefix, offset=offset, path_points=path_points, frame=frame)
-    commands = scene_commands(actors, None, rate=rate, fps=fps, loop=loop, passive_rgba=passive_rgba)
+    commands = scene_commands(actors, None, rate=rate, fps=fps, loop=loop, passive_rgba=passive_rgba,
+                              limits=limits)
     if title is None:
         first = actors[0]
         title = str(first.log.meta.get("title") or f"{first.robot.name}: underactuated_os run")

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..exceptions import ViewerServerError
+from ..limits import SizeLimits
 from ..model import Robot
 from ..simulation.log import SimulationLog
 from .camera import _frame_scene
@@ -26,6 +27,7 @@ from .scene import (
     _draw_static,
     _prepare,
     _scaled,
+    check_frames,
     check_rate_fps,
 )
 from .server import MeshcatServer, start_viewer, viewer_server
@@ -51,6 +53,7 @@ def play(
     wait_for_browser: bool = False,
     open_browser: bool = False,
     passive_rgba: Sequence[float] = PASSIVE_RGBA,
+    limits: SizeLimits | None = None,
 ) -> meshcat.Visualizer:
     """Play a run (or several side by side) in meshcat at ``rate`` times real time.
 
@@ -76,17 +79,21 @@ def play(
         wait_for_browser: block until a browser shows the scene before starting (package server only).
         open_browser: open the viewer's URL in the default web browser.
         passive_rgba: colour of the bodies turned by a passive joint, RGBA in [0, 1].
+        limits: the most memory the frames and wall-clock time the playback may take (default 2 GB and a day;
+            :data:`~underactuated_os.limits.UNLIMITED` lifts them), see :func:`check_frames`.
 
     Returns:
         The visualizer used.
 
     Raises:
         VisualizationError: a log does not match its robot, or the path points are malformed.
+        ResourceLimitError: too many frames (``fps``) or too long a playback (``rate``) for ``limits``.
         ViewerServerError: the local meshcat server could not be started or stopped answering.
         ImportError: meshcat is not installed.
     """
     check_rate_fps(rate, fps)
     actors = _as_actors(robot, log, prefix=prefix, offset=offset, path_points=path_points, frame=frame)
+    check_frames(actors, fps, rate, html=False, limits=limits)
     scenes = [_prepare(a, fps, passive_rgba) for a in actors]
     server = None
     if viewer is None:

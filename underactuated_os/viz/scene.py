@@ -23,6 +23,7 @@ Meshcat is imported lazily (:mod:`._lazy`).
 
 from __future__ import annotations
 
+import os
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -33,11 +34,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import VisualizationError
+from ..limits import Estimate, SizeLimits, frames_estimate, resolve_limits
 from ..model import Robot
+from ..model.resources import check_resource_file, check_urdf_resources
 from ..simulation.log import SimulationLog
 from ._lazy import import_meshcat, import_meshcat_visualizer
 
-__all__ = ["DEFAULT_FPS", "PASSIVE_RGBA", "Actor", "check_rate_fps", "robot_for_log"]
+__all__ = ["DEFAULT_FPS", "PASSIVE_RGBA", "Actor", "check_frames", "check_rate_fps", "robot_for_log"]
 
 ROOT = "uos"
 """Meshcat path under which every robot's scene is drawn: ``/meshcat/uos/<prefix>``."""
@@ -167,6 +170,32 @@ def check_rate_fps(rate: float, fps: float) -> None:
         raise VisualizationError(f"fps must be a positive number of frames per second, got {fps!r}")
 
 
+def check_frames(actors: Sequence[Actor], fps: float, rate: float = 1.0, *, html: bool,
+                 limits: SizeLimits | None = None) -> Estimate:
+    """Estimate the display frames of a playback (``html``: of the HTML export) and refuse it past ``limits``.
+
+    Every actor's log is sampled at ``fps`` frames per simulated second (:func:`_frame_indices`); each frame holds
+    the placement of every scene node: about one per Pinocchio frame of the robot (its visuals), two per passive
+    joint (the brake markers) and the ghost (:func:`underactuated_os.limits.frames_estimate`). The live playback's
+    time is the wall clock's: the longest log's duration / ``rate``.
+
+    Raises:
+        ResourceLimitError: the frames would need more memory or time than ``limits`` allow.
+    """
+    total = Estimate(0.0, 0.0)
+    for a in actors:
+        duration = float(a.log.t[-1] - a.log.t[0]) if len(a.log.t) else 0.0
+        nodes = a.robot.model.nframes + 2 * a.robot.n_passive + 1
+        e = frames_estimate(duration, fps, nodes, html=html, rate=rate)
+        seconds = total.seconds + e.seconds if html else max(total.seconds, e.seconds)
+        total = Estimate(total.memory_bytes + e.memory_bytes, seconds, e.detail if len(actors) == 1 else
+                         f"{len(actors)} robots; the last: {e.detail}")
+    field, value = ("fps", fps) if html else ("(fps, rate)", (fps, rate))
+    return resolve_limits(limits).check(
+        field, value, total, override="pass limits=SizeLimits(max_memory_gb=..., max_seconds=...) or "
+                                      "limits=UNLIMITED (from underactuated_os.limits), or --allow-large to uos view")
+
+
 @dataclass
 class _Visual:
     """One visual geometry object: what to draw and how to place it."""
@@ -205,20 +234,35 @@ def _phong(rgba):
 
 
 def _build_visual_model(robot: Robot) -> pin.GeometryModel:
-    """The Pinocchio visual model of ``robot``, built against ``robot.model`` (reduced models included)."""
+    """The Pinocchio visual model of ``robot``, built against ``robot.model`` (reduced models included).
+
+    The URDF's resource names are checked first, and every mesh Pinocchio resolved (with the textures a Collada mesh
+    names) after: only files inside the URDF's folder and its packages' folders are read
+    (:mod:`underactuated_os.model.resources`).
+
+    Raises:
+        VisualizationError: no URDF, or Pinocchio cannot build the model.
+        ResourcePathError: a resource is outside the allowed folders.
+    """
     if robot.urdf_path is None:
         raise VisualizationError(
             f"{robot.name} has no URDF (robot.urdf_path is None), so it has no visual geometry: load it with "
             "load_robot(<urdf path or name>) to view it."
         )
+    roots = check_urdf_resources(robot.urdf_path, robot.package_dirs)
     try:
-        return pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
-                                     package_dirs=list(robot.package_dirs))
+        model = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL,
+                                      package_dirs=list(robot.package_dirs))
     except (RuntimeError, ValueError) as e:
         raise VisualizationError(
             f"Could not build the visual model of {robot.name} from {robot.urdf_path}: {e}. Check that the meshes "
             f"are found under robot.package_dirs = {robot.package_dirs}."
         ) from e
+    for go in model.geometryObjects:
+        # primitives have a shape's name as meshPath (CYLINDER, ...); a mesh file's is an absolute path
+        if go.meshPath and (os.path.isabs(go.meshPath) or Path(go.meshPath).suffix.lower() in _MESH_SUFFIXES):
+            check_resource_file(go.meshPath, roots, urdf=robot.urdf_path)
+    return model
 
 
 def _load_visuals(robot: Robot, visual_model: pin.GeometryModel, passive_rgba) -> list[_Visual]:

@@ -18,6 +18,7 @@ import numpy as np
 from ...exceptions import CompiledBackendError
 from ...model import Robot
 from ...simulation.log import SimulationLog
+from ...simulation.run_size import check_run_size, run_periods
 from .build import build_extension, build_library, compiler, generate
 from .symbolic import casadi_module, check_no_continuous_joints, control_law, plant_period
 from .templates import LOOP_DRIVER
@@ -92,7 +93,8 @@ class CompiledLoop:
         The log has the fields, names and ``meta`` keys of :func:`~underactuated_os.simulation.simulate`'s
         (:meth:`SimulationLog.empty`), with ``meta["engine"] == "compiled"``.
         """
-        n = int(round(duration / self.control_dt))
+        n = run_periods(duration, self.control_dt)
+        check_run_size(self.plant, len(self.controller.coords.names), n, self.substeps, value=duration)
         N = n + 1
         r, nv = self.r, self.nv
         c = self.controller

@@ -27,7 +27,7 @@ import numpy as np
 
 from ...controllers import OperationalSpaceController, PIDGains
 from ...coordinates import Cartesian
-from ...io import atomic_write_text
+from ...io import atomic_write_text, remove_stale_temporaries
 from ...kinematics import inverse_kinematics, plan_launch
 from ...model import Payload, Robot, load_robot
 from ...simulation import Ramp, SimulationLog, Step, simulate
@@ -243,11 +243,15 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
               keys: list[str] | None = None) -> dict:
     """Run the experiments, write their plots, logs and ``summary.json`` / ``summary.md`` into ``out``.
 
+    The temporaries that killed runs left in ``out`` are removed first
+    (:func:`~underactuated_os.io.remove_stale_temporaries`).
+
     Returns:
         The summary as a dict.
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(out)
     model = load_robot("arai2dof")
     summary: dict = {
         "robot": "arai2dof",

@@ -37,16 +37,18 @@ between sizes paired. With ``common_random_numbers=False`` the stream is the run
 independent numbers.
 
 Execution: the runs are grouped in chunks, each chunk is one task of a :class:`concurrent.futures.Executor`
-(default: a :class:`~concurrent.futures.ProcessPoolExecutor`; :class:`SerialExecutor` runs in the calling process;
-``distributed.Client(address).get_executor()`` runs on a Dask cluster). With ``results_path`` every finished chunk
-is written as one JSON file, atomically, as soon as it arrives; a campaign started again on the same directory
-(after a crash or a kill) reads them and runs only the missing runs, so every run ends up exactly once.
+(default: a :class:`~concurrent.futures.ProcessPoolExecutor` whose workers die with their parent, SIGKILL included,
+:func:`process_pool`; :class:`SerialExecutor` runs in the calling process; ``distributed.Client(address)
+.get_executor()`` runs on a Dask cluster). With ``results_path`` every finished chunk is written as one JSON file,
+atomically, as soon as it arrives; a campaign started again on the same directory (after a crash or a kill) reads
+them and runs only the missing runs, so every run ends up exactly once. Before anything is planned, the campaign's
+size (its runs' records and time, :func:`campaign_size`) is checked against ``limits``.
 
 The sub-package's modules, lowest first: :mod:`.axes` (axes and perturbations), :mod:`.plants` (perturbed plants),
 :mod:`.delay` (the delayed loop), :mod:`.scenarios` (the experiments and their metrics), :mod:`.runner` (one run,
-the plan, chunks and executors), :mod:`.store` (the resumable results directory), :mod:`.report` (Markdown and
-figure) and :mod:`.results` (the campaign and its result). The command line is ``uos robustness``
-(:mod:`underactuated_os.cli.robustness`).
+the plan, chunks and executors), :mod:`.workers` (worker processes that die with their parent), :mod:`.store` (the
+resumable results directory), :mod:`.report` (Markdown and figure) and :mod:`.results` (the campaign and its
+result). The command line is ``uos robustness`` (:mod:`underactuated_os.cli.robustness`).
 """
 
 from __future__ import annotations
@@ -56,10 +58,11 @@ from .axes import AXES, CONTROLLERS, DEFAULT_SIZES, Axis, Perturbation, default_
 from .delay import DelayedSupervisor
 from .plants import PLANT_AXES, copy_robot, perturbed_robot
 from .report import format_number, plot_scores, scores_markdown
-from .results import CampaignResult, robustness_campaign
+from .results import CampaignResult, campaign_size, robustness_campaign
 from .runner import RunSpec, SerialExecutor, execute_run, plan_runs, run_generator, run_scenario
 from .scenarios import SCENARIOS, Nominal, PathScenario, RampScenario, Scenario, StepScenario, get_scenario
 from .store import FORMAT_VERSION
+from .workers import die_with_parent, process_pool
 
 __all__ = [
     "AXES",
@@ -82,14 +85,17 @@ __all__ = [
     "Scenario",
     "SerialExecutor",
     "StepScenario",
+    "campaign_size",
     "copy_robot",
     "default_perturbations",
+    "die_with_parent",
     "execute_run",
     "format_number",
     "get_scenario",
     "perturbed_robot",
     "plan_runs",
     "plot_scores",
+    "process_pool",
     "robustness_campaign",
     "run_generator",
     "run_scenario",

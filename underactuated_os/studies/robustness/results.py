@@ -21,14 +21,16 @@ import numpy as np
 
 from ...exceptions import CampaignError
 from ...io import atomic_write_text
+from ...limits import Estimate, SizeLimits, campaign_estimate, resolve_limits, simulation_estimate
 from ...model import Robot, load_robot
 from .axes import AXES, Perturbation, perturbation_list
 from .report import plot_scores, scores_markdown
 from .runner import ChunkTask, executor_workers, nominal_run, plan_runs, run_chunk
 from .scenarios import Scenario, get_scenario
 from .store import FORMAT_VERSION, ResultStore
+from .workers import process_pool
 
-__all__ = ["CampaignResult", "robustness_campaign"]
+__all__ = ["CampaignResult", "campaign_size", "robustness_campaign"]
 
 
 @dataclass
@@ -144,6 +146,27 @@ class CampaignResult:
         return paths
 
 
+def campaign_size(robot: Robot, scenario: Scenario, perturbations: Sequence[Perturbation], n: int, workers: int,
+                  limits: SizeLimits | None = None) -> Estimate:
+    """Estimate a campaign's memory (every run's record is kept) and time, and refuse it past ``limits``.
+
+    The runs are counted without planning them (``n`` per random perturbation, one per other); each run's time is
+    that of a simulation of the scenario (:func:`underactuated_os.limits.simulation_estimate`), shared among
+    ``workers``; each worker holds one run's log.
+
+    Raises:
+        ResourceLimitError: the campaign would need more memory or time than ``limits`` allow.
+    """
+    runs = sum(n if AXES[p.axis].random else 1 for p in perturbations)
+    periods = max(1, round(scenario.duration_s / scenario.control_dt_s))
+    run = simulation_estimate(periods, 4, robot.nq, robot.nv, robot.n_active, robot.nv)
+    estimate = campaign_estimate(runs, run.seconds, workers, run.memory_bytes)
+    return resolve_limits(limits).check(
+        "n", n, estimate, override="pass limits=SizeLimits(max_memory_gb=..., max_seconds=...) or limits=UNLIMITED "
+                                   "(from underactuated_os.limits) to robustness_campaign, or --allow-large to uos "
+                                   "robustness")
+
+
 def robustness_campaign(
     robot: Robot | str,
     scenario: Scenario | str,
@@ -157,6 +180,7 @@ def robustness_campaign(
     max_in_flight: int | None = None,
     progress: Callable[[str], None] | None = None,
     common_random_numbers: bool = True,
+    limits: SizeLimits | None = None,
 ) -> CampaignResult:
     """Run a scenario on perturbed plants, the controller keeping the nominal model.
 
@@ -167,8 +191,9 @@ def robustness_campaign(
         n: replicates of each perturbation whose axis is random (>= 1).
         seed: the campaign's seed (each run's generator derives from it and the run's index, see
             ``common_random_numbers``).
-        executor: where the chunks run (default: a new :class:`~concurrent.futures.ProcessPoolExecutor` with one
-            worker per CPU, shut down at the end; an executor passed in is left running).
+        executor: where the chunks run (default: a new process pool with one worker per CPU whose workers die
+            with this process (:func:`~.workers.process_pool`), shut down at the end; an executor passed in is left
+            running).
         results_path: a directory where every finished chunk is saved at once; a campaign restarted on it runs only
             the runs it does not hold. None: nothing is saved.
         chunk_size: runs per task (default: about 32 tasks per worker, at most 8 runs each).
@@ -177,6 +202,9 @@ def robustness_campaign(
         progress: called with a line of text after each chunk.
         common_random_numbers: the replicate k of every perturbation draws the same random numbers (paired
             comparisons between sizes and axes); False: every run draws its own (stream = run index).
+        limits: the most memory and time the campaign may need (:class:`~underactuated_os.limits.SizeLimits`;
+            default 2 GB and a day; ``UNLIMITED`` lifts them), checked on the number of runs before they are
+            planned (:func:`campaign_size`).
 
     Returns:
         The :class:`CampaignResult` of every run (the resumed ones included).
@@ -185,6 +213,7 @@ def robustness_campaign(
         CampaignError: bad arguments, a nominal run that fails, a task that raises.
         CampaignMismatch: ``results_path`` holds another campaign.
         PerturbationError: an unknown axis or a size out of range.
+        ResourceLimitError: the campaign would need more memory or time than ``limits`` allow.
     """
     t_start = time.perf_counter()
     if isinstance(robot, str):
@@ -197,6 +226,8 @@ def robustness_campaign(
     seed = int(seed)
     if chunk_size is not None and (int(chunk_size) != chunk_size or chunk_size < 1):
         raise CampaignError(f"chunk_size must be a whole number >= 1, got {chunk_size}")
+    workers_hint = (executor_workers(executor) if executor is not None else None) or os.cpu_count() or 1
+    campaign_size(robot, scenario, perts, n, workers_hint, limits)
     plan = plan_runs(perts, n, common_random_numbers=common_random_numbers)
     spec = {"format": FORMAT_VERSION, "robot": {"name": robot.name, "fingerprint": robot.fingerprint()},
             "scenario": scenario.to_json(), "perturbations": [p.to_json() for p in perts], "n": n, "seed": seed,
@@ -212,7 +243,7 @@ def robustness_campaign(
 
     own = executor is None and bool(pending)
     if own:
-        executor = cf.ProcessPoolExecutor(max_workers=max(1, min(os.cpu_count() or 1, len(pending))))
+        executor = process_pool(max(1, min(os.cpu_count() or 1, len(pending))))
     workers = executor_workers(executor) if executor is not None else None
     w = workers or (os.cpu_count() or 1)
     # ~32 tasks per worker keeps the idle tail short; a task's round trip (a few ms: the robot and the nominal trace

@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 
 from ...exceptions import CampaignError, CampaignMismatch
-from ...io import atomic_write_text
+from ...io import atomic_write_text, remove_stale_temporaries
 
 __all__ = ["FORMAT_VERSION", "ResultStore", "campaign_fingerprint"]
 
@@ -32,6 +32,9 @@ def campaign_fingerprint(spec: dict) -> str:
 class ResultStore:
     """A results directory: ``manifest.json`` and one ``chunk-XXXXXX.json`` per finished chunk.
 
+    The stale temporaries of a killed campaign's writes (:func:`~underactuated_os.io.remove_stale_temporaries`)
+    are removed when the store opens; each chunk's own write then skips that scan.
+
     Args:
         path: the directory (created when missing).
         spec: the campaign's description; its fingerprint must match the manifest's when there is one.
@@ -45,6 +48,7 @@ class ResultStore:
         self.path = Path(path)
         self.fingerprint = campaign_fingerprint(spec)
         self.path.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(self.path)  # of chunks a killed campaign was writing
         manifest = self.path / "manifest.json"
         if manifest.exists():
             try:
@@ -79,5 +83,5 @@ class ResultStore:
         """Write a finished chunk (a :func:`~underactuated_os.studies.robustness.runner.run_chunk` result)."""
         first = min(r["index"] for r in result["records"])
         path = self.path / f"chunk-{first:06d}.json"
-        atomic_write_text(path, json.dumps({"fingerprint": self.fingerprint, **result}) + "\n")
+        atomic_write_text(path, json.dumps({"fingerprint": self.fingerprint, **result}) + "\n", clean_stale=False)
         return path
