@@ -29,6 +29,7 @@ __all__ = [
     "SizeLimits",
     "campaign_estimate",
     "chain_estimate",
+    "data_bytes",
     "frames_estimate",
     "grid_estimate",
     "log_row_bytes",
@@ -44,13 +45,16 @@ DEFAULT_MAX_SECONDS = 24 * 3600.0
 # ---------------------------------------------------------------------------------------------- measured constants
 MODE_BYTES = 64
 """Bytes of a log row's ``mode`` (numpy ``<U16``: 16 characters of 4 bytes)."""
-SUBSTEP_S = 40e-6
-"""Time of one RK4 substep of a 2-joint arm [s] (measured 60-90 us with the sensor and the log)."""
-PERIOD_S = 100e-6
-"""Time of one control step of a 2-joint arm (the supervisor and the controller) [s] (measured 150-300 us)."""
+SUBSTEP_S = 5e-6
+"""Time of one RK4 substep of a 2-joint arm [s] (10 us measured)."""
+PERIOD_S = 25e-6
+"""Time of one control step of a 2-joint arm (the supervisor, the controller's fast path, the log) [s] (50 us
+measured; 85 us a period with 4 substeps, 120 us for a 3-joint arm)."""
 DATA_BYTES_PER_DOF3 = 36.0
 """Pinocchio ``Data`` of an n-joint chain holds four n x n x n tensors (second-order derivatives): 34.5 n^3 bytes
 measured (275 MB at n = 200); rounded up."""
+DATA_BYTES_PER_DOF2 = 1000.0
+"""... plus its n x n matrices, which dominate below some 50 joints (6.4 MB measured at n = 50, 39 MB at 100)."""
 DATA_SECONDS_PER_DOF3 = 6e-8
 """``model.createData()`` of an n-joint chain: 0.63 s measured at n = 200 (7.8e-8 n^3 s); rounded down."""
 FRAME_NODE_BYTES = 128
@@ -177,8 +181,14 @@ def simulation_estimate(periods: int, substeps: int, nq: int, nv: int, n_active:
 
 def chain_estimate(n: int) -> Estimate:
     """Loading an n-link chain: two Pinocchio ``Data`` (the robot's and the first controller's or copy's)."""
-    return Estimate(2 * DATA_BYTES_PER_DOF3 * float(n) ** 3, 2 * DATA_SECONDS_PER_DOF3 * float(n) ** 3,
-                    f"Pinocchio's data grows as n^3: about {DATA_BYTES_PER_DOF3 * float(n) ** 3 / 1e9:.2g} GB each")
+    each = data_bytes(n)
+    return Estimate(2 * each, 2 * DATA_SECONDS_PER_DOF3 * float(n) ** 3,
+                    f"Pinocchio's data grows as n^3: about {each / 1e9:.2g} GB each")
+
+
+def data_bytes(n: int) -> float:
+    """Memory of one Pinocchio ``Data`` of an n-joint chain [bytes] (high side)."""
+    return DATA_BYTES_PER_DOF3 * float(n) ** 3 + DATA_BYTES_PER_DOF2 * float(n) ** 2
 
 
 def frames_estimate(duration_s: float, fps: float, nodes: int, *, html: bool, rate: float = 1.0) -> Estimate:

@@ -168,7 +168,7 @@ def planar_chain(n: int, *, passive: Sequence[str] | None = None, directory: str
     Keyword arguments go to :func:`write_planar_chain`; ``passive`` defaults to the last joint. Pinocchio's data of
     an n-joint model holds n x n x n tensors (some 35 n^3 bytes: 0.28 GB at n = 200, 4.3 GB at n = 500, and 0.6 s
     and 10 s to create), so ``n`` is checked against ``limits`` before anything is written
-    (:func:`underactuated_os.limits.chain_estimate`; with the default 2 GB, n <= 300).
+    (:func:`underactuated_os.limits.chain_estimate`; with the default 2 GB, n <= 293).
 
     Args:
         limits: the most memory and time loading may take (default :data:`~underactuated_os.limits.DEFAULT_LIMITS`;

@@ -18,9 +18,10 @@ from ..limits import Estimate, SizeLimits, resolve_limits, simulation_estimate
 
 __all__ = ["check_run_size", "run_periods"]
 
-PERIOD_TOLERANCE = 1e-6
-"""How far (in periods, relative to the number of periods when above 1) ``duration / control_dt`` may be from a whole
-number: float round-off (``1.0 / 0.002 = 500.00000000000006``) passes, a tenth of a period does not."""
+PERIOD_TOLERANCE = 1e-9
+"""How far ``duration / control_dt`` may be from a whole number, in periods relative to the number of periods (when
+above 1): float round-off (``1.0 / 0.002 = 500.00000000000006``, some 1e-16 relative) passes, a millionth of a
+period in a run of a thousand periods does not."""
 
 
 def run_periods(duration: float, control_dt: float) -> int:
