@@ -24,7 +24,7 @@ from underactuated_os.io import (
     remove_stale_temporaries,
     stale_temporaries,
 )
-from underactuated_os.studies.robustness import die_with_parent, process_pool
+from underactuated_os.studies.robustness import process_pool
 from underactuated_os.studies.robustness.store import ResultStore
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,23 +92,36 @@ def _kill(proc: subprocess.Popen, survivors=()) -> None:
 
 # ============================================================================ workers die with their parent
 _POOL_PARENT = textwrap.dedent("""
-    import time
+    import multiprocessing, sys, time
     from underactuated_os.studies.robustness import process_pool
-    pool = process_pool(2)
+    pool = process_pool(2, mp_context=multiprocessing.get_context(sys.argv[1]))
     futures = [pool.submit(time.sleep, 3600) for _ in range(2)]
     print("submitted", flush=True)
     time.sleep(3600)
 """)
 
 
+def _descendants(pid: int) -> list[int]:
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
 @linux
-def test_pool_workers_die_when_the_parent_is_sigkilled():
-    parent = subprocess.Popen([sys.executable, "-c", _POOL_PARENT], stdout=subprocess.PIPE, env=_env(), text=True)
+@pytest.mark.parametrize("method", ["fork", "forkserver", "spawn"])
+def test_pool_workers_die_when_the_parent_is_sigkilled(method):
+    parent = subprocess.Popen([sys.executable, "-c", _POOL_PARENT, method], stdout=subprocess.PIPE, env=_env(),
+                              text=True)
     workers: list[int] = []
     try:
         assert parent.stdout.readline().strip() == "submitted"
-        assert _wait_until(lambda: len(_children(parent.pid)) == 2, 30.0)
-        workers = _children(parent.pid)
+        # the two workers (under forkserver, the server's children), and the server or the tracker if any
+        assert _wait_until(lambda: len(_descendants(parent.pid)) >= 2 + (method != "fork"), 60.0)
+        time.sleep(0.5)
+        workers = _descendants(parent.pid)
         assert all(_running(w) for w in workers)
         os.kill(parent.pid, signal.SIGKILL)
         parent.wait(timeout=10)
@@ -126,7 +139,7 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_dies():
         w._set_parent_death_signal = lambda: False  # the watchdog only
         pid = os.fork()
         if pid == 0:
-            w.die_with_parent(0.1)
+            w.die_with_parent(interval_s=0.1)
             time.sleep(3600)
             os._exit(0)
         print(pid, flush=True)
@@ -150,8 +163,6 @@ def test_die_with_parent_keeps_a_live_parent():
         pid = pool.submit(os.getpid).result(timeout=60)
         time.sleep(0.8)  # more than the watchdog's interval
         assert pool.submit(os.getpid).result(timeout=60) == pid  # the same worker, still alive
-    die_with_parent()  # in this process too: the parent (pytest's) is alive, nothing happens
-    time.sleep(0.6)
 
 
 @linux

@@ -9,8 +9,8 @@ the pool with :func:`die_with_parent` as every worker's initializer, which
   when its parent changes (re-parenting is how the death of the parent shows on POSIX).
 
 The parent's PID is taken in the worker at start (``os.getppid()``), so the forkserver and spawn start methods work
-too (their worker's parent is whichever process started it), and a parent that died before the initializer ran is
-noticed at once.
+too (their worker's parent is whichever process started it); the pool's creator is watched as well (its PID is the
+initializer's argument), so a creator that died before the initializer ran is noticed at once.
 """
 
 from __future__ import annotations
@@ -42,24 +42,39 @@ def _set_parent_death_signal() -> bool:
         return False
 
 
-def _watch(parent: int, interval_s: float) -> None:
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process: alive
+        return True
+    return True
+
+
+def _watch(parent: int, creator: int | None, interval_s: float) -> None:
     event = threading.Event()
     while not event.wait(interval_s):
-        if os.getppid() != parent:
+        if os.getppid() != parent or (creator is not None and not _alive(creator)):
             os._exit(1)
 
 
-def die_with_parent(interval_s: float = WATCH_INTERVAL_S) -> None:
+def die_with_parent(creator_pid: int | None = None, interval_s: float = WATCH_INTERVAL_S) -> None:
     """Make this process end when its parent dies (a pool initializer; call it first thing in the child).
 
-    Sets the parent-death signal where the platform has one, then watches the parent from a daemon thread.
+    Sets the parent-death signal where the platform has one, then watches from a daemon thread the parent (a change
+    of ``os.getppid()``) and, when given, the process that created the pool, ``creator_pid``: with the fork start
+    method that is the parent itself, with forkserver the process the forkserver works for. A creator already gone
+    when this runs (it died before the parent-death signal was set) ends the process at once.
     """
     parent = os.getppid()
     _set_parent_death_signal()
-    if parent == 1:  # already orphaned (or started by init itself): nothing to watch
+    if creator_pid is not None and not _alive(creator_pid):
+        os._exit(1)
+    if parent == 1 and creator_pid is None:  # orphaned already, or started by init: nothing to watch
         return
     with contextlib.suppress(RuntimeError):  # interpreter shutting down
-        threading.Thread(target=_watch, args=(parent, float(interval_s)), name="uos-parent-watch",
+        threading.Thread(target=_watch, args=(parent, creator_pid, float(interval_s)), name="uos-parent-watch",
                          daemon=True).start()
 
 
@@ -76,4 +91,4 @@ def process_pool(max_workers: int | None = None, *, mp_context=None,
     """
     kwargs = {} if max_tasks_per_child is None else {"max_tasks_per_child": max_tasks_per_child}
     return cf.ProcessPoolExecutor(max_workers=max_workers, mp_context=mp_context, initializer=die_with_parent,
-                                  **kwargs)
+                                  initargs=(os.getpid(),), **kwargs)
