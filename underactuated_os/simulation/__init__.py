@@ -7,6 +7,7 @@ from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
+from .run_size import check_run_size, run_periods
 from .sensors import Sensor
 from .simulator import Brakes, simulate
 from .stiffness import StepControl, Stiffness, closed_loop_pole, linearized_dynamics, rk4_amplification, stiffness
@@ -25,12 +26,14 @@ __all__ = [
     "StepControl",
     "Stiffness",
     "closed_loop_pole",
+    "check_run_size",
     "engine_names",
     "linearized_dynamics",
     "lock_impact",
     "look_ahead",
     "register_engine",
     "rk4_amplification",
+    "run_periods",
     "simulate",
     "stiffness",
 ]
