@@ -118,3 +118,16 @@ def test_momentum_estimator_with_measured_signals(arai, sensor, tol):
     with pytest.raises(EstimatorError, match="method"):
         other = copy_robot(arai)
         PayloadEstimatingController(other, uos.Cartesian(other), ["y"], method="kalman")
+
+
+def test_a_refused_state_leaves_the_estimate_alone(arai):
+    """A non-finite measured state is refused (typed, a ValueError) before the estimator sees it: the estimate, its
+    covariance and its history stay as they were."""
+    model = copy_robot(arai)
+    ctrl = PayloadEstimatingController(model, uos.Cartesian(model), ["y"], uos.PIDGains.triple_pole(10.0))
+    q, v = np.array([-0.84, 1.68]), np.array([0.1, -0.2])
+    ctrl.command(q, v, np.array([0.05]), t=0.0)
+    before = (ctrl.mass, ctrl.covariance, len(ctrl.history))
+    with pytest.raises(ValueError, match="finite"):
+        ctrl.command(np.array([np.nan, 1.68]), v, np.array([0.05]), t=0.002)
+    assert (ctrl.mass, ctrl.covariance, len(ctrl.history)) == before

@@ -338,3 +338,20 @@ def test_lean_applies_where_expected(arai, planar3, ur5):
     assert uos.OperationalSpaceController(p3, joint_first, ["x", "joint1"]).fast is not None
     pose = uos.Stack(uos.Cartesian(ur5, axes="xyz"), uos.EulerAngles(ur5, components=["pitch", "yaw"]))
     assert uos.OperationalSpaceController(ur5, pose, ["x", "y", "z", "pitch", "yaw"]).fast is None
+
+
+def test_a_controller_that_overrides_model_terms_gets_no_fast_path(arai):
+    """The fast path reads the robot's own dynamics: a controller with its own model terms takes the general path,
+    so its torque is that of its model (here M and b doubled: the torque doubles too)."""
+    from underactuated_os.model import Terms
+
+    class Doubled(uos.OperationalSpaceController):
+        def model_terms(self, q, v):
+            t = super().model_terms(q, v)
+            return Terms(M=2 * t.M, b=2 * t.b, active_idx=t.active_idx, passive_idx=t.passive_idx)
+
+    coords = uos.Cartesian(arai)
+    plain, doubled = (cls(arai, coords, ["y"]) for cls in (uos.OperationalSpaceController, Doubled))
+    assert plain.fast is not None and doubled.fast is None
+    q, v, x = np.array([-0.84, 1.68]), np.array([0.2, -0.1]), np.array([0.05])
+    np.testing.assert_allclose(doubled.command(q, v, x).tau, 2 * plain.command(q, v, x).tau, rtol=1e-12)

@@ -64,3 +64,14 @@ def test_free_rk4_equals_stagewise_rk4(robot_case, case):
         np.testing.assert_allclose(q1, q2, rtol=0, atol=1e-13)
         np.testing.assert_allclose(v1, v2, rtol=0, atol=1e-13 * max(1.0, np.abs(v2).max()))
     assert f.period(np.full(robot.nq, np.nan), np.zeros(robot.nv), np.zeros(robot.n_active)) is None
+
+
+def test_a_diverging_braked_period_is_a_simulation_error(arai):
+    """With the brakes on, a state that blows up is the plant's failure (SimulationError, with the run's log), not
+    a bad-input error from the dynamics' argument checks."""
+    from underactuated_os.engines import PinocchioPlant
+
+    plant = PinocchioPlant(arai, 0.002, 4)
+    plant.reset(np.array([-0.84, 1.68]), np.zeros(2))
+    with pytest.raises(uos.SimulationError):
+        plant.advance(np.array([1e160]), engaged=True)

@@ -137,3 +137,12 @@ def test_missing_file_and_floating_base_refused():
         uos.load_robot("ur6")
     with pytest.raises(uos.UnsupportedJoint, match="floating-base"):
         uos.load_robot("solo12", passive=["FL_HFE"])
+
+
+def test_a_joint_named_in_the_sidecar_can_still_be_locked():
+    """planar3's sidecar gives joint1 a rotor inertia; locking joint1 drops that entry instead of refusing the
+    load (the user's own armature/damping arguments stay strict)."""
+    r = uos.load_robot("planar3", lock={"joint1": 0.3}, passive=["joint3"])
+    assert r.joint_names == ("joint2", "joint3") and r.locked == {"joint1": 0.3}
+    with pytest.raises(uos.JointNotFound):
+        uos.load_robot("planar3", lock={"joint1": 0.3}, passive=["joint3"], armature={"joint1": 0.1})

@@ -289,3 +289,22 @@ def test_missing_mujoco_names_pip(monkeypatch, arai):
     monkeypatch.setitem(sys.modules, "mujoco", None)
     with pytest.raises(ImportError, match="pip install mujoco"):
         build_mujoco_model(arai)
+
+
+def test_a_changed_model_is_refused_not_simulated_unchanged(arai):
+    """MuJoCo builds its model from the URDF: a robot perturbed after loading would be simulated as the original,
+    so the engine refuses it (EngineError, a ValueError) and says to use the Pinocchio engine."""
+    with pytest.raises(uos.EngineError, match="engine='pinocchio'"):
+        build_mujoco_model(arai.perturbed(mass_scale=2.0))
+    build_mujoco_model(uos.load_robot("arai2dof", payload=uos.Payload(0.5)))  # payloads are rebuilt: fine
+
+
+def test_a_plant_object_is_reused_cleanly(arai):
+    """The same MujocoPlant passed to two runs gives the same log twice (its data is reset at the start)."""
+    from underactuated_os.engines import MujocoPlant
+
+    plant = MujocoPlant(arai, 0.002, 4)
+    ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
+    runs = [uos.simulate(arai, ctrl, np.array([-0.84, 1.68]), duration=0.1, reference=uos.Step([0.01]), engine=plant)
+            for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)

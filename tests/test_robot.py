@@ -110,3 +110,40 @@ def test_unnormalized_continuous_configuration_refused():
     r = uos.load_robot("kinova", passive=["j2s6s200_joint_6"])
     with pytest.raises(ValueError, match="unit norm"):
         r.terms(np.zeros(r.nq), np.zeros(r.nv))
+
+
+def test_fingerprint_tells_apart_what_the_dynamics_depend_on(tmp_path):
+    """Copies share a fingerprint; a perturbed inertia, another unaligned joint axis, another tip placement, other
+    effort limits or friction each change it (the compiled-plant cache and the campaign store are keyed on it)."""
+    import xml.etree.ElementTree as ET
+
+    base = uos.load_robot("arai2dof")
+    assert base.copy().fingerprint() == base.fingerprint()
+    assert base.perturbed(mass_scale=1.5).fingerprint() != base.fingerprint()
+    assert base.copy(damping=base.damping * 2).fingerprint() != base.fingerprint()
+
+    def variant(name, edit):
+        root = ET.parse(base.urdf_path).getroot()
+        edit(root)
+        path = tmp_path / f"{name}.urdf"
+        ET.ElementTree(root).write(path)
+        return uos.load_robot(path, passive=["joint2"], tip="tip")
+
+    def axis(xyz):
+        return lambda root: next(j for j in root.iter("joint") if j.get("name") == "joint1").find("axis").set("xyz", xyz)
+
+    a, b = variant("a", axis("0 0.6 0.8")), variant("b", axis("0 0.8 0.6"))
+    assert not np.allclose(a.terms([0.3, 0.4], [0.0, 0.0]).M, b.terms([0.3, 0.4], [0.0, 0.0]).M)
+    assert a.fingerprint() != b.fingerprint()
+
+    def tip_at(x):
+        return lambda root: next(j for j in root.iter("joint") if j.find("child").get("link") == "tip").find("origin").set(
+            "xyz", f"{x} 0 0")
+
+    assert variant("t1", tip_at(0.3)).fingerprint() != variant("t2", tip_at(0.5)).fingerprint()
+
+    def effort(e):
+        return lambda root: next(j for j in root.iter("joint") if j.get("name") == "joint1").find("limit").set(
+            "effort", str(e))
+
+    assert variant("e1", effort(100)).fingerprint() != variant("e2", effort(200)).fingerprint()

@@ -200,9 +200,6 @@ class PayloadEstimatingController(OperationalSpaceController):
         self._terms_data = self._unit.createData()
         self.reset_estimate()
 
-    def _build_fast(self):
-        return None  # the law's terms carry the estimate (model_terms): the general path evaluates them
-
     def model_terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
         r"""The terms of the model with the estimated point mass: :math:`M + \hat m M_1`, :math:`b + \hat m b_1`,
         with :math:`(M_1, b_1)` those of the unit point mass alone (exact: the dynamics are linear in the mass).
@@ -334,7 +331,7 @@ class PayloadEstimatingController(OperationalSpaceController):
 
         See :meth:`OperationalSpaceController.command` for the arguments and the result.
         """
-        self.update(q, v, t)
+        self.update(self.robot.check_q(q), self.robot.check_v(v), t)  # a bad state changes no estimate
         return super().command(q, v, x_des, xd_des, xdd_des, t=t)
 
     def __repr__(self) -> str:

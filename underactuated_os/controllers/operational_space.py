@@ -129,7 +129,11 @@ class OperationalSpaceController:
         """The lean evaluation of the law for the common coordinates (:class:`~.fast.LeanLaw`), or None."""
 
     def _build_fast(self) -> LeanLaw | None:
-        """The fast path of :meth:`command` (None: every command takes the general path)."""
+        """The fast path of :meth:`command` (None: every command takes the general path). It reads the robot's own
+        dynamics, so a controller that overrides :meth:`model_terms` gets none.
+        """
+        if type(self).model_terms is not OperationalSpaceController.model_terms:
+            return None
         return LeanLaw.build(self)
 
     @property

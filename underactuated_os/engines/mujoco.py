@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..exceptions import (
+    EngineError,
     FrameNotFound,
     SimulationError,
     StiffnessError,
@@ -334,7 +335,29 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
         [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"motor_{n}") for n in robot.active_joints], dtype=int)
     for arr in (qpos_idx, dof_idx, actuator_idx):
         arr.setflags(write=False)
-    return model, MujocoJointMap(tuple(robot.joint_names), qpos_idx, dof_idx, actuator_idx, robot)
+    jmap = MujocoJointMap(tuple(robot.joint_names), qpos_idx, dof_idx, actuator_idx, robot)
+    _check_same_inertia(mujoco, model, jmap, robot)
+    return model, jmap
+
+
+def _check_same_inertia(mujoco, model, jmap: MujocoJointMap, robot: Robot) -> None:
+    """The MuJoCo model is built from the URDF: refuse a robot whose Pinocchio model was changed after loading
+    (``Robot.perturbed``, ``copy(model=...)``), which MuJoCo would silently simulate unchanged.
+    """
+    data = mujoco.MjData(model)
+    q = robot.configuration(np.linspace(0.3, 0.9, robot.nv))
+    data.qpos[:], data.qvel[:] = jmap.to_mujoco(q, np.zeros(robot.nv))
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    theirs = full[np.ix_(jmap.dof_idx, jmap.dof_idx)]
+    ours = robot.terms(q, np.zeros(robot.nv)).M
+    if not np.allclose(theirs, ours, rtol=0, atol=1e-8 * max(1.0, float(np.abs(ours).max()))):
+        raise EngineError(
+            f"the MuJoCo model of {robot.name!r}, built from {robot.urdf_path}, has another inertia matrix than the "
+            f"robot (largest difference {float(np.abs(theirs - ours).max()):.3g}): the robot's model was changed "
+            "after loading (Robot.perturbed or copy(model=...)), which the MuJoCo engine cannot rebuild. Use "
+            "engine='pinocchio' for perturbed plants, or load the changed robot from a URDF.")
 
 
 def _set_forces(data, jmap: MujocoJointMap, robot: Robot, u: np.ndarray) -> None:
@@ -424,6 +447,7 @@ class MujocoPlant:
                 **self.step.meta}
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        self._mujoco.mj_resetData(self.model, self.data)  # a reused plant starts clean (warnings, time)
         self.data.qpos[:], self.data.qvel[:] = self.jmap.to_mujoco(q, v)
         self.step.start(q, v)
         self.model.opt.timestep = self.step.h

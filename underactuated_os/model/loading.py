@@ -278,14 +278,19 @@ def load_robot(
     model, tree, xml, lock_spec = _locked_model(path, spec, lock)
     joint_names = list(model.names[1:])
 
-    # Armature (rotor inertia) and damping (viscous friction).
-    arm = _per_joint(spec.get("armature"), joint_names, "armature", "kg m^2")
+    # Armature (rotor inertia) and damping (viscous friction); the sidecar's entries for joints locked away are moot
+    # (the user's own arguments stay strict)
+    def _movable(table):
+        return None if table is None else {j: val for j, val in table.items() if j in joint_names or
+                                           j not in lock_spec}
+
+    arm = _per_joint(_movable(spec.get("armature")), joint_names, "armature", "kg m^2")
     arm.update(_per_joint(armature, joint_names, "armature", "kg m^2"))
     model.armature = np.array(model.armature)  # own copy
     for jname, val in arm.items():
         model.armature[model.joints[model.getJointId(jname)].idx_v] = val
     damp = np.array(model.damping, dtype=float)  # parsed from <dynamics damping=...>
-    spec_damp = _per_joint(spec.get("damping"), joint_names, "damping", "N m s/rad")
+    spec_damp = _per_joint(_movable(spec.get("damping")), joint_names, "damping", "N m s/rad")
     spec_damp.update(_per_joint(damping, joint_names, "damping", "N m s/rad"))
     for jname, val in spec_damp.items():
         damp[model.joints[model.getJointId(jname)].idx_v] = val

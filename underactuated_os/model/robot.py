@@ -264,18 +264,14 @@ class Robot:
         return self.copy(name=name, model=model, damping=damping)
 
     def fingerprint(self) -> str:
-        """A hash (hex) of everything the dynamics depend on: joint kinds and placements, inertias, armature,
-        friction, gravity, which joints are passive and the tip. Equal robots give equal fingerprints.
+        """A hash (hex) of everything the dynamics and the run depend on: the whole Pinocchio model as Pinocchio
+        serializes it (joint kinds, axes and placements, frames, inertias, armature, limits, gravity), the viscous
+        friction, which joints are passive and the tip. Equal robots give equal fingerprints; copies too.
         """
-        m = self.model
         h = hashlib.sha256()
-        h.update(repr((self.joint_names, self.passive_joints, self.tip,
-                       tuple(m.joints[i].shortname() for i in range(m.njoints)), tuple(m.parents))).encode())
-        for i in range(m.njoints):
-            h.update(np.asarray(m.inertias[i].toDynamicParameters(), dtype=float).tobytes())
-            h.update(np.asarray(m.jointPlacements[i].homogeneous, dtype=float).tobytes())
-        for a in (m.armature, self.damping, m.gravity.linear):
-            h.update(np.asarray(a, dtype=float).tobytes())
+        h.update(self.model.saveToString().encode())
+        h.update(repr((self.joint_names, self.passive_joints, self.tip)).encode())
+        h.update(np.asarray(self.damping, dtype=float).tobytes())
         return h.hexdigest()
 
     def urdf_text(self) -> str | None:

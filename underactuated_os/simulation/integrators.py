@@ -20,7 +20,7 @@ __all__ = ["FreeRK4", "lock_impact", "locked_accelerations", "rk4", "rk4_step"]
 def locked_accelerations(robot: Robot, q, v, u):
     """Joint accelerations with the passive joints locked: the free (active) rows of eq. (1), zero elsewhere."""
     f = robot.active_idx
-    terms = robot.terms(q, v)
+    terms = robot.terms(q, v, check=False)  # a non-finite stage is the plant's to report, not a bad input
     a = np.zeros(robot.nv)
     a[f] = np.linalg.solve(terms.M[np.ix_(f, f)], u[f] - terms.b[f])
     return a
