@@ -129,8 +129,11 @@ def test_fingerprint_tells_apart_what_the_dynamics_depend_on(tmp_path):
         ET.ElementTree(root).write(path)
         return uos.load_robot(path, passive=["joint2"], tip="tip")
 
+    def joint1(root):
+        return next(j for j in root.iter("joint") if j.get("name") == "joint1")
+
     def axis(xyz):
-        return lambda root: next(j for j in root.iter("joint") if j.get("name") == "joint1").find("axis").set("xyz", xyz)
+        return lambda root: joint1(root).find("axis").set("xyz", xyz)
 
     a, b = variant("a", axis("0 0.6 0.8")), variant("b", axis("0 0.8 0.6"))
     assert not np.allclose(a.terms([0.3, 0.4], [0.0, 0.0]).M, b.terms([0.3, 0.4], [0.0, 0.0]).M)
@@ -143,7 +146,6 @@ def test_fingerprint_tells_apart_what_the_dynamics_depend_on(tmp_path):
     assert variant("t1", tip_at(0.3)).fingerprint() != variant("t2", tip_at(0.5)).fingerprint()
 
     def effort(e):
-        return lambda root: next(j for j in root.iter("joint") if j.get("name") == "joint1").find("limit").set(
-            "effort", str(e))
+        return lambda root: joint1(root).find("limit").set("effort", str(e))
 
     assert variant("e1", effort(100)).fingerprint() != variant("e2", effort(200)).fingerprint()
