@@ -140,8 +140,10 @@ def test_fingerprint_tells_apart_what_the_dynamics_depend_on(tmp_path):
     assert a.fingerprint() != b.fingerprint()
 
     def tip_at(x):
-        return lambda root: next(j for j in root.iter("joint") if j.find("child").get("link") == "tip").find("origin").set(
-            "xyz", f"{x} 0 0")
+        def edit(root):
+            tip_joint = next(j for j in root.iter("joint") if j.find("child").get("link") == "tip")
+            tip_joint.find("origin").set("xyz", f"{x} 0 0")
+        return edit
 
     assert variant("t1", tip_at(0.3)).fingerprint() != variant("t2", tip_at(0.5)).fingerprint()
 
