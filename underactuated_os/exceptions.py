@@ -81,15 +81,51 @@ class ComponentNotFound(NameNotFound):
     kind = "component"
 
 
-class URDFError(UnderactuatedError, ValueError):
-    """The URDF file could not be parsed; the parser's own reason is attached."""
+def _shown(value, limit: int = 80) -> str:
+    """A short repr of a value for a message (arrays on one line, long ones cut)."""
+    if isinstance(value, np.ndarray):
+        text = np.array2string(value, precision=6, threshold=12, max_line_width=10_000)
+    else:
+        text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
-    def __init__(self, path: str, reason: str):
+
+class InvalidArgument(UnderactuatedError, ValueError):
+    """An argument is outside its domain: not finite, of the wrong sign, out of range, of the wrong shape.
+
+    Attributes:
+        field: the argument (or attribute, or file entry) at fault, e.g. ``"torque_limit"`` or ``"Brakes.release_at"``.
+        value: the value it was given.
+        expected: what it must be (with its unit).
+        fix: how to fix the call.
+    """
+
+    def __init__(self, field: str, value, expected: str, fix: str = ""):
+        self.field = field
+        self.value = value
+        self.expected = expected
+        self.fix = fix
+        super().__init__(f"{field} = {_shown(value)} is invalid: {expected}." + (f" {fix}" if fix else ""))
+
+
+class InvalidArgumentType(InvalidArgument, TypeError):
+    """An argument is of the wrong type (a number where a list is expected, a string where a Payload is ...)."""
+
+
+class URDFError(UnderactuatedError, ValueError):
+    """The URDF file could not be parsed, or one of its values is unusable; the reason (and the fix) is attached.
+
+    Attributes:
+        path: the file.
+        reason: what is wrong (the element, its value).
+        fix: how to fix the file.
+    """
+
+    def __init__(self, path: str, reason: str, fix: str = "Fix the file (it must be valid URDF XML)."):
         self.path = str(path)
         self.reason = reason.strip()
-        super().__init__(
-            f"Could not parse URDF {self.path!r}: {self.reason}. Fix the file (it must be valid URDF XML)."
-        )
+        self.fix = fix
+        super().__init__(f"Could not parse URDF {self.path!r}: {self.reason}. {fix}")
 
 
 class SpecError(UnderactuatedError, ValueError):
@@ -103,16 +139,18 @@ class SpecError(UnderactuatedError, ValueError):
 
 
 class NonPhysicalModel(UnderactuatedError, ValueError):
-    """An inertial parameter is not physical (mass <= 0, inertia not positive, triangle inequality broken)."""
+    """A model parameter is not physical: an inertial (mass <= 0, inertia not positive, triangle inequality broken,
+    absurd sizes), a joint's damping or limits, or a joint that moves no mass (``what`` says "Link" or "Joint").
+    """
 
-    def __init__(self, link: str, reason: str):
+    def __init__(self, link: str, reason: str, fix: str | None = None, *, what: str = "Link"):
         self.link = link
         self.reason = reason
-        super().__init__(
-            f"Link {link!r} has non-physical inertial parameters: {reason}. Give the link a positive mass and an "
-            "inertia tensor whose principal moments are non-negative and satisfy I1 + I2 >= I3, or remove the "
-            "<inertial> element for a massless frame link."
-        )
+        self.fix = fix if fix is not None else (
+            "Give the link a positive mass and an inertia tensor whose principal moments are non-negative and "
+            "satisfy I1 + I2 >= I3, or remove the <inertial> element for a massless frame link.")
+        kind = "inertial parameters" if what == "Link" else "parameters"
+        super().__init__(f"{what} {link!r} has non-physical {kind}: {reason}. {self.fix}")
 
 
 class UnsupportedJoint(UnderactuatedError, ValueError):

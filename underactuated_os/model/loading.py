@@ -20,11 +20,21 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from ..exceptions import JointNotFound, RobotNotFound, SpecError, UnsupportedJoint, URDFError
+from ..checks import check_number, check_strings
+from ..exceptions import (
+    ActuationError,
+    InvalidArgumentType,
+    JointNotFound,
+    RobotNotFound,
+    SpecError,
+    UnsupportedJoint,
+    URDFError,
+)
 from .erd import ERD_DEFAULTS, captured_stderr, erd_floating, erd_names, erd_urdf
-from .robot import SUPPORTED_JOINTS, Payload, Robot, merge_payload
+from .payload import Payload, merge_payload, payload_list
+from .robot import SUPPORTED_JOINTS, Robot
 from .urdf import UrdfTree, read_urdf_tree
-from .validation import check_urdf
+from .validation import check_moving_mass, check_urdf
 
 __all__ = ["bundled_robots", "erd_names", "load_robot", "movable_joint_names", "source_urdf", "urdf_dir"]
 
@@ -72,25 +82,59 @@ def _build_model(path: Path) -> tuple[pin.Model, UrdfTree, str | None]:
 _SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock"}
 
 
+SPEC_PLANES = ("horizontal", "vertical")
+"""The values of a sidecar's ``plane``: the plane the arm moves in (horizontal: no gravity in it)."""
+
+
+def _spec_names(path: Path, spec: dict, key: str) -> None:
+    """``spec[key]`` as a list of joint names (a single name is accepted), else :class:`SpecError`."""
+    value = spec[key]
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(j, str) for j in value):
+        raise SpecError(str(path), f"{key} = {value!r} must be a joint name or a list of joint names, e.g. "
+                                   f"{key} = [\"joint2\"]")
+    spec[key] = value
+
+
 def _read_spec(path: Path) -> dict:
-    """Read and check a sidecar spec (TOML): known keys, a list of passive joints, numbers per joint."""
+    """Read and check a sidecar spec (TOML): known keys, a list of passive joints, a tip frame name, a plane, locked
+    joints (names, or a table of finite positions), finite non-negative numbers per joint.
+    """
     try:
         with open(path, "rb") as f:
             spec = tomllib.load(f)
     except tomllib.TOMLDecodeError as e:
         raise SpecError(str(path), f"it is not valid TOML ({e})") from e
+    except OSError as e:
+        raise SpecError(str(path), f"it cannot be read ({e.strerror or e})") from e
     unknown = sorted(set(spec) - _SPEC_KEYS)
     if unknown:
         raise SpecError(str(path), f"unknown key(s) {unknown}; the keys are {sorted(_SPEC_KEYS)}")
-    if isinstance(spec.get("passive"), str):
-        spec["passive"] = [spec["passive"]]
+    for key in ("description", "tip"):
+        if key in spec and not isinstance(spec[key], str):
+            raise SpecError(str(path), f"{key} = {spec[key]!r} must be a string"
+                                       + (" (the name of the end-effector frame)" if key == "tip" else ""))
+    if "plane" in spec and spec["plane"] not in SPEC_PLANES:
+        raise SpecError(str(path), f"plane = {spec['plane']!r} must be one of {list(SPEC_PLANES)}")
+    if "passive" in spec:
+        _spec_names(path, spec, "passive")
+    lock = spec.get("lock")
+    if isinstance(lock, dict):
+        for j, val in lock.items():
+            if isinstance(val, bool) or not isinstance(val, int | float) or not np.isfinite(val):
+                raise SpecError(str(path), f"lock.{j} = {val!r} must be a finite position [rad or m]")
+    elif lock is not None:
+        _spec_names(path, spec, "lock")
     for key in ("armature", "damping"):
         table = spec.get(key, {})
         if not isinstance(table, dict):
-            raise SpecError(str(path), f"[{key}] must be a table of joint = number")
+            raise SpecError(str(path), f"[{key}] must be a table of joint = number, got {table!r}")
         for j, val in table.items():
             if isinstance(val, bool) or not isinstance(val, int | float):
                 raise SpecError(str(path), f"{key}.{j} = {val!r} is not a number")
+            if not (np.isfinite(val) and val >= 0):
+                raise SpecError(str(path), f"{key}.{j} = {val!r} must be a finite number >= 0")
     spec["_path"] = str(path)
     return spec
 
@@ -115,6 +159,11 @@ def _resolve_source(source: str | os.PathLike) -> tuple[Path, list[str], dict, s
         raise RobotNotFound(s, bundled, [], reason=f"no such file: {p}")
     if p.is_file():
         spec_path = p.with_suffix(".toml")
+        if p.suffix == ".urdf" and spec_path.is_symlink() and not spec_path.exists():
+            raise SpecError(str(spec_path), f"it is a symbolic link to {os.readlink(spec_path)!r}, which does not "
+                                            "exist; point the link at the sidecar or remove it")
+        if p.suffix == ".urdf" and spec_path.exists() and not spec_path.is_file():
+            raise SpecError(str(spec_path), "it is not a file (a directory?); the sidecar must be a TOML file")
         spec = _read_spec(spec_path) if spec_path.is_file() and p.suffix == ".urdf" else {}
         return p, _file_package_dirs(p), spec, p.stem
     erd = erd_names()
@@ -190,16 +239,23 @@ def _per_joint(
     if values is None:
         return {}
     if not isinstance(values, Mapping):
-        raise TypeError(f"{what} must be a dict {{joint name: value [{unit}]}}, got {type(values).__name__}")
+        raise InvalidArgumentType(what, values, f"it must be a dict {{joint name: value [{unit}]}}, not a "
+                                                f"{type(values).__name__}", f"Pass e.g. {what}={{'joint1': 0.1}}.")
     out = {}
     for jname, val in values.items():
         if jname not in joint_names:
             raise JointNotFound(jname, joint_names, f" ({what} is given per joint name)")
-        val = float(val)
-        if not np.isfinite(val) or val < 0:
-            raise ValueError(f"{what} of joint {jname!r} must be a finite number >= 0 [{unit}], got {val}")
-        out[jname] = val
+        out[jname] = check_number(f"{what}[{jname!r}]", val, low=0.0, unit=unit,
+                                  fix=f"Give joint {jname!r} a {what} >= 0.")
     return out
+
+
+def _lock_spec(lock) -> dict[str, float]:
+    """``lock`` (names, or ``{name: position}``) as ``{name: finite position [rad or m]}``."""
+    fix = "Pass lock=['joint', ...] (locked at 0) or lock={'joint': position}."
+    if isinstance(lock, Mapping):
+        return {j: check_number(f"lock[{j!r}]", val, unit="rad or m", fix=fix) for j, val in lock.items()}
+    return dict.fromkeys(check_strings("lock", lock, fix), 0.0)
 
 
 def _locked_model(path: Path, spec: dict, lock) -> tuple[pin.Model, UrdfTree, str | None, dict[str, float]]:
@@ -207,8 +263,7 @@ def _locked_model(path: Path, spec: dict, lock) -> tuple[pin.Model, UrdfTree, st
     (model, tree, normalized text or None, {locked joint: position}).
     """
     model, tree, xml = _build_model(path)
-    lock_spec = spec.get("lock", {}) if lock is None else lock
-    lock_spec = dict(lock_spec) if isinstance(lock_spec, Mapping) else dict.fromkeys(lock_spec, 0.0)
+    lock_spec = _lock_spec(spec.get("lock", {}) if lock is None else lock)
     for jname in lock_spec:
         if jname not in model.names[1:]:
             raise JointNotFound(jname, list(model.names[1:]), " (in 'lock')")
@@ -222,6 +277,13 @@ def _locked_model(path: Path, spec: dict, lock) -> tuple[pin.Model, UrdfTree, st
                 f"Joint {model.names[i]!r} is a {short}: only revolute, prismatic and continuous joints are "
                 "supported (a floating base is out of scope). Lock it with lock=[...] or fix it in the URDF."
             )
+    if model.nv < 2:
+        what = "no movable joint" if model.nv == 0 else f"one movable joint ({model.names[1]!r})"
+        raise ActuationError(
+            f"{path} has {what}{' once ' + str(sorted(lock_spec)) + ' are locked' if lock_spec else ''} "
+            f"({len(tree.links)} link(s), {len(tree.joints)} joint(s), all others fixed): an arm with passive "
+            "joints needs at least two movable joints (revolute, prismatic or continuous), one passive and one "
+            "active. Make joints movable in the URDF, or unlock some.")
     return model, tree, xml, lock_spec
 
 
@@ -291,25 +353,22 @@ def load_robot(
         damp[model.joints[model.getJointId(jname)].idx_v] = val
 
     # Payloads.
-    payloads: list[Payload] = []
-    if payload is not None:
-        payloads = [payload] if isinstance(payload, Payload) else list(payload)
+    payloads = [] if payload is None else payload_list(payload)
     tip_name, tip_source = tip, "given"
     if tip_name is None and spec.get("tip") is not None:
         tip_name, tip_source = spec["tip"], "sidecar" if "_path" in spec else "example-robot-data default"
     if tip_name is None:
         tip_name, tip_source = tree.default_tip(lock_spec), "last link"
     for p in payloads:
-        if not isinstance(p, Payload):
-            raise TypeError(f"payload must be a Payload (or a list of them), got {type(p).__name__}")
         merge_payload(model, tip_name if p.frame == "tip" and not model.existFrame("tip") else p.frame, p)
 
-    passive_names = list(spec.get("passive", [])) if passive is None else (
-        [passive] if isinstance(passive, str) else list(passive))
+    passive_names = list(spec.get("passive", [])) if passive is None else check_strings(
+        "passive", passive, "Pass passive=['joint', ...], the names of the joints without motor.")
     if passive is None and "_path" in spec:
         unknown = [j for j in passive_names if j not in joint_names]
         if unknown:
             raise JointNotFound(unknown[0], joint_names, f" (in 'passive' of {spec['_path']})")
+    check_moving_mass(model, name)
     return Robot(
         model,
         name=name,

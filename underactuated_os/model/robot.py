@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ActuationError, FrameNotFound, JointNotFound, NonPhysicalModel
-from .validation import check_inertia_tensor
+from ..checks import check_vector
+from ..exceptions import ActuationError, FrameNotFound, InvalidArgument, InvalidArgumentType, JointNotFound
+from .payload import Payload, find_frame, merge_payload, payload_list
 
 __all__ = ["SUPPORTED_JOINTS", "Payload", "Robot", "Terms", "merge_payload"]
 
@@ -48,33 +49,6 @@ SUPPORTED_JOINTS = (
 )
 
 PRISMATIC_JOINTS = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
-
-@dataclass(frozen=True)
-class Payload:
-    """A rigid body attached to a frame of the robot (for instance the paper's 0.5 kg tip weight).
-
-    Attributes:
-        mass: mass [kg], > 0.
-        frame: name of the frame it is attached to.
-        com: centre of mass in the frame's axes [m], shape (3,).
-        inertia: rotational inertia about the centre of mass, in the frame's axes [kg m^2], shape (3, 3);
-            ``None`` for a point mass.
-    """
-
-    mass: float
-    frame: str = "tip"
-    com: Sequence[float] = (0.0, 0.0, 0.0)
-    inertia: np.ndarray | None = None
-
-    def spatial_inertia(self) -> pin.Inertia:
-        """The payload's spatial inertia in the frame it is attached to."""
-        if not np.isfinite(self.mass) or self.mass <= 0:
-            raise ValueError(f"Payload mass must be a positive number of kg, got {self.mass!r}.")
-        com = np.asarray(self.com, dtype=float).reshape(3)
-        inertia = np.zeros((3, 3)) if self.inertia is None else np.asarray(self.inertia, dtype=float).reshape(3, 3)
-        check_inertia_tensor(f"payload on {self.frame!r}", self.mass, inertia)
-        return pin.Inertia(float(self.mass), com, inertia)
-
 
 @dataclass(frozen=True)
 class Terms:
@@ -111,31 +85,6 @@ class Terms:
     def b_p(self) -> np.ndarray:
         """Passive entries of b, shape (nv - r,)."""
         return self.b[self.passive_idx]
-
-
-def _find_frame(model: pin.Model, name: str) -> int:
-    """Index of a frame by name; where a link and a joint share the name, the link (BODY) frame."""
-    try:
-        return model.getFrameId(name)
-    except ValueError:  # several frames of that name
-        return model.getFrameId(name, pin.BODY)
-
-
-def merge_payload(model: pin.Model, frame: str, payload: Payload) -> None:
-    """Add ``payload``'s spatial inertia, rigidly attached at ``frame``, to the inertia of the frame's parent body
-    of ``model`` (a model the caller owns: load_robot's new model, or a copy in :meth:`Robot.with_payload`).
-
-    Raises:
-        FrameNotFound: no such frame.
-        NonPhysicalModel: the payload is not physical, or the frame is fixed to the base (no effect there).
-    """
-    if not model.existFrame(frame):
-        raise FrameNotFound(frame, [f.name for f in model.frames], " (the payload's frame)")
-    f = model.frames[_find_frame(model, frame)]
-    if f.parentJoint == 0:
-        raise NonPhysicalModel(f"payload on {frame!r}", "the frame is fixed to the base, so a payload there has no "
-                               "effect; attach it to a frame of a moving link")
-    model.inertias[f.parentJoint] = model.inertias[f.parentJoint] + f.placement.act(payload.spatial_inertia())
 
 
 class Robot:
@@ -232,11 +181,9 @@ class Robot:
 
     def with_payload(self, payload: Payload | Sequence[Payload], *, name: str | None = None) -> Robot:
         """A copy carrying one or several more :class:`Payload` (``frame="tip"`` means the robot's tip frame)."""
-        new = [payload] if isinstance(payload, Payload) else list(payload)
+        new = payload_list(payload)
         model = pin.Model(self.model)
         for p in new:
-            if not isinstance(p, Payload):
-                raise TypeError(f"payload must be a Payload (or a list of them), got {type(p).__name__}")
             merge_payload(model, self.tip if p.frame == "tip" and not model.existFrame("tip") else p.frame, p)
         return self.copy(name=name, model=model, payloads=[*self.payloads, *new])
 
@@ -252,8 +199,15 @@ class Robot:
         """
         model = pin.Model(self.model)
         nb = model.njoints
-        k_mass, k_inertia, k_com = (np.broadcast_to(np.asarray(k, dtype=float), (nb,))
-                                    for k in (mass_scale, inertia_scale, com_scale))
+        fix = "Scale factors are finite; those of masses, inertias and rotor inertias > 0."
+        k_mass, k_inertia = (check_vector(n, k, (nb,), low=0.0, low_open=True, broadcast=True, fix=fix)
+                             for n, k in (("mass_scale", mass_scale), ("inertia_scale", inertia_scale)))
+        k_com = check_vector("com_scale", com_scale, (nb,), broadcast=True, fix=fix)
+        armature_scale = check_vector("armature_scale", armature_scale, (self.nv,), low=0.0, low_open=True,
+                                      broadcast=True, fix=fix)
+        if damping is not None:
+            damping = check_vector("damping", damping, (self.nv,), low=0.0, unit="N m s/rad or N s/m",
+                                   fix="Pass one viscous friction >= 0 per joint.")
         for i in range(1, nb):
             Y = model.inertias[i]
             if Y.mass <= 0:
@@ -326,7 +280,7 @@ class Robot:
         if fid is None:
             if not self.model.existFrame(name):
                 raise FrameNotFound(name, self.frame_names)
-            fid = _find_frame(self.model, name)
+            fid = find_frame(self.model, name)
             self._frame_ids[name] = fid
         return fid
 
@@ -349,8 +303,9 @@ class Robot:
     def configuration(self, angles: np.ndarray) -> np.ndarray:
         """Configuration q (nq) from one coordinate per joint (nv): angles [rad] or displacements [m]."""
         angles = np.asarray(angles, dtype=float)
-        if angles.shape != (self.nv,):
-            raise ValueError(f"angles must have shape ({self.nv},) (one per joint), got {angles.shape}")
+        if angles.shape != (self.nv,) or not np.isfinite(angles).all():
+            raise InvalidArgument("angles", angles, f"it must be {self.nv} finite numbers (one per joint, in "
+                                  f"{list(self.joint_names)}) [rad or m]", "Pass one finite angle per joint.")
         if self.nq == self.nv:
             return angles.copy()
         return pin.integrate(self.model, pin.neutral(self.model), angles)
@@ -362,26 +317,43 @@ class Robot:
             return q.copy()
         return pin.difference(self.model, pin.neutral(self.model), q)
 
-    def check_q(self, q: np.ndarray) -> np.ndarray:
-        """Validate a configuration: shape (nq,) and finite, else ``ValueError`` saying what was expected."""
-        q = np.asarray(q, dtype=float)
+    def check_q(self, q: np.ndarray, what: str = "q") -> np.ndarray:
+        """Validate a configuration: shape (nq,), finite, unit (cos, sin) pairs, else :class:`InvalidArgument`
+        (a ``ValueError``) saying what was expected.
+        """
+        try:
+            q = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentType(what, q, f"it must be a configuration of {self.nq} numbers") from None
         if q.shape != (self.nq,):
-            raise ValueError(f"q must have shape ({self.nq},) for {self.name}, got {q.shape}")
+            raise InvalidArgument(what, q, f"it must have shape ({self.nq},) for {self.name}, got shape {q.shape}",
+                                  "Build it with robot.configuration(angles) (one angle per joint).")
         if not np.isfinite(q).all():
-            raise ValueError(f"q must be finite, got {q}")
+            raise InvalidArgument(what, q, "it must be finite", "Pass finite joint positions [rad or m].")
         if self.nq != self.nv and not pin.isNormalized(self.model, q, 1e-9):
-            raise ValueError(f"q of {self.name} has continuous joints whose (cos, sin) pair is not of unit norm: "
-                             "build q with robot.configuration(angles) or pin.normalize")
+            raise InvalidArgument(what, q, f"the continuous joints of {self.name} have (cos, sin) pairs that are "
+                                  "not of unit norm", "Build q with robot.configuration(angles) or pin.normalize.")
         return q
 
     def check_v(self, v: np.ndarray, what: str = "v") -> np.ndarray:
-        """Validate a velocity-sized vector: shape (nv,) and finite, else ``ValueError``."""
-        v = np.asarray(v, dtype=float)
+        """Validate a velocity-sized vector: shape (nv,) and finite, else :class:`InvalidArgument`."""
+        try:
+            v = np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidArgumentType(what, v, f"it must be {self.nv} numbers") from None
         if v.shape != (self.nv,):
-            raise ValueError(f"{what} must have shape ({self.nv},) for {self.name}, got {v.shape}")
+            raise InvalidArgument(what, v, f"it must have shape ({self.nv},) for {self.name} (one per joint), got "
+                                  f"shape {v.shape}")
         if not np.isfinite(v).all():
-            raise ValueError(f"{what} must be finite, got {v}")
+            raise InvalidArgument(what, v, "it must be finite", f"Pass {self.nv} finite numbers.")
         return v
+
+    def _finite_result(self, out: np.ndarray, what: str, q, v) -> np.ndarray:
+        """``out`` if finite, else :class:`InvalidArgument` naming the input that overflowed (v, typically)."""
+        if not np.isfinite(out).all():
+            raise InvalidArgument("v", v, f"{what} overflows at this state (|v| max {np.abs(v).max():.3g})",
+                                  "Pass joint velocities of a physical size.")
+        return out
 
     # ------------------------------------------------------------------ dynamics
     def terms(self, q: np.ndarray, v: np.ndarray, *, check: bool = True) -> Terms:
@@ -399,21 +371,30 @@ class Robot:
             q, v = self.check_q(q), self.check_v(v)
         M = pin.crba(self.model, self.data, q).copy()
         b = pin.nonLinearEffects(self.model, self.data, q, v) + self.damping * v
+        if check:
+            self._finite_result(b, "the bias b", q, v)
         M.setflags(write=False)
         b.setflags(write=False)
         return Terms(M=M, b=b, active_idx=self.active_idx, passive_idx=self.passive_idx)
 
-    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, *, check: bool = True) -> np.ndarray:
         r"""Joint accelerations :math:`\ddot q = M^{-1}(u - b)` by ABA, with the viscous friction added.
 
         Args:
             q: configuration (nq,); v: velocities (nv,); u: generalized forces on every joint (nv,) [N m or N].
+            check: validate the inputs (shapes, finiteness) and the result; inner loops that did pass False.
         """
-        return pin.aba(self.model, self.data, q, v, np.asarray(u, dtype=float) - self.damping * v)
+        if not check:
+            return pin.aba(self.model, self.data, q, v, np.asarray(u, dtype=float) - self.damping * v)
+        q, v, u = self.check_q(q), self.check_v(v), self.check_v(u, "u")
+        return self._finite_result(pin.aba(self.model, self.data, q, v, u - self.damping * v), "ABA", q, v)
 
-    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, check: bool = True) -> np.ndarray:
         r"""Generalized forces :math:`u = M a + b` by RNEA, with the viscous friction added, shape (nv,)."""
-        return pin.rnea(self.model, self.data, q, v, a) + self.damping * v
+        if check:
+            q, v, a = self.check_q(q), self.check_v(v), self.check_v(a, "a")
+        out = pin.rnea(self.model, self.data, q, v, a) + self.damping * v
+        return self._finite_result(out, "RNEA", q, v) if check else out
 
     def actuate(self, tau: np.ndarray) -> np.ndarray:
         """The full generalized-force vector u (nv) with ``tau`` (r) on the active joints and 0 on the passive."""

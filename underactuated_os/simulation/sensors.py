@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model import Robot
+from .arguments import check_sensor
 
 __all__ = ["Sensor", "SensorState"]
 
@@ -27,6 +28,9 @@ class Sensor:
     position_noise_std: float = 0.0
     velocity_noise_std: float = 0.0
     seed: int = 0
+
+    def __post_init__(self):
+        check_sensor(self)  # InvalidArgument: zero counts, a negative or NaN noise level, ...
 
 
 class SensorState:

@@ -16,10 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..controllers.operational_space import OperationalSpaceController
-from ..controllers.supervisor import Supervisor, TrackingSupervisor
-from ..exceptions import DynamicSingularityError, EngineError, SimulationError, UnderactuatedError
+from ..controllers.supervisor import POLICIES, Supervisor, TrackingSupervisor
+from ..exceptions import DynamicSingularityError, EngineError, InvalidArgument, SimulationError, UnderactuatedError
 from ..kinematics import Launch
 from ..model import Robot
+from .arguments import check_brakes, check_run
 from .limits import LimitMonitor, effort_limits
 from .log import SimulationLog
 from .plant import Plant, make_plant
@@ -46,6 +47,9 @@ class Brakes:
     release_delay: float = 0.0
     engage_delay: float = 0.0
 
+    def __post_init__(self):
+        check_brakes(self)  # InvalidArgument: a time or delay that is NaN, negative, ...
+
 
 def _check_compatible(plant: Robot, model: Robot) -> None:
     if plant.joint_names != model.joint_names or plant.passive_joints != model.passive_joints:
@@ -63,31 +67,32 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
 
     Returns:
         (supervisor, q0, v0, torque limit array or None, number of control periods, substeps as an int).
+
+    Raises:
+        InvalidArgument: a setting out of its domain (:func:`.arguments.check_run`).
     """
+    duration, control_dt, substeps, limit, n_steps = check_run(duration, control_dt, substeps, torque_limit,
+                                                               plant.n_active, policy, POLICIES)
     if isinstance(controller, OperationalSpaceController):
         if reference is None:
-            raise ValueError("an OperationalSpaceController needs reference=... (e.g. Step(target))")
+            raise InvalidArgument("reference", None, "an OperationalSpaceController needs a reference",
+                                  "Pass reference=... (e.g. Step(target)).")
         controller.dt = float(control_dt)
         sup: Supervisor = TrackingSupervisor(controller, reference, launch=launch, stop_when=stop_when,
                                              policy=policy, switch_to=switch_to)
     else:
         sup = controller
         if any(x is not None for x in (reference, launch, stop_when, switch_to)) or policy != "raise":
-            raise ValueError("reference, launch, stop_when and the policy belong to the supervisor when a "
-                             "supervisor is passed")
+            given = [(n, x) for n, x in (("reference", reference), ("launch", launch), ("stop_when", stop_when),
+                                         ("switch_to", switch_to)) if x is not None] or [("policy", policy)]
+            raise InvalidArgument(*given[0], "reference, launch, stop_when and the policy belong to the supervisor "
+                                  "when a supervisor is passed", "Give them to the supervisor instead.")
         if hasattr(sup, "set_control_dt"):
             sup.set_control_dt(float(control_dt))
     _check_compatible(plant, sup.robot)
-    if not (np.isfinite(control_dt) and control_dt > 0) or int(substeps) != substeps or substeps < 1:
-        raise ValueError("control_dt must be positive [s] and substeps an integer >= 1")
-    if not (np.isfinite(duration) and duration >= 0):
-        raise ValueError(f"duration must be a finite number of seconds >= 0, got {duration}")
-    q = plant.check_q(np.array(q0, dtype=float))
-    v = plant.check_v(np.zeros(plant.nv) if v0 is None else np.array(v0, dtype=float), "v0")
-    limit = None
-    if torque_limit is not None:
-        limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (plant.n_active,))
-    return sup, q, v, limit, int(round(duration / control_dt)), int(substeps)
+    q = np.array(plant.check_q(q0, "q0"), dtype=float)
+    v = np.zeros(plant.nv) if v0 is None else np.array(plant.check_v(v0, "v0"), dtype=float)
+    return sup, q, v, limit, n_steps, substeps
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
