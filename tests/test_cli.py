@@ -27,7 +27,7 @@ def test_info(capsys):
 
 
 def test_error_exit_code(capsys):
-    assert main(["info", "no_such_robot"]) == 1
+    assert main(["info", "no_such_robot"]) == 2  # a usage error (issue 15: exit 2 for bad input, 1 for failed runs)
     assert "Unknown robot" in capsys.readouterr().err
 
 

@@ -300,6 +300,6 @@ def test_cli_simulate_partial_orientation(tmp_path, capsys):
     log = uos.SimulationLog.load(tmp_path / "simulate.npz")
     assert np.abs(log.error[-1]).max() < 1e-5
     assert "pitch" in capsys.readouterr().out
-    assert main([*args, "--active", "x", "y", "z", "rx", "rz"]) == 1  # refused with the typed error
+    assert main([*args, "--active", "x", "y", "z", "rx", "rz"]) == 2  # refused with the typed error (a usage error)
     err = capsys.readouterr().err
     assert "PointingDirection" in err and "EulerAngles" in err

@@ -262,6 +262,16 @@ class CampaignMismatch(CampaignError):
         )
 
 
+class LogFileError(UnderactuatedError, ValueError):
+    """A saved log cannot be read: missing, truncated, not an ``.npz``, or not a log."""
+
+    def __init__(self, path, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"Log {self.path!r}: {reason}. Give a .npz written by SimulationLog.save_npz (or run again "
+                         "to write it).")
+
+
 class VisualizationError(UnderactuatedError, ValueError):
     """The inputs of a view are inconsistent (log and robot do not match, malformed path points, no URDF)."""
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .checks import check_number
 from .coordinates.base import OperationalCoordinates
 from .exceptions import CoordinateError, KinematicSingularityError
 from .singularity import damped_pinv
@@ -178,8 +179,7 @@ def plan_launch(
     robot = coords.robot
     if robot.nq != robot.nv:
         raise CoordinateError("launch plans need revolute/prismatic joints (nq == nv)")
-    if duration <= 0:
-        raise ValueError(f"duration must be positive [s], got {duration}")
+    check_number("duration", duration, low=0.0, low_open=True, unit="s")
     rows = coords.index(active)
     q_release = robot.check_q(q_release)
     J_full = coords.jacobian(q_release)[rows]

@@ -33,7 +33,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from ..checks import check_int, check_number
 from ..coordinates import OperationalCoordinates
+from ..exceptions import InvalidArgument
 from ..model import Robot
 from ..singularity import batched_measures
 from .candidates import ComponentSet, SetPool, candidate_sets, joint_box
@@ -222,10 +224,9 @@ def advise(
         :class:`Advice`, its choices ranked best first.
     """
     t0 = time.perf_counter()
-    if not (np.isfinite(radius_rad) and radius_rad >= 0):
-        raise ValueError(f"radius_rad must be a finite radius >= 0 [rad], got {radius_rad!r}: pass e.g. 0.1")
-    if n_starts < 1 and not starts:
-        raise ValueError(f"n_starts must be >= 1 (or starts given), got {n_starts}")
+    check_number("radius_rad", radius_rad, low=0.0, unit="rad", fix="Pass e.g. 0.1.")
+    if check_int("n_starts", n_starts, low=0) < 1 and not starts:
+        raise InvalidArgument("n_starts", n_starts, "it must be >= 1 when no starts are given")
     rng = np.random.default_rng(seed)
     if sets is None:
         sets = candidate_sets(robot, frame=frame, axes=axes, extra_parts=extra_parts)

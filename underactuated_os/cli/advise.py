@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_robot_args, load_from_args
+from .common import add_robot_args, load_from_args, output_file
 
 __all__ = ["add_advise_command"]
 
@@ -12,6 +12,8 @@ __all__ = ["add_advise_command"]
 def _cmd_advise(args) -> int:
     from ..advisor import advise
 
+    if args.plot:
+        output_file(args.plot, "--plot")
     robot = load_from_args(args)
     advice = advise(robot, radius_rad=args.radius, seed=args.seed, axes=args.axes)
     print(advice.table(top=args.top))

@@ -9,7 +9,13 @@ __all__ = ["add_bench_command"]
 
 def _cmd_bench(args) -> int:
     from ..studies import bench, opcount
+    from .common import input_file, output_file
 
+    if args.plot:
+        output_file(args.plot, "--plot")
+    if args.readme:
+        readme = output_file(input_file(args.readme, "--readme"), "--readme")
+        bench.check_readme(readme)  # the markers of the table, before the timings run
     if args.table:
         print(opcount.format_table(opcount.table()))
     if args.plot:

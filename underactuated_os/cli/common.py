@@ -1,12 +1,73 @@
-"""What the subcommands share: the robot arguments, loading the robot they name, number parsers."""
+"""What the subcommands share: the robot arguments, loading the robot they name, number parsers, path checks.
+
+The path checks run before any work: an output directory that cannot be created (``--out /proc/x``, an existing
+file), an output file that is a directory (``--html DIR``) or an input file that is missing are refused with
+:class:`~underactuated_os.exceptions.InvalidArgument` naming the option, which ``uos`` prints on one line (exit 2).
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["add_robot_args", "load_from_args", "positive"]
+from ..exceptions import InvalidArgument
+
+__all__ = ["add_robot_args", "input_file", "load_from_args", "output_dir", "output_file", "positive"]
+
+
+def _reason(e: OSError) -> str:
+    return e.strerror or str(e)
+
+
+def output_dir(path, option: str = "--out") -> Path:
+    """The output directory ``path``, created now (with its parents) so that an unusable one is refused before the
+    work starts.
+    """
+    p = Path(path).expanduser()
+    if p.exists() and not p.is_dir():
+        raise InvalidArgument(option, str(path), "it exists and is not a directory",
+                              f"Pass a directory for {option} (or remove the file).")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InvalidArgument(option, str(path), f"the directory cannot be created ({_reason(e)})",
+                              f"Pass a writable directory for {option}.") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InvalidArgument(option, str(path), "the directory is not writable",
+                              f"Pass a writable directory for {option}.")
+    return p
+
+
+def output_file(path, option: str) -> Path:
+    """The output file ``path``: not a directory, in a directory that exists (or is created now) and is writable."""
+    p = Path(path).expanduser()
+    if p.is_dir():
+        raise InvalidArgument(option, str(path), "it is a directory", f"Pass a file name for {option}, e.g. "
+                                                                      f"{p / 'out'}.")
+    try:
+        output_dir(p.parent, option)
+    except InvalidArgument as e:
+        raise InvalidArgument(option, str(path), f"its directory {str(p.parent)!r} is unusable: {e.expected}",
+                              f"Pass a file in a writable directory for {option}.") from None
+    if p.exists() and not os.access(p, os.W_OK):
+        raise InvalidArgument(option, str(path), "the file exists and is not writable",
+                              f"Pass a writable file for {option}.")
+    return p
+
+
+def input_file(path, option: str) -> Path:
+    """The input file ``path``: an existing, readable file."""
+    p = Path(path).expanduser()
+    if not p.exists():
+        raise InvalidArgument(option, str(path), "no such file", f"Pass an existing file for {option}.")
+    if not p.is_file():
+        raise InvalidArgument(option, str(path), "it is not a file", f"Pass a file for {option}.")
+    if not os.access(p, os.R_OK):
+        raise InvalidArgument(option, str(path), "the file is not readable", f"Pass a readable file for {option}.")
+    return p
 
 
 def add_robot_args(p: argparse.ArgumentParser) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..exceptions import UnderactuatedError
@@ -40,16 +41,75 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+EXIT_USAGE = 2
+"""Exit code of a usage error: bad input (an argument, a robot name, a model file, a path), refused before or while
+the run starts."""
+EXIT_FAILURE = 1
+"""Exit code of a run that failed (a singularity, a diverging simulation, a campaign error, an I/O error)."""
+EXIT_BROKEN_PIPE = 141
+"""Exit code when the reader of the output went away (``uos info ... | head -1``): 128 + SIGPIPE, as a shell does."""
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split()) or type(e).__name__
+    return text if len(text) <= 2000 else text[:1997] + "..."
+
+
+def _error_exit(e: BaseException) -> int:
+    """The one-line message of an error on stderr, and its exit code."""
+    if isinstance(e, UnderactuatedError):
+        usage = isinstance(e, ValueError | LookupError | TypeError)
+        print(f"uos: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_USAGE if usage else EXIT_FAILURE
+    if isinstance(e, OSError):
+        where = f" ({e.filename})" if getattr(e, "filename", None) else ""
+        print(f"uos: error: {e.strerror or _one_line(e)}{where}", file=sys.stderr)
+        return EXIT_FAILURE
+    if isinstance(e, MemoryError):
+        print("uos: error: out of memory; ask for a smaller run (shorter --duration, fewer runs)", file=sys.stderr)
+        return EXIT_FAILURE
+    print(f"uos: error: {type(e).__name__}: {_one_line(e)} (an unexpected error: run `uos --debug ...` for the "
+          "traceback and report it)", file=sys.stderr)
+    return EXIT_FAILURE
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null once its reader has gone, so that the interpreter's last flush is silent."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # pragma: no cover - no stdout file descriptor
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``uos`` and ``python -m underactuated_os``."""
+    """Entry point of ``uos`` and ``python -m underactuated_os``.
+
+    Bad input never ends in a traceback: a typed error's message (it names the field, the value and the fix), or
+    an I/O error's, is printed on one line; the exit code is :data:`EXIT_USAGE` for bad input and
+    :data:`EXIT_FAILURE` for a failed run. ``--debug`` shows the traceback instead.
+    """
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
-    except (UnderactuatedError, ValueError) as e:  # our checks raise these with the fix in the message
+        code = args.func(args)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+    except KeyboardInterrupt:
         if args.debug:
             raise
-        print(f"uos: error: {e}", file=sys.stderr)
-        return 1
+        print("uos: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # every error: one line (the typed ones carry their fix)
+        if args.debug:
+            raise
+        try:
+            return _error_exit(e)
+        except BrokenPipeError:  # pragma: no cover - stderr gone too
+            return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover

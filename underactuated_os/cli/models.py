@@ -7,8 +7,9 @@ __all__ = ["add_models_command"]
 
 def _cmd_models(args) -> int:
     from ..model.chains import write_bundled_models
+    from .common import output_dir
 
-    for p in write_bundled_models(args.out):
+    for p in write_bundled_models(output_dir(args.out)):
         print("wrote", p)
     return 0
 

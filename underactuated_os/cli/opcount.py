@@ -29,9 +29,13 @@ def add_opcount_command(subparsers) -> argparse.ArgumentParser:
 def _cmd_opcount(args, parser: argparse.ArgumentParser) -> int:
     from ..io import atomic_write_text
     from ..studies.opcount import format_table, markdown_document, plot_counts, table
+    from .common import output_file
 
     if args.n_max < 2:
         parser.error("--n-max must be at least 2")
+    for option, path in (("--plot", args.plot), ("--markdown", args.markdown)):
+        if path:
+            output_file(path, option)
     rows = table(args.n_max)
     if args.table or not (args.plot or args.markdown):
         sys.stdout.write(format_table(rows))

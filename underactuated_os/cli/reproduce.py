@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import positive
+from .common import output_dir, positive
 
 __all__ = ["add_reproduce_command"]
 
@@ -20,6 +20,7 @@ def _cmd_reproduce(args) -> int:
         if unknown:
             print(f"unknown experiment(s) {unknown}; choose among {all_keys()}", file=sys.stderr)
             return 2
+    output_dir(args.out)
     t0 = time.perf_counter()
     print(f"reproducing Arai, Tanie & Tachi (1993) Sec. V on arai2dof into {args.out}/ "
           f"(triple pole at -{args.pole:g} rad/s)")

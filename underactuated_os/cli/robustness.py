@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 from collections.abc import Sequence
-from pathlib import Path
 
 from ..exceptions import CampaignError, PerturbationError
 from ..model import Payload, load_robot
@@ -21,6 +20,7 @@ from ..studies.robustness import (
     format_number,
     robustness_campaign,
 )
+from .common import output_dir
 
 __all__ = ["add_robustness_command"]
 
@@ -38,14 +38,26 @@ def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
     return out
 
 
+def _connect(client_class, address: str):
+    """A Dask client of the scheduler at ``address``; an address that is malformed or does not answer is a
+    :class:`~underactuated_os.exceptions.CampaignError` that names it.
+    """
+    try:
+        return client_class(address, timeout="10s")
+    except (OSError, ValueError, TypeError, TimeoutError) as e:
+        raise CampaignError(f"--scheduler {address!r}: no Dask scheduler answers there ({type(e).__name__}: "
+                            f"{' '.join(str(e).split())[:200]}). Pass the address the scheduler prints, e.g. "
+                            "tcp://127.0.0.1:8786, or drop --scheduler to run on local processes") from None
+
+
 def _cmd_robustness(args: argparse.Namespace) -> int:
     sizes = _parse_sizes(args.size)
     axes = args.axes or list(AXES)
     perts = default_perturbations(axes, adaptive=not args.no_adaptive, sizes=sizes)
     payload = Payload(args.payload_kg, frame="tip") if args.payload_kg else None
     robot = load_robot(args.robot, passive=args.passive, payload=payload)
-    out = Path(args.out)
-    results = Path(args.results) if args.results else out / "runs"
+    out = output_dir(args.out)
+    results = output_dir(args.results, "--results") if args.results else out / "runs"
     executor = None
     client = None
     if args.scheduler:
@@ -54,7 +66,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         except ImportError:
             raise CampaignError("--scheduler needs dask.distributed: pip install 'underactuated_os[distributed]' "
                                 "(or pip install dask distributed)") from None
-        client = Client(args.scheduler)
+        client = _connect(Client, args.scheduler)
         executor = client.get_executor(pure=False)
     elif args.workers is not None:
         executor = SerialExecutor() if args.workers <= 1 else cf.ProcessPoolExecutor(max_workers=args.workers)

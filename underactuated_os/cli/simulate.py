@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_args, load_from_args, positive
+from .common import add_robot_args, load_from_args, output_dir, positive
 
 __all__ = ["add_simulate_command"]
 
@@ -19,6 +19,7 @@ def _cmd_simulate(args) -> int:
     from ..studies.arms import ARM_SCENARIOS, with_orientation_components
     from ..viz import plot_response
 
+    output_dir(args.out)
     scenario = ARM_SCENARIOS.get(args.robot)
     robot = load_from_args(args)
     if args.policy == "switch" and not args.switch_to:

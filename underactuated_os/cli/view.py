@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from ..exceptions import VisualizationError
 from ..simulation.log import SimulationLog
 from ..viz import play, record_html, robot_for_log, start_viewer, stop_viewer
 from ..viz.scene import DEFAULT_FPS, check_rate_fps
+from .common import input_file, output_file
 
 __all__ = ["add_view_command"]
 
@@ -37,11 +37,10 @@ def add_view_command(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_view(args) -> int:
-    try:
-        log = SimulationLog.load(args.log)
-    except (OSError, KeyError, ValueError) as e:
-        raise VisualizationError(f"cannot read the log {args.log!r}: {e}. Give a .npz written by "
-                                 "SimulationLog.save_npz.") from e
+    input_file(args.log, "LOG")
+    if args.html:
+        output_file(args.html, "--html")
+    log = SimulationLog.load(args.log)  # LogFileError: truncated, not an .npz, not a log
     robot = robot_for_log(log, args.robot, args.passive)
     if args.html:
         out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop)

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_number
+from ..exceptions import InvalidArgument
 from .law import pid_acceleration
 
 
@@ -26,6 +28,18 @@ class PIDGains:
     kv: float | np.ndarray = 0.0
     ki: float | np.ndarray = 0.0
 
+    def __post_init__(self):
+        for name in ("kp", "kv", "ki"):
+            value = getattr(self, name)
+            try:
+                g = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                g = np.array(np.nan)
+            if g.ndim > 1 or not np.all(np.isfinite(g)) or np.any(g < 0):
+                raise InvalidArgument(f"PIDGains.{name}", value, "it must be a finite number >= 0 or a 1-D array "
+                                      "of them (one per active component)",
+                                      "Use PIDGains.triple_pole(omega) for a stable choice.")
+
     @classmethod
     def triple_pole(cls, omega: float) -> PIDGains:
         r"""Gains that put the error dynamics' three poles at :math:`s = -\omega` (the paper's "triple root").
@@ -36,9 +50,8 @@ class PIDGains:
         Args:
             omega: the pole's magnitude [rad/s], > 0.
         """
-        omega = float(omega)
-        if not np.isfinite(omega) or omega <= 0:
-            raise ValueError(f"omega must be a positive pole magnitude [rad/s], got {omega}")
+        omega = check_number("omega", omega, low=0.0, low_open=True, high=1e6, unit="rad/s",
+                             fix="Pass a positive pole magnitude, e.g. 10.")
         return cls(kp=3 * omega**2, kv=3 * omega, ki=omega**3)
 
     @classmethod
@@ -47,22 +60,22 @@ class PIDGains:
 
         :math:`K_v = 2\omega`, :math:`K_p = \omega^2`.
         """
-        omega = float(omega)
-        if not np.isfinite(omega) or omega <= 0:
-            raise ValueError(f"omega must be a positive pole magnitude [rad/s], got {omega}")
+        omega = check_number("omega", omega, low=0.0, low_open=True, high=1e6, unit="rad/s",
+                             fix="Pass a positive pole magnitude, e.g. 40.")
         return cls(kp=omega**2, kv=2 * omega, ki=0.0)
 
     def arrays(self, r: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The gains as three arrays of shape (r,); raises ``ValueError`` on a wrong shape or a negative gain."""
+        """The gains as three arrays of shape (r,); :class:`InvalidArgument` on a wrong shape or a negative gain."""
         out = []
         for name in ("kp", "kv", "ki"):
             g = np.asarray(getattr(self, name), dtype=float)
             try:
                 g = np.broadcast_to(g, (r,)).copy()
             except ValueError:
-                raise ValueError(f"gain {name} must be a number or have shape ({r},), got shape {g.shape}") from None
+                raise InvalidArgument(f"PIDGains.{name}", g, f"it must be a number or have shape ({r},) (one per "
+                                      "active component)") from None
             if not np.all(np.isfinite(g)) or np.any(g < 0):
-                raise ValueError(f"gain {name} must be finite and >= 0, got {g}")
+                raise InvalidArgument(f"PIDGains.{name}", g, "every gain must be finite and >= 0")
             out.append(g)
         return out[0], out[1], out[2]
 

@@ -29,8 +29,16 @@ from typing import NamedTuple
 import numpy as np
 
 from ..advisor import SetPool, regular_sets
+from ..checks import check_number
 from ..coordinates.base import OperationalCoordinates
-from ..exceptions import CoordinateError, DynamicSingularityError, KinematicSingularityError, UnderactuatedError
+from ..exceptions import (
+    CoordinateError,
+    DynamicSingularityError,
+    InvalidArgument,
+    InvalidArgumentType,
+    KinematicSingularityError,
+    UnderactuatedError,
+)
 from ..model import Robot, Terms
 from ..singularity import coupling_measure, singularity_measures, typical_row_scale
 from .fast import LeanLaw
@@ -112,16 +120,20 @@ class OperationalSpaceController:
                 f"{len(active)} active components {active} for {r} motor(s) ({list(robot.active_joints)}): "
                 f"choose exactly {r} of {list(coords.names)}"
             )
+        if gains is not None and not isinstance(gains, PIDGains):
+            raise InvalidArgumentType("gains", gains, f"it must be PIDGains, not a {type(gains).__name__}",
+                                      "Pass e.g. gains=PIDGains.triple_pole(10.0).")
         self.gains = gains if gains is not None else PIDGains.triple_pole(DEFAULT_POLE_RAD_S)
         self.pid = PID(self.gains, r)
         """The PID of eq. (9): gains and the integral, which only the issued commands advance."""
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive control period [s], got {dt}")
-        self.dt = float(dt)
-        if not (0 <= singularity_threshold < 1):
-            raise ValueError(f"singularity_threshold must lie in [0, 1), got {singularity_threshold}")
-        self.singularity_threshold = float(singularity_threshold)
-        self.kinematic_threshold = float(kinematic_threshold)
+        self.dt = check_number("dt", dt, low=0.0, low_open=True, unit="s",
+                               fix="Pass the control period in seconds, e.g. dt=0.002.")
+        self.singularity_threshold = check_number(
+            "singularity_threshold", singularity_threshold, low=0.0, high=1.0, high_open=True,
+            fix="The coupling measure lies in [0, 1]; pass e.g. 0.01.")
+        self.kinematic_threshold = check_number(
+            "kinematic_threshold", kinematic_threshold, low=0.0, high=1.0, high_open=True,
+            fix="The scaled smallest singular value lies in [0, 1]; pass e.g. 1e-3.")
         self.row_scale = typical_row_scale(coords, self.active_rows)
         """Typical norm of each active Jacobian row over the workspace (the kinematic measure's scale), or None."""
         self._set_pool: SetPool | None = None  # the advisor's candidate sets, built at the first singularity
@@ -166,12 +178,13 @@ class OperationalSpaceController:
             if a.shape != (r,):
                 a = a.reshape(-1)
                 if a.shape != (r,):
-                    raise ValueError(f"{name} must have shape ({r},) (one per active component {self.active}), "
-                                     f"got {np.shape(val)}")
+                    raise InvalidArgument(name, val, f"it must have shape ({r},) (one per active component "
+                                          f"{list(self.active)}), got shape {np.shape(val)}")
             out.append(a)
         if not np.isfinite(out[0].sum() + out[1].sum() + out[2].sum()):
             bad = next(n for n, a in zip(("x_des", "xd_des", "xdd_des"), out, strict=True) if not np.isfinite(a).all())
-            raise ValueError(f"{bad} must be finite, got {out[('x_des', 'xd_des', 'xdd_des').index(bad)]}")
+            raise InvalidArgument(bad, out[("x_des", "xd_des", "xdd_des").index(bad)], "it must be finite",
+                                  "Check the reference: it returned a NaN or an infinity.")
         return out
 
     def command(self, q, v, x_des, xd_des=None, xdd_des=None, *, t: float | None = None) -> ControlCommand:

@@ -18,15 +18,15 @@ their target values.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..advisor import ComponentSet, SetPool
-from ..exceptions import DynamicSingularityError, KinematicSingularityError
 from ..model import Robot
 from .gains import PIDGains
 from .operational_space import OperationalSpaceController
+from .prediction import Prediction, predict_loop
 
 __all__ = ["OperationalPlanner", "PlannedSegment", "Segment", "describe", "minimum_jerk", "quintic"]
 
@@ -131,23 +131,9 @@ class PlannedSegment:
 
 
 @dataclass
-class _Prediction:
-    q: np.ndarray
-    v: np.ndarray
-    t: float
-    min_measure: float
-    done: bool
-    """The segment ran to its end without falling below the switch level."""
-    failed: bool = False
-    """The prediction met a singularity or a non-finite state."""
-    trace: list = field(default_factory=list)
-    """(t, q, v, worst measure so far) every ``trace_s``, from the start."""
-
-
-@dataclass
 class _Option:
     seg: Segment
-    pred: _Prediction
+    pred: Prediction
     score: float
     """Worst measure over the rest of the move and the joint mode (0 when either fails)."""
     clean: bool = False
@@ -249,13 +235,13 @@ class OperationalPlanner:
         return Segment(ctrl, t0, T, x0, xd0, x_goal, first)
 
     # ------------------------------------------------------------------ prediction
-    def predict(self, seg: Segment, q, v, t: float, t_end: float) -> _Prediction:
+    def predict(self, seg: Segment, q, v, t: float, t_end: float) -> Prediction:
         """Predict the closed loop of ``seg`` on the model from (q, v) at phase time t until ``t_end``, stopping
         early where its measure falls below the switch level.
         """
         return self._loop(seg.controller, seg.reference, q, v, t, t_end, self.switch_level)
 
-    def predict_joint_mode(self, q, v, goal: np.ndarray) -> _Prediction:
+    def predict_joint_mode(self, q, v, goal: np.ndarray) -> Prediction:
         """Predict the joint mode from (q, v): the joint components to their values at ``goal`` by a quintic."""
         jc = self.joint_controller
         s = jc.coords.evaluate(q, v)
@@ -264,43 +250,12 @@ class OperationalPlanner:
         return self._loop(jc, reference, q, v, 0.0, self.joint_duration, self.threshold)
 
     def _loop(self, ctrl: OperationalSpaceController, reference, q, v, t: float, t_end: float,
-              floor: float) -> _Prediction:
-        """The closed loop of ``ctrl`` on ``reference(t)``, the torque held over each period and the model
-        integrated by RK4 at half the period, until ``t_end`` or a measure below ``floor``.
+              floor: float) -> Prediction:
+        """The closed loop of ``ctrl`` on ``reference(t)`` on the model (:func:`.prediction.predict_loop`), until
+        ``t_end`` or a measure below ``floor``.
         """
-        ctrl.reset()
-        r = self.robot
-        q, v = np.array(q, dtype=float), np.array(v, dtype=float)
-        worst = 1.0
-        h = self.dt / 2
-        trace = []
-        every = max(1, int(round(self.trace_s / self.dt)))
-        k = 0
-        try:
-            while t < t_end - 1e-9:
-                cmd = ctrl.command(q, v, *reference(t), t=t)
-                if k % every == 0:
-                    trace.append((t, q.copy(), v.copy(), worst))
-                worst = min(worst, cmd.measure)
-                if cmd.measure < floor:
-                    return _Prediction(q, v, t, worst, False, trace=trace)
-                u = r.actuate(cmd.tau)
-                for _ in range(2):
-                    k1v = r.forward_dynamics(q, v, u)
-                    k2v = r.forward_dynamics(q + h / 2 * v, v + h / 2 * k1v, u)
-                    k3v = r.forward_dynamics(q + h / 2 * (v + h / 2 * k1v), v + h / 2 * k2v, u)
-                    k4v = r.forward_dynamics(q + h * (v + h / 2 * k2v), v + h * k3v, u)
-                    q = q + h * v + h**2 / 6 * (k1v + k2v + k3v)
-                    v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
-                if not (np.isfinite(q).all() and np.abs(v).max() < self.max_speed):
-                    return _Prediction(q, v, t, 0.0, False, failed=True, trace=trace)
-                t += self.dt
-                k += 1
-        except (DynamicSingularityError, KinematicSingularityError, ValueError):
-            return _Prediction(q, v, t, 0.0, False, failed=True, trace=trace)
-        finally:
-            ctrl.reset()
-        return _Prediction(q, v, t, worst, True, trace=trace)
+        return predict_loop(ctrl, reference, q, v, t, t_end, dt=self.dt, floor=floor, max_speed=self.max_speed,
+                            trace_s=self.trace_s)
 
     def _choose(self, q, v, t: float, T: float, goal: np.ndarray, exclude) -> _Option | None:
         """The candidate set to take over at (q, v, t), predicted to the end of the move: the first (by measure

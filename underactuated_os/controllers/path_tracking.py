@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_number
 from ..coordinates import Cartesian
 from ..coordinates.path import PathCoordinates
 from ..exceptions import CoordinateError, KinematicSingularityError, PathError
@@ -230,8 +231,7 @@ def velocity_along_path(tracker: PathTrackingController, sdot0: float, *, s_star
         steps: RK4 steps.
     """
     s_end = tracker.path.length if s_end is None else float(s_end)
-    if sdot0 <= 0:
-        raise ValueError(f"sdot0 must be a positive speed along the path [m/s], got {sdot0}")
+    check_number("sdot0", sdot0, low=0.0, low_open=True, unit="m/s", fix="Pass a positive speed along the path.")
     q = tracker.release_configuration(None, q_guess, s_start)
     h = (s_end - s_start) / steps
     sign = 1.0 if h > 0 else -1.0

@@ -19,7 +19,9 @@ where the active components would come near a dynamic singularity, another candi
 stays regular whichever set it starts with. A singularity that is met anyway (a plant that differs from the model)
 is handled by the policy, as in :class:`~.supervisor.TrackingSupervisor`: ``"raise"``, ``"brake"`` (the brakes are
 engaged and the active joints hold still for the rest of the run) or ``"switch"`` (another set takes over now:
-``switch_to``, or the advisor's choice).
+``switch_to``, or the advisor's choice). As in the tracking supervisor, a leg never switches back to a set it
+left, and where no other set completes the move the policy falls back to the brakes (an event ``kind:
+"fallback"``).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_choice
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates
 from ..exceptions import CoordinateError, DynamicSingularityError
 from ..kinematics import inverse_kinematics
@@ -110,8 +113,7 @@ class PointToPointSupervisor(Supervisor):
             raise CoordinateError(
                 f"{robot.n_active} motors cannot stop {robot.n_passive} passive joints at once: the joint mode "
                 "needs at least as many motors as passive joints")
-        if policy not in POLICIES:
-            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
+        check_choice("policy", policy, POLICIES, "Pass policy='raise', 'brake' or 'switch'.")
         self.robot = robot
         self.target_coords = coords if coords is not None else Cartesian(robot, axes="xy")
         # the logged components are those of the operational mode
@@ -180,6 +182,7 @@ class PointToPointSupervisor(Supervisor):
             segs = [self.planner.segment(ctrl, q, v, 0.0, T, goal, first=True)]
         self._planned = plan
         self._seg_i = 0
+        self._left: set[tuple[str, ...]] = set()  # the sets this leg switched away from
         self._seg = segs[0]
         self._seg.controller.reset()
         self._report = self._seg.controller
@@ -190,6 +193,7 @@ class PointToPointSupervisor(Supervisor):
     def _switch(self, seg: Segment, tau: float, q, v, events: list, reason: str, measure: float) -> None:
         events.append({"kind": "switch", "from": list(self._seg.components), "to": list(seg.components),
                        "reason": reason, "measure": float(measure)})
+        self._left.add(tuple(self._seg.components))  # the guard never switches back to a set this leg left
         self._seg = seg
         self._guard_failed = False
         seg.controller.reset()
@@ -200,7 +204,7 @@ class PointToPointSupervisor(Supervisor):
         """
         goal = self.goals[min(self._k, len(self.goals) - 1)]
         segs, plan = self.planner.plan(None, q, v, tau, self.times.operational, goal,
-                                       exclude=[self._seg.components])
+                                       exclude=[tuple(self._seg.components), *sorted(self._left)])
         if not segs or not plan[-1].complete:
             events.append({"kind": "replan_failed", "reason": reason, "measure": float(measure)})
             return False
@@ -233,6 +237,7 @@ class PointToPointSupervisor(Supervisor):
         self._report = self.op
         self._braked_for_good = False
         self._guard_failed = False  # the guard found no set to take over the current segment: it does not retry
+        self._left = set()
         self._hold: tuple | None = None
 
     def _enter(self, mode: str, t: float, q, v, events: list, **info) -> None:
@@ -266,13 +271,17 @@ class PointToPointSupervisor(Supervisor):
             events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
                            "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
             if self.policy == "switch":
-                if self.switch_to is not None and self._seg.controller is not self.switch_to:
+                if (self.switch_to is not None and self._seg.controller is not self.switch_to
+                        and tuple(self.switch_to.active) not in self._left):
                     goal = self.goals[min(self._k, len(self.goals) - 1)]
                     rest = max(seg.t_end - tau_elapsed, self.planner.min_duration)
                     self._switch(self.planner.segment(self.switch_to, q, v, tau_elapsed, rest, goal), tau_elapsed,
                                  q, v, events, "policy", e.measure)
                     self._planned = self._planned[: self._seg_i + 1]
                 elif not self._replan(tau_elapsed, q, v, events, "policy", e.measure):
+                    events.append({"kind": "fallback", "policy": "brake", "from": "switch", "measure": e.measure,
+                                   "reason": "no candidate set that this leg has not left completes the move "
+                                             "from here"})
                     return None  # no set completes the move from here: brake
                 return self._operational(t, tau_elapsed, q, v, p, events)
             return None  # brake
@@ -388,7 +397,7 @@ class PointToPointSupervisor(Supervisor):
                 elif mode == "stopping" and brake_engaged:
                     self._enter("positioning", t, q, v, events)
         else:  # pragma: no cover - exhaustive
-            raise RuntimeError(mode)
+            raise AssertionError(f"unknown mode {mode!r}")
         if mode != "operational":
             x_des, xd_des = x_goal, np.zeros(r.n_active)
             err = x_des - self._values(report, p, q)

@@ -9,6 +9,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..checks import check_number
+from ..exceptions import InvalidArgument
+
 __all__ = ["Constant", "MinimumJerk", "Ramp", "Reference", "Step"]
 
 Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
@@ -17,7 +20,8 @@ Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 def _vec(x, what: str) -> np.ndarray:
     a = np.atleast_1d(np.asarray(x, dtype=float)).copy()
     if a.ndim != 1 or not np.all(np.isfinite(a)):
-        raise ValueError(f"{what} must be a finite number or 1-D array, got {x!r}")
+        raise InvalidArgument(what, x, "it must be a finite number or a 1-D array of finite numbers (one per active "
+                              "component)")
     return a
 
 
@@ -39,8 +43,8 @@ class Step:
         self.target = _vec(target, "target")
         self.initial = self.target.copy() if initial is None else _vec(initial, "initial")
         if self.initial.shape != self.target.shape:
-            raise ValueError("initial and target must have the same shape")
-        self.t_step = float(t_step)
+            raise InvalidArgument("initial", initial, f"it must have the shape of target {self.target.shape}")
+        self.t_step = check_number("t_step", t_step, unit="s")
 
     def __call__(self, t: float):
         x = self.target if t >= self.t_step else self.initial
@@ -62,10 +66,8 @@ class Ramp:
     def __init__(self, start, velocity, rise_time: float, t0: float = 0.0, fall: bool = True):
         self.start = _vec(start, "start")
         self.velocity = np.broadcast_to(_vec(velocity, "velocity"), self.start.shape).copy()
-        if rise_time <= 0:
-            raise ValueError(f"rise_time must be positive [s], got {rise_time}")
-        self.rise_time = float(rise_time)
-        self.t0 = float(t0)
+        self.rise_time = check_number("rise_time", rise_time, low=0.0, low_open=True, unit="s")
+        self.t0 = check_number("t0", t0, unit="s")
         self.fall = fall
 
     def __call__(self, t: float):
@@ -92,11 +94,9 @@ class MinimumJerk:
         self.start = _vec(start, "start")
         self.goal = _vec(goal, "goal")
         if self.start.shape != self.goal.shape:
-            raise ValueError("start and goal must have the same shape")
-        if duration <= 0:
-            raise ValueError(f"duration must be positive [s], got {duration}")
-        self.duration = float(duration)
-        self.t0 = float(t0)
+            raise InvalidArgument("goal", goal, f"it must have the shape of start {self.start.shape}")
+        self.duration = check_number("duration", duration, low=0.0, low_open=True, unit="s")
+        self.t0 = check_number("t0", t0, unit="s")
 
     def __call__(self, t: float):
         T = self.duration

@@ -17,11 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..exceptions import DynamicSingularityError, KinematicSingularityError, PathError
+from ..checks import check_choice, check_number
+from ..exceptions import DynamicSingularityError, InvalidArgument, KinematicSingularityError, PathError
 from ..kinematics import Launch
 from ..model import Robot
 from .gains import PIDGains
 from .operational_space import OperationalSpaceController
+from .prediction import predict_loop
 
 __all__ = ["POLICIES", "BrakedJointControl", "StepOutput", "Supervisor", "TrackingSupervisor"]
 
@@ -115,8 +117,12 @@ class TrackingSupervisor(Supervisor):
       attaches the log so far);
     - ``"brake"``: the passive brakes are engaged and the active joints hold their position for the rest of the run;
     - ``"switch"``: the components ``switch_to`` become active (Sec. II-D: where one choice is singular the other
-      generally is not); they continue at the velocity they had, until the original choice's measure is back
-      above ``hysteresis`` times the threshold, then the original components are active again.
+      generally is not); they continue at the velocity they had. The original components become active again
+      only once they are clear of the singular set they left: their measure is above ``hysteresis`` times the
+      threshold (the hysteresis) and a prediction on the model of their closed loop over the next ``guard_s``
+      (:func:`~.prediction.predict_loop`) keeps it above that level (the guard: switching back must not bring the
+      arm back into that set). Where the ``switch_to`` components are singular too (no regular set), the policy
+      falls back to ``"brake"``, logged as an event ``kind: "fallback"``.
 
     Args:
         controller: the operational-space controller.
@@ -127,6 +133,8 @@ class TrackingSupervisor(Supervisor):
         policy: one of :data:`POLICIES`.
         switch_to: the components made active by the ``"switch"`` policy (as many as the motors).
         hysteresis: factor on the threshold before switching back (> 1).
+        guard_s: horizon of the prediction that must stay clear of the singular set before switching back [s].
+        guard_every_s: how often, while switched, the prediction is tried again [s].
     """
 
     def __init__(
@@ -140,9 +148,10 @@ class TrackingSupervisor(Supervisor):
         policy: str = "raise",
         switch_to: Sequence[str] | None = None,
         hysteresis: float = 2.0,
+        guard_s: float = 0.2,
+        guard_every_s: float = 0.02,
     ):
-        if policy not in POLICIES:
-            raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
+        check_choice("policy", policy, POLICIES, "Pass policy='raise', 'brake' or 'switch'.")
         self.controller = controller
         self.robot = controller.robot
         self.coords = controller.coords
@@ -152,21 +161,30 @@ class TrackingSupervisor(Supervisor):
         self.joint_control = joint_control if joint_control is not None else BrakedJointControl(self.robot)
         self.stop_when = stop_when
         self.policy = policy
-        self.hysteresis = float(hysteresis)
+        self.hysteresis = check_number("hysteresis", hysteresis, low=1.0, low_open=True, high=1.0 / max(
+            controller.singularity_threshold, 1e-12), fix="Pass a factor > 1 on the threshold, e.g. 2.")
+        self.guard_s = check_number("guard_s", guard_s, low=0.0, unit="s", fix="Pass e.g. 0.2 (0: no prediction).")
+        self.guard_every_s = check_number("guard_every_s", guard_every_s, low=0.0, low_open=True, unit="s")
         self.alternate: OperationalSpaceController | None = None
         if policy == "switch":
             if switch_to is None:
-                raise ValueError("the 'switch' policy needs switch_to=[...] (the components to make active)")
+                raise InvalidArgument("switch_to", None, "the 'switch' policy needs the components to make active",
+                                      "Pass switch_to=[...] (as many components as motors).")
             self.alternate = OperationalSpaceController(
                 self.robot, self.coords, list(switch_to), controller.gains, dt=controller.dt,
                 singularity_threshold=controller.singularity_threshold,
                 kinematic_threshold=controller.kinematic_threshold)
             if set(self.alternate.active) == set(self.active):
-                raise ValueError("switch_to must differ from the controller's active components")
+                raise InvalidArgument("switch_to", list(switch_to), "it must differ from the controller's active "
+                                      f"components {list(self.active)}", "Name other components.")
+        elif switch_to is not None:
+            raise InvalidArgument("switch_to", list(switch_to), f"it is used by the 'switch' policy only, and the "
+                                  f"policy is {policy!r}", "Pass policy='switch', or drop switch_to.")
         self._hold: np.ndarray | None = None
         self._was_braked: bool | None = None
         self._braked_for_good = False
         self._switched: tuple[float, np.ndarray, np.ndarray] | None = None  # (t, x, xd) at the switch
+        self._next_guard = 0.0  # while switched: when the switch-back prediction may be tried again [s]
 
     def controllers(self) -> list:
         return [c for c in (self.controller, self.alternate) if c is not None]
@@ -179,6 +197,7 @@ class TrackingSupervisor(Supervisor):
         self._was_braked = None
         self._braked_for_good = False
         self._switched = None
+        self._next_guard = 0.0
 
     def _components(self, q, v) -> np.ndarray:
         """The coordinates' values, NaN where they are undefined (a launch far from the path, say)."""
@@ -218,20 +237,60 @@ class TrackingSupervisor(Supervisor):
             out.stop = self.stop_when(t, q, v, out)
         return out
 
+    def _clear_to_return(self, t: float, q, v, measure: float) -> bool:
+        """Whether the original components may become active again at (q, v): their measure is above the
+        hysteresis level and (the guard) their closed loop predicted on the model over ``guard_s`` stays above it.
+        The prediction is tried at most every ``guard_every_s``; a failed one is logged.
+        """
+        level = self.hysteresis * self.controller.singularity_threshold
+        if measure <= level or t < self._next_guard - 1e-12:
+            return False
+        if self.guard_s == 0:
+            return True
+        ctrl = self.controller
+        pred = predict_loop(ctrl, self.reference, q, v, t, t + self.guard_s, dt=ctrl.dt, floor=level)
+        if pred.done:
+            return True
+        self._next_guard = t + self.guard_every_s
+        return False
+
+    def _fallback_brake(self, t, q, v, x_des, xd_des, measure: float, events, reason: str) -> StepOutput:
+        """No regular set: the 'switch' policy falls back to the brakes for the rest of the run (logged)."""
+        events.append({"kind": "fallback", "policy": "brake", "from": "switch", "reason": reason,
+                       "measure": float(measure)})
+        self._braked_for_good = True
+        self._switched = None
+        self._hold = None
+        tau = self._hold_torque(q, v)
+        p = self._components(q, v)
+        return StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[self.controller.active_rows], measure,
+                          brake_command=True)
+
+    def _alternate_command(self, t, q, v, x_des, xd_des, measure, events) -> StepOutput:
+        """One period of the switched mode: the ``switch_to`` components continue at the rate they had at the
+        switch; if they are singular too, the fallback to the brakes.
+        """
+        t_s, x_s, xd_s = self._switched
+        alt = self.alternate
+        try:
+            cmd = alt.command(q, v, x_s + xd_s * (t - t_s), xd_s, np.zeros_like(xd_s), t=t)
+        except DynamicSingularityError as e:
+            return self._fallback_brake(t, q, v, x_des, xd_des, e.measure, events,
+                                        f"the switch_to components {list(alt.active)} are singular too "
+                                        f"(measure {e.measure:.3e})")
+        return StepOutput(cmd.tau, "switched", cmd.p, x_des, xd_des, x_des - cmd.p[self.controller.active_rows],
+                          measure)
+
     def _operational(self, t, q, v, x_des, xd_des, xdd_des, events) -> StepOutput:
         ctrl = self.controller
-        rows = ctrl.active_rows
         if self._switched is not None:
             measure = ctrl.measure(q)
-            if measure > self.hysteresis * ctrl.singularity_threshold:
+            if self._clear_to_return(t, q, v, measure):
                 events.append({"kind": "switch_back", "to": list(self.active), "measure": measure})
                 self._switched = None
                 ctrl.reset()
             else:
-                t_s, x_s, xd_s = self._switched
-                alt = self.alternate
-                cmd = alt.command(q, v, x_s + xd_s * (t - t_s), xd_s, np.zeros_like(xd_s), t=t)
-                return StepOutput(cmd.tau, "switched", cmd.p, x_des, xd_des, x_des - cmd.p[rows], measure)
+                return self._alternate_command(t, q, v, x_des, xd_des, measure, events)
         try:
             cmd = ctrl.command(q, v, x_des, xd_des, xdd_des, t=t)
         except DynamicSingularityError as e:
@@ -244,13 +303,13 @@ class TrackingSupervisor(Supervisor):
                 self._hold = None
                 tau = self._hold_torque(q, v)
                 p = self._components(q, v)
-                return StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[rows], e.measure,
+                return StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[ctrl.active_rows], e.measure,
                                   brake_command=True)
             alt = self.alternate
             s = self.coords.evaluate(q, v)
             self._switched = (t, s.value[alt.active_rows].copy(), s.velocity[alt.active_rows].copy())
+            self._next_guard = t
             alt.reset()
             events.append({"kind": "switch", "from": list(self.active), "to": list(alt.active)})
-            cmd = alt.command(q, v, self._switched[1], self._switched[2], np.zeros(len(alt.active)), t=t)
-            return StepOutput(cmd.tau, "switched", cmd.p, x_des, xd_des, x_des - cmd.p[rows], e.measure)
+            return self._alternate_command(t, q, v, x_des, xd_des, e.measure, events)
         return StepOutput(cmd.tau, "operational", cmd.p, x_des, xd_des, cmd.error, cmd.measure)

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..checks import check_number
 from ..exceptions import (
     FrameNotFound,
     SimulationError,
@@ -234,8 +235,7 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
         UnsupportedJoint: the MuJoCo and Pinocchio joints disagree (names, types or number).
     """
     mujoco = _import_mujoco()
-    if not (np.isfinite(timestep) and timestep > 0):
-        raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
+    check_number("timestep", timestep, low=0.0, low_open=True, unit="s", fix="Pass e.g. timestep=0.0005.")
     xml = mujoco_urdf(robot)
     try:
         with mujoco_warnings_captured():

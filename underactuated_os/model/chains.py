@@ -14,6 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import check_choice, check_vector
+from ..exceptions import InvalidArgument, JointNotFound
+
 __all__ = ["planar_chain", "write_planar_chain", "write_bundled_models"]
 
 ROD_RADIUS_M = 0.015
@@ -77,13 +80,10 @@ def write_planar_chain(
     import yourdfpy as u
 
     if n < 2:
-        raise ValueError(f"a chain needs n >= 2 links (one passive and one active joint), got {n}")
-    if plane not in _PLANES:
-        raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {plane!r}")
-    L = np.broadcast_to(np.asarray(lengths, dtype=float), (n,))
-    m = np.broadcast_to(np.asarray(masses, dtype=float), (n,))
-    if np.any(L <= 0) or np.any(m <= 0):
-        raise ValueError("lengths [m] and masses [kg] must be positive")
+        raise InvalidArgument("n", n, "a chain needs n >= 2 links (one passive and one active joint)")
+    check_choice("plane", plane, sorted(_PLANES))
+    L = check_vector("lengths", lengths, (n,), low=0.0, low_open=True, unit="m", broadcast=True)
+    m = check_vector("masses", masses, (n,), low=0.0, low_open=True, unit="kg", broadcast=True)
     path = Path(path)
     name = name or path.stem
     axis, _ = _PLANES[plane]
@@ -91,7 +91,7 @@ def write_planar_chain(
     joint_names = [f"joint{i + 1}" for i in range(n)]
     for j in list(damping) + list(armature or {}) + list(passive or []):
         if j not in joint_names:
-            raise ValueError(f"unknown joint {j!r}; the chain's joints are {joint_names}")
+            raise JointNotFound(j, joint_names, " (the chain's joints)")
 
     grey = u.Material(name="grey", color=u.Color(rgba=np.array([0.6, 0.6, 0.65, 1.0])))
     dark = u.Material(name="dark", color=u.Color(rgba=np.array([0.2, 0.2, 0.25, 1.0])))

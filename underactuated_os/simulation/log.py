@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..exceptions import InvalidArgumentType, LogFileError
 from ..io import atomic_path
 
 __all__ = ["SimulationLog"]
@@ -163,12 +165,24 @@ class SimulationLog:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> SimulationLog:
-        """Read a log written by :meth:`save_npz`."""
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in _ARRAYS if k in z.files}
-            header = json.loads(str(z["header_json"]))
-        arrays.setdefault("saturated", np.zeros(len(arrays["t"]), dtype=bool))  # a log written before it existed
-        return cls(**arrays, **header)
+        """Read a log written by :meth:`save_npz`.
+
+        Raises:
+            LogFileError: the file is missing, truncated, not an ``.npz`` or not a log (the reason is named).
+        """
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if "header_json" not in z.files or "t" not in z.files:
+                    raise LogFileError(path, f"it holds {sorted(z.files)[:8]}, not a log's arrays and header")
+                arrays = {k: z[k] for k in _ARRAYS if k in z.files}
+                header = json.loads(str(z["header_json"]))
+            arrays.setdefault("saturated", np.zeros(len(arrays["t"]), dtype=bool))  # written before it existed
+            return cls(**arrays, **header)
+        except LogFileError:
+            raise
+        except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as e:
+            reason = e.strerror if isinstance(e, OSError) and e.strerror else f"{type(e).__name__}: {e}"
+            raise LogFileError(path, f"it cannot be read as a log ({reason}; truncated or not an .npz?)") from e
 
 
 def _json_default(o):
@@ -176,4 +190,5 @@ def _json_default(o):
         return o.tolist()
     if isinstance(o, np.generic):
         return o.item()
-    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+    raise InvalidArgumentType("meta", o, f"a {type(o).__name__} is not JSON serializable",
+                              "Keep log.meta to numbers, strings, lists and dicts.")

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_choice
 from ..exceptions import DynamicSingularityError, KinematicSingularityError, SimulationError
 from .log import SimulationLog
 from .simulator import simulate
@@ -58,8 +59,7 @@ def look_ahead(controller, q0, v0=None, duration: float = 1.0, *, reference=None
     Returns:
         :class:`LookAhead`.
     """
-    if on_crossing not in ("warn", "error", "ignore"):
-        raise ValueError(f"on_crossing must be 'warn', 'error' or 'ignore', got {on_crossing!r}")
+    check_choice("on_crossing", on_crossing, ("warn", "error", "ignore"))
     robot = controller.robot
     names = list(controller.coords.names)
     err = None

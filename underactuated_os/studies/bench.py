@@ -17,6 +17,7 @@ from scipy.linalg.lapack import dgesv as _dgesv
 
 from ..controllers import OperationalSpaceController, PIDGains
 from ..coordinates import Cartesian
+from ..exceptions import InvalidArgument
 from ..model import Robot, load_robot
 
 __all__ = [
@@ -223,6 +224,23 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
     return "\n".join(lines)
 
 
+README_MARKERS = ("<!-- bench:start -->", "<!-- bench:end -->")
+"""The lines between which :func:`update_readme` writes the speed table."""
+
+
+def check_readme(readme_path) -> str:
+    """The README's text, checked to hold the :data:`README_MARKERS` block (else :class:`InvalidArgument`)."""
+    from pathlib import Path
+
+    p = Path(readme_path)
+    src = p.read_text()
+    a, b = README_MARKERS
+    if a not in src or b not in src:
+        raise InvalidArgument("readme_path", str(p), f"the file has no {a} ... {b} block to update",
+                              "Add the two markers where the table goes.")
+    return src
+
+
 def update_readme(readme_path, text: str) -> None:
     """Replace the block between ``<!-- bench:start -->`` and ``<!-- bench:end -->`` in the README."""
     from pathlib import Path
@@ -230,10 +248,8 @@ def update_readme(readme_path, text: str) -> None:
     from ..io import atomic_write_text
 
     p = Path(readme_path)
-    src = p.read_text()
-    a, b = "<!-- bench:start -->", "<!-- bench:end -->"
-    if a not in src or b not in src:
-        raise ValueError(f"{p} has no {a} ... {b} block to update")
+    src = check_readme(p)
+    a, b = README_MARKERS
     head, rest = src.split(a, 1)
     _, tail = rest.split(b, 1)
     atomic_write_text(p, f"{head}{a}\n{text}\n{b}{tail}")

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import VisualizationError
+from ..exceptions import InvalidArgumentType, VisualizationError
 from ..model import Robot
 from ..simulation.log import SimulationLog
 from ._lazy import import_meshcat, import_meshcat_visualizer
@@ -84,13 +84,15 @@ def _as_actors(robot, log, *, prefix=None, offset=None, path_points=None, frame=
     """Normalise ``play``/``record_html``'s first arguments into a list of actors with prefixes and offsets."""
     if isinstance(robot, Robot):
         if not isinstance(log, SimulationLog):
-            raise TypeError(f"log must be a SimulationLog, got {type(log).__name__}")
+            raise InvalidArgumentType("log", log, f"it must be a SimulationLog, not a {type(log).__name__}")
         actors = [Actor(robot, log, prefix, offset, path_points, frame)]
     else:
         if log is not None:
-            raise TypeError("pass log=None when the first argument is a list of Actor or (robot, log) pairs")
+            raise InvalidArgumentType("log", log, "it must be None when the first argument is a list of Actor or "
+                                      "(robot, log) pairs")
         if prefix is not None or offset is not None or path_points is not None:
-            raise TypeError("with several robots, give prefix, offset and path_points per Actor")
+            raise InvalidArgumentType("prefix/offset/path_points", (prefix, offset, path_points),
+                                      "with several robots they are given per Actor")
         actors = []
         for item in robot:
             if isinstance(item, Actor):
@@ -99,12 +101,13 @@ def _as_actors(robot, log, *, prefix=None, offset=None, path_points=None, frame=
             elif isinstance(item, tuple | list) and len(item) in (2, 3):
                 actors.append(Actor(item[0], item[1], offset=item[2] if len(item) == 3 else None, frame=frame))
             else:
-                raise TypeError(f"expected an Actor or a (robot, log[, offset]) tuple, got {item!r}")
+                raise InvalidArgumentType("robot", item, "each entry must be an Actor or a (robot, log[, offset]) "
+                                          "tuple")
         if not actors:
             raise VisualizationError("nothing to show: the list of robots is empty")
         for a in actors:
             if not isinstance(a.robot, Robot) or not isinstance(a.log, SimulationLog):
-                raise TypeError("each entry must pair a Robot with a SimulationLog")
+                raise InvalidArgumentType("robot", a, "each entry must pair a Robot with a SimulationLog")
     # unique prefixes
     used: set[str] = set()
     for a in actors:

@@ -81,6 +81,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...exceptions import InvalidArgument
 from .counting import Counted, OpCount, OpCounter, plain_values
 
 __all__ = ["back_substituted", "counted_gauss_jordan_inverse", "fast_torque", "instrumented_fast_torque",
@@ -236,12 +237,13 @@ def _check_inputs(M, b, J_x, bias_x, xdd, active_idx, passive_idx):
     M = np.asarray(M, dtype=float)
     n = M.shape[0]
     if M.shape != (n, n):
-        raise ValueError(f"M must be square, got shape {M.shape}")
+        raise InvalidArgument("M", M, f"it must be square, got shape {M.shape}")
     b = np.asarray(b, dtype=float).reshape(n)
     a = np.asarray(active_idx, dtype=int).reshape(-1)
     p = np.asarray(passive_idx, dtype=int).reshape(-1)
     if sorted(np.concatenate((a, p)).tolist()) != list(range(n)):
-        raise ValueError(f"active_idx {a.tolist()} and passive_idx {p.tolist()} must partition range({n})")
+        raise InvalidArgument("active_idx", a.tolist(), f"with passive_idx {p.tolist()} it must partition "
+                              f"range({n})")
     r = len(a)
     J_x = np.asarray(J_x, dtype=float).reshape(r, n)
     bias_x = np.asarray(bias_x, dtype=float).reshape(r)

@@ -13,6 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ...exceptions import InvalidArgumentType
+
 __all__ = ["Counted", "OpCount", "OpCounter", "plain_values"]
 
 
@@ -69,7 +71,8 @@ class Counted:
     def _check(self, other) -> bool:
         if isinstance(other, Counted):
             if other.counter is not self.counter:
-                raise TypeError("Counted scalars of different counters")
+                raise InvalidArgumentType("other", other, "Counted scalars of different counters cannot be mixed",
+                                          "Count one algorithm with one OpCounter.")
             return True
         return False
 
