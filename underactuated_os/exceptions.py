@@ -83,6 +83,8 @@ class ComponentNotFound(NameNotFound):
 
 def _shown(value, limit: int = 80) -> str:
     """A short repr of a value for a message (arrays on one line, long ones cut)."""
+    if isinstance(value, list | tuple) and value and all(isinstance(x, int | float | np.number) for x in value):
+        value = np.asarray(value, dtype=float)
     if isinstance(value, np.ndarray):
         text = np.array2string(value, precision=6, threshold=12, max_line_width=10_000)
     else:

@@ -10,7 +10,7 @@ import argparse
 import concurrent.futures as cf
 from collections.abc import Sequence
 
-from ..exceptions import CampaignError, PerturbationError
+from ..exceptions import CampaignError, InvalidArgument, PerturbationError
 from ..model import Payload, load_robot
 from ..studies.robustness import (
     AXES,
@@ -39,12 +39,16 @@ def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
 
 
 def _connect(client_class, address: str):
-    """A Dask client of the scheduler at ``address``; an address that is malformed or does not answer is a
-    :class:`~underactuated_os.exceptions.CampaignError` that names it.
+    """A Dask client of the scheduler at ``address``: a malformed address is an
+    :class:`~underactuated_os.exceptions.InvalidArgument`, one where no scheduler answers (10 s) a
+    :class:`~underactuated_os.exceptions.CampaignError`; both name it.
     """
     try:
         return client_class(address, timeout="10s")
-    except (OSError, ValueError, TypeError, TimeoutError) as e:
+    except (ValueError, TypeError) as e:  # malformed: a usage error
+        raise InvalidArgument("--scheduler", address, f"it is not a scheduler address ({' '.join(str(e).split())})",
+                              "Pass the address the scheduler prints, e.g. tcp://127.0.0.1:8786.") from None
+    except (OSError, TimeoutError) as e:
         raise CampaignError(f"--scheduler {address!r}: no Dask scheduler answers there ({type(e).__name__}: "
                             f"{' '.join(str(e).split())[:200]}). Pass the address the scheduler prints, e.g. "
                             "tcp://127.0.0.1:8786, or drop --scheduler to run on local processes") from None

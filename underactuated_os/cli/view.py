@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import time
 
+from ..exceptions import InvalidArgument, LogFileError, VisualizationError
 from ..simulation.log import SimulationLog
 from ..viz import play, record_html, robot_for_log, start_viewer, stop_viewer
 from ..viz.scene import DEFAULT_FPS, check_rate_fps
@@ -37,10 +38,15 @@ def add_view_command(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_view(args) -> int:
-    input_file(args.log, "LOG")
+    try:
+        input_file(args.log, "LOG")
+        log = SimulationLog.load(args.log)
+    except (InvalidArgument, LogFileError) as e:  # missing, truncated, not an .npz, not a log
+        reason = e.reason if isinstance(e, LogFileError) else e.expected
+        raise VisualizationError(f"cannot read the log {args.log!r}: {reason}. Give a .npz written by "
+                                 "SimulationLog.save_npz.") from e
     if args.html:
         output_file(args.html, "--html")
-    log = SimulationLog.load(args.log)  # LogFileError: truncated, not an .npz, not a log
     robot = robot_for_log(log, args.robot, args.passive)
     if args.html:
         out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop)

@@ -161,8 +161,8 @@ class TrackingSupervisor(Supervisor):
         self.joint_control = joint_control if joint_control is not None else BrakedJointControl(self.robot)
         self.stop_when = stop_when
         self.policy = policy
-        self.hysteresis = check_number("hysteresis", hysteresis, low=1.0, low_open=True, high=1.0 / max(
-            controller.singularity_threshold, 1e-12), fix="Pass a factor > 1 on the threshold, e.g. 2.")
+        self.hysteresis = check_number("hysteresis", hysteresis, low=1.0, low_open=True,
+                                       fix="Pass a factor > 1 on the threshold, e.g. 2.")
         self.guard_s = check_number("guard_s", guard_s, low=0.0, unit="s", fix="Pass e.g. 0.2 (0: no prediction).")
         self.guard_every_s = check_number("guard_every_s", guard_every_s, low=0.0, low_open=True, unit="s")
         self.alternate: OperationalSpaceController | None = None

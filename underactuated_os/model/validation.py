@@ -23,8 +23,8 @@ import pinocchio as pin
 
 from ..exceptions import NonPhysicalModel, UnsupportedJoint, URDFError
 
-__all__ = ["MAX_INERTIA_KG_M2", "MAX_LENGTH_M", "MAX_MASS_KG", "check_inertia_tensor", "check_moving_mass",
-           "check_urdf"]
+__all__ = ["MAX_INERTIA_KG_M2", "MAX_LENGTH_M", "MAX_MASS_KG", "NUMERIC_ATTRIBUTES", "check_inertia_tensor",
+           "check_moving_mass", "check_urdf"]
 
 MAX_MASS_KG = 1e6
 """The largest link or payload mass accepted [kg] (a 1e308 kg link overflows the dynamics)."""
@@ -137,6 +137,51 @@ def _check_joint(path: Path, joint: ET.Element) -> None:
                 raise NonPhysicalModel(name, f"<dynamics {key}=\"{x:g}\"> is negative (it would feed energy "
                                              "into the joint)", f"Give {key} a value >= 0.", what="Joint")
 
+NUMERIC_ATTRIBUTES = {
+    "origin": ("xyz", "rpy"), "axis": ("xyz",), "mass": ("value",),
+    "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+    "limit": ("lower", "upper", "effort", "velocity"), "dynamics": ("damping", "friction"),
+    "safety_controller": ("soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity"),
+    "calibration": ("rising", "falling"), "mimic": ("multiplier", "offset"),
+    "box": ("size",), "cylinder": ("radius", "length"), "sphere": ("radius",), "capsule": ("radius", "length"),
+    "mesh": ("scale",), "color": ("rgba",),
+}
+"""The URDF elements and their numeric attributes: every number in them must be finite."""
+COUNTS = {("origin", "xyz"): 3, ("origin", "rpy"): 3, ("axis", "xyz"): 3, ("box", "size"): 3, ("mesh", "scale"): 3,
+          ("color", "rgba"): 4}
+"""How many numbers the vector attributes hold (the others hold one)."""
+NON_NEGATIVE_ATTRIBUTES = {"box": ("size",), "cylinder": ("radius", "length"), "sphere": ("radius",),
+                           "capsule": ("radius", "length"), "color": ("rgba",)}
+
+
+def _check_numbers(path: Path, root: ET.Element) -> None:
+    """Every number of :data:`NUMERIC_ATTRIBUTES` is finite (geometry sizes and colours >= 0): a NaN anywhere is
+    refused here, before a parser reads it as 0 or a viewer draws nothing.
+    """
+    parents = {child: parent for parent in root.iter() for child in parent}
+    for el in root.iter():
+        for key in NUMERIC_ATTRIBUTES.get(el.tag, ()):
+            text = el.get(key)
+            if text is None:
+                continue
+            try:
+                values = [float(t) for t in text.split()]
+            except ValueError:
+                values = [float("nan")]
+            owner = parents.get(el)
+            while owner is not None and owner.get("name") is None:
+                owner = parents.get(owner)
+            where = f"<{el.tag} {key}={text!r}>" + (f" in <{owner.tag} name={owner.get('name')!r}>"
+                                                   if owner is not None else "")
+            n = COUNTS.get((el.tag, key), 1)
+            if len(values) != n or not all(np.isfinite(values)):
+                what = "a finite number" if n == 1 else f"{n} finite numbers"
+                raise URDFError(str(path), f"{where}: not {what}",
+                                f"Write {what} in {key} (a NaN or inf would be read as 0 or break the model).")
+            if key in NON_NEGATIVE_ATTRIBUTES.get(el.tag, ()) and min(values) < 0:
+                raise URDFError(str(path), f"{where}: negative", f"Give {key} values >= 0.")
+
+
 def check_urdf(path: Path) -> ET.Element:
     """Parse the URDF as XML and check what Pinocchio does not: the reason of a failure and physical inertials."""
     try:
@@ -145,6 +190,7 @@ def check_urdf(path: Path) -> ET.Element:
         raise URDFError(str(path), f"XML error: {e}") from e
     if root.tag != "robot":
         raise URDFError(str(path), f"the root element is <{root.tag}>, a URDF's is <robot>")
+    _check_numbers(path, root)
     for link in root.iter("link"):
         name = link.get("name", "?")
         inertial = link.find("inertial")
