@@ -167,3 +167,13 @@ def test_random_inertials_are_physical_or_refused(tmp_path, mass, ixx, izz):
     else:
         with pytest.raises((uos.NonPhysicalModel, uos.URDFError)):
             uos.load_robot(p, passive=["joint2"])
+
+
+def test_parser_reason_without_cpp_locations(tmp_path):
+    """What only Pinocchio's URDF parser catches (a revolute joint without <limit>) comes with its reason, not its
+    C++ source locations."""
+    p = urdf_variant(tmp_path, '<limit effort="1000.0" velocity="100.0" lower="-6.283185307179586" '
+                               'upper="6.283185307179586"/>', "")
+    with pytest.raises(uos.URDFError, match="does not specify limits") as e:
+        uos.load_robot(p, passive=["joint2"])
+    assert "at line" not in str(e.value) and ".cpp" not in str(e.value)

@@ -67,9 +67,12 @@ def check_int(field: str, value, *, low: int | None = None, high: int | None = N
     expected = "an integer" + (f" {where}" if where else "")
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidArgumentType(field, value, f"it must be {expected}, not a {type(value).__name__}", fix)
-    if not (math.isfinite(float(value)) and float(value) == int(value)):
+    if isinstance(value, numbers.Integral):
+        n = int(value)
+    elif math.isfinite(float(value)) and float(value).is_integer():
+        n = int(value)
+    else:
         raise InvalidArgument(field, value, f"it must be {expected}", fix)
-    n = int(value)
     if (low is not None and n < low) or (high is not None and n > high):
         raise InvalidArgument(field, value, f"it must be {expected}", fix)
     return n

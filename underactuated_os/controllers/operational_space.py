@@ -183,7 +183,7 @@ class OperationalSpaceController:
             out.append(a)
         if not np.isfinite(out[0].sum() + out[1].sum() + out[2].sum()):
             bad = next(n for n, a in zip(("x_des", "xd_des", "xdd_des"), out, strict=True) if not np.isfinite(a).all())
-            raise InvalidArgument(bad, out[("x_des", "xd_des", "xdd_des").index(bad)], "it must be finite",
+            raise InvalidArgument(bad, out[("x_des", "xd_des", "xdd_des").index(bad)], f"{bad} must be finite",
                                   "Check the reference: it returned a NaN or an infinity.")
         return out
 

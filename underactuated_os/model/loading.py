@@ -74,7 +74,10 @@ def _build_model(path: Path) -> tuple[pin.Model, UrdfTree, str | None]:
             err = e
     text = captured()
     if err is not None:
-        raise URDFError(str(path), text or str(err)) from err
+        # Pinocchio's (urdfdom's) reason without its C++ source locations ("at line 586 in .../joint.cpp")
+        reason = "; ".join(ln.strip().removeprefix("Error:").strip() for ln in text.splitlines()
+                           if ln.strip() and not ln.strip().startswith("at line "))
+        raise URDFError(str(path), f"the URDF parser says: {reason or err}") from err
     return model, tree, xml
 
 

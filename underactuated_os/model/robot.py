@@ -329,7 +329,7 @@ class Robot:
             raise InvalidArgument(what, q, f"it must have shape ({self.nq},) for {self.name}, got shape {q.shape}",
                                   "Build it with robot.configuration(angles) (one angle per joint).")
         if not np.isfinite(q).all():
-            raise InvalidArgument(what, q, "it must be finite", "Pass finite joint positions [rad or m].")
+            raise InvalidArgument(what, q, f"{what} must be finite", "Pass finite joint positions [rad or m].")
         if self.nq != self.nv and not pin.isNormalized(self.model, q, 1e-9):
             raise InvalidArgument(what, q, f"the continuous joints of {self.name} have (cos, sin) pairs that are "
                                   "not of unit norm", "Build q with robot.configuration(angles) or pin.normalize.")
@@ -345,7 +345,7 @@ class Robot:
             raise InvalidArgument(what, v, f"it must have shape ({self.nv},) for {self.name} (one per joint), got "
                                   f"shape {v.shape}")
         if not np.isfinite(v).all():
-            raise InvalidArgument(what, v, "it must be finite", f"Pass {self.nv} finite numbers.")
+            raise InvalidArgument(what, v, f"{what} must be finite", f"Pass {self.nv} finite numbers.")
         return v
 
     def _finite_result(self, out: np.ndarray, what: str, q, v) -> np.ndarray:
