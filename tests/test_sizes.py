@@ -289,7 +289,7 @@ def test_the_cli_refuses_in_one_line_and_names_the_flag(argv, field, tmp_path):
     err = io.StringIO()
     with redirect_stderr(err):
         code = main([*argv, "--out", str(tmp_path / "out")])
-    assert code == 1
+    assert code == 2  # bad input (a size past its limit is the caller's to change): exit 2, a failed run is 1
     text = err.getvalue().strip()
     assert text.startswith("uos: error:") and "\n" not in text and field in text
     if "control periods" not in field:
@@ -303,7 +303,7 @@ def test_uos_view_html_with_a_huge_fps(step_log, tmp_path):
     err = io.StringIO()
     with redirect_stderr(err):
         code = main(["view", str(tmp_path / "run.npz"), "--fps", "1e9", "--html", str(tmp_path / "run.html")])
-    assert code == 1 and "fps = 1000000000.0" in err.getvalue() and not (tmp_path / "run.html").exists()
+    assert code == 2 and "fps = 1000000000.0" in err.getvalue() and not (tmp_path / "run.html").exists()
     assert main(["view", str(tmp_path / "run.npz"), "--fps", "60", "--html", str(tmp_path / "run.html")]) == 0
     assert (tmp_path / "run.html").stat().st_size > 0
 

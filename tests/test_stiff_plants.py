@@ -160,7 +160,7 @@ def test_closed_loop_pole_is_the_triple_root():
 @pytest.mark.parametrize("bad", [0, -1, 2.5, "4", True, float("nan")])
 def test_bad_substeps_are_refused(arai, bad):
     ctrl = uos.OperationalSpaceController(arai, uos.Cartesian(arai), ["y"])
-    with pytest.raises(ValueError, match="substeps must be an integer >= 1 .* or None"):
+    with pytest.raises(ValueError, match=r"substeps = .* is invalid: it must be an integer >= 1.* or None"):
         uos.simulate(arai, ctrl, np.array([-0.84, 1.68]), duration=0.01, reference=uos.Step([0.0]), substeps=bad)
 
 

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from pathlib import Path
 
-from ..exceptions import CampaignError, PerturbationError
+from ..exceptions import CampaignError, InvalidArgument, PerturbationError
 from ..model import Payload, load_robot
 from ..studies.robustness import (
     AXES,
@@ -21,7 +20,7 @@ from ..studies.robustness import (
     process_pool,
     robustness_campaign,
 )
-from .common import add_limits_arg, limits_from_args
+from .common import add_limits_arg, limits_from_args, output_dir
 
 __all__ = ["add_robustness_command"]
 
@@ -39,14 +38,30 @@ def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
     return out
 
 
+def _connect(client_class, address: str):
+    """A Dask client of the scheduler at ``address``: a malformed address is an
+    :class:`~underactuated_os.exceptions.InvalidArgument`, one where no scheduler answers (10 s) a
+    :class:`~underactuated_os.exceptions.CampaignError`; both name it.
+    """
+    try:
+        return client_class(address, timeout="10s")
+    except (ValueError, TypeError) as e:  # malformed: a usage error
+        raise InvalidArgument("--scheduler", address, f"it is not a scheduler address ({' '.join(str(e).split())})",
+                              "Pass the address the scheduler prints, e.g. tcp://127.0.0.1:8786.") from None
+    except (OSError, TimeoutError) as e:
+        raise CampaignError(f"--scheduler {address!r}: no Dask scheduler answers there ({type(e).__name__}: "
+                            f"{' '.join(str(e).split())[:200]}). Pass the address the scheduler prints, e.g. "
+                            "tcp://127.0.0.1:8786, or drop --scheduler to run on local processes") from None
+
+
 def _cmd_robustness(args: argparse.Namespace) -> int:
     sizes = _parse_sizes(args.size)
     axes = args.axes or list(AXES)
     perts = default_perturbations(axes, adaptive=not args.no_adaptive, sizes=sizes)
     payload = Payload(args.payload_kg, frame="tip") if args.payload_kg else None
     robot = load_robot(args.robot, passive=args.passive, payload=payload)
-    out = Path(args.out)
-    results = Path(args.results) if args.results else out / "runs"
+    out = output_dir(args.out)
+    results = output_dir(args.results, "--results") if args.results else out / "runs"
     executor = None
     client = None
     if args.scheduler:
@@ -55,7 +70,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         except ImportError:
             raise CampaignError("--scheduler needs dask.distributed: pip install 'underactuated_os[distributed]' "
                                 "(or pip install dask distributed)") from None
-        client = Client(args.scheduler)
+        client = _connect(Client, args.scheduler)
         executor = client.get_executor(pure=False)
     elif args.workers is not None:
         executor = SerialExecutor() if args.workers <= 1 else process_pool(args.workers)

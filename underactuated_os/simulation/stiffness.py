@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import SimulationError, StiffnessError
+from ..exceptions import InvalidArgument, SimulationError, StiffnessError
 from ..model import Robot
 
 __all__ = [
@@ -204,8 +204,8 @@ class StepControl:
     def __init__(self, robot: Robot, control_dt: float, substeps: int | None, *, h_lambda: float = H_LAMBDA_MAX,
                  recheck_periods: int = 10, recheck_rad: float = 0.1, engine: str = "pinocchio"):
         if not (0 < h_lambda < RK4_REAL_LIMIT):
-            raise ValueError(f"h_lambda must lie in (0, {RK4_REAL_LIMIT:.3f}) (RK4's stability limit), got "
-                             f"{h_lambda}")
+            raise InvalidArgument("h_lambda", h_lambda, f"it must lie in (0, {RK4_REAL_LIMIT:.3f}), RK4's stability "
+                                  "limit on the real axis", f"Pass h_lambda={H_LAMBDA_MAX} (the default).")
         self.robot = robot
         self.engine = engine
         self.control_dt = float(control_dt)
