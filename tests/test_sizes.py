@@ -316,3 +316,21 @@ def test_allow_large_lifts_the_limits():
 
     assert limits_from_args(args) is UNLIMITED
     assert limits_from_args(build_parser().parse_args(["simulate"])) is DEFAULT_LIMITS
+
+
+def test_a_long_hand_written_chain_is_refused_before_its_data_is_made(tmp_path):
+    """Any URDF, not only planar_chain: load_robot checks the model's size right after parsing it, before the
+    Pinocchio data (n^3 memory) is created; a limit of one's own lets it through."""
+    from underactuated_os.model.chains import write_planar_chain
+
+    path = write_planar_chain(tmp_path / "long.urdf", 320, passive=["joint320"])  # writing is cheap
+    t0 = time.perf_counter()
+    with pytest.raises(ResourceLimitError) as info:
+        uos.load_robot(path)
+    assert time.perf_counter() - t0 < 5.0
+    e = info.value
+    assert e.field == "joints" and e.value == 320 and "load_robot" in str(e) and "UNLIMITED" in str(e)
+    small = write_planar_chain(tmp_path / "short.urdf", 12, passive=["joint12"])
+    assert uos.load_robot(small).nv == 12
+    with pytest.raises(ResourceLimitError):
+        uos.load_robot(small, limits=SizeLimits(max_memory_gb=1e-6))

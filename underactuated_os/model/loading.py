@@ -30,6 +30,7 @@ from ..exceptions import (
     UnsupportedJoint,
     URDFError,
 )
+from ..sizes import SizeLimits, chain_estimate, resolve_limits
 from .erd import ERD_DEFAULTS, captured_stderr, erd_floating, erd_names, erd_urdf
 from .payload import Payload, merge_payload, payload_list
 from .robot import SUPPORTED_JOINTS, Robot
@@ -261,11 +262,16 @@ def _lock_spec(lock) -> dict[str, float]:
     return dict.fromkeys(check_strings("lock", lock, fix), 0.0)
 
 
-def _locked_model(path: Path, spec: dict, lock) -> tuple[pin.Model, UrdfTree, str | None, dict[str, float]]:
+def _locked_model(path: Path, spec: dict, lock, limits: SizeLimits | None = None
+                  ) -> tuple[pin.Model, UrdfTree, str | None, dict[str, float]]:
     """The model of a resolved source with its joints locked (``lock``, else the spec's, plus mimic followers):
-    (model, tree, normalized text or None, {locked joint: position}).
+    (model, tree, normalized text or None, {locked joint: position}). The model's size is checked against
+    ``limits`` before any Pinocchio data (whose memory grows as n^3) is made.
     """
     model, tree, xml = _build_model(path)
+    resolve_limits(limits).check("joints", model.nv, chain_estimate(model.nv),
+                                 override="pass load_robot(..., limits=SizeLimits(max_memory_gb=...)) or "
+                                          "limits=UNLIMITED")
     lock_spec = _lock_spec(spec.get("lock", {}) if lock is None else lock)
     for jname in lock_spec:
         if jname not in model.names[1:]:
@@ -309,6 +315,7 @@ def load_robot(
     payload: Payload | Sequence[Payload] | None = None,
     tip: str | None = None,
     lock: Mapping[str, float] | Iterable[str] | None = None,
+    limits: SizeLimits | None = None,
 ) -> Robot:
     """Load an arm from a URDF and declare its passive joints.
 
@@ -326,6 +333,7 @@ def load_robot(
         lock: joints to remove from the model, as names (locked at 0) or ``{name: position}``; overrides the
             sidecar (panda's fingers are locked by default). A joint that ``<mimic>``-s a locked joint is locked
             with it (at ``multiplier * position + offset``).
+        limits: the most memory and time loading may take (default :data:`~underactuated_os.sizes.DEFAULT_LIMITS`).
 
     Returns:
         A validated :class:`Robot`.
@@ -338,9 +346,11 @@ def load_robot(
         TipError: no tip given and the movable joints form a tree.
         JointNotFound, FrameNotFound: an unknown name (the valid ones are listed).
         ActuationError: no passive joint, or no active joint.
+        ResourceLimitError: the model is so large that its Pinocchio data would need more memory or time than
+            ``limits`` allow (default :data:`~underactuated_os.sizes.DEFAULT_LIMITS`: about 290 joints).
     """
     path, package_dirs, spec, name = _resolve_source(source)
-    model, tree, xml, lock_spec = _locked_model(path, spec, lock)
+    model, tree, xml, lock_spec = _locked_model(path, spec, lock, limits)
     joint_names = list(model.names[1:])
 
     # Armature (rotor inertia) and damping (viscous friction); the sidecar's entries for joints locked away are moot
