@@ -280,3 +280,29 @@ class ViewerServerError(UnderactuatedError, RuntimeError):
 
 class TipError(UnderactuatedError, ValueError):
     """No end-effector frame was chosen and none follows from the URDF (its movable joints branch into a tree)."""
+
+
+class NoRegularChoice(UnderactuatedError, ValueError):
+    """No active-component set the advisor offers keeps a move regular for these passive joints.
+
+    Raised by :func:`~underactuated_os.studies.tip_move.simulate_tip_move` (``uos simulate`` without ``--active``
+    and ``--q0``) when the look-ahead on the model of each of the advisor's best choices meets a singularity or
+    diverges.
+
+    Attributes:
+        robot: the arm's name.
+        passive: its passive joints.
+        tried: the choices tried, best-ranked first: (active components, why its predicted run failed).
+    """
+
+    def __init__(self, robot: str, passive: Iterable[str], tried: Iterable[tuple[Iterable[str], str]]):
+        self.robot = robot
+        self.passive = tuple(passive)
+        self.tried = tuple((tuple(c), str(why)) for c, why in tried)
+        listed = "; ".join(f"[{', '.join(c)}]: {why}" for c, why in self.tried)
+        super().__init__(
+            f"No regular choice for {robot} with passive joints {list(self.passive)}: the advisor's "
+            f"{len(self.tried)} best active-component sets, each at its best posture, all meet a singularity or "
+            f"diverge on the model ({listed}). Choose other passive joints, a smaller move, give --active and "
+            "--q0 yourself (see `uos advise`), or a singularity policy other than 'raise'."
+        )

@@ -7,6 +7,7 @@ import sys
 
 from ..exceptions import UnderactuatedError
 from .advise import add_advise_command
+from .arms import add_arms_command
 from .bench import add_bench_command
 from .info import add_info_commands
 from .models import add_models_command
@@ -32,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_reproduce_command(sub)
     add_simulate_command(sub)
     add_advise_command(sub)
+    add_arms_command(sub)
     add_bench_command(sub)
     add_models_command(sub)
     add_opcount_command(sub)

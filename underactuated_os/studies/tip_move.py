@@ -1,0 +1,244 @@
+"""The closed-loop move of ``uos simulate``: one component of the tip stepped, on any arm, with a result record.
+
+:func:`simulate_tip_move` is the body of ``uos simulate`` (the command only loads the robot, calls it, saves and
+prints what it returns) and the unit of the acceptance sweep (:mod:`underactuated_os.studies.acceptance`), so both
+run the same code. Without ``active`` and ``q0`` the advisor chooses the active components and the start posture:
+its first choice (of its six best) whose run, predicted on the model by
+:func:`~underactuated_os.simulation.look_ahead`, stays regular and ends within 1e-4 of its target (else the first
+that stays regular); when none stays regular and the singularity policy is ``"raise"``, a typed
+:class:`~underactuated_os.exceptions.NoRegularChoice` says so and why, set by set. The first active component
+moves by ``step_m`` (a minimum-jerk reference in 0.5 s), the others hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..advisor import Choice, advise
+from ..controllers import OperationalSpaceController, PIDGains
+from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
+from ..exceptions import NoRegularChoice
+from ..model import Robot
+from ..simulation import MinimumJerk, SimulationLog, look_ahead, simulate
+from ..singularity import typical_row_scale
+from .arms import ArmScenario, arm_coordinates, with_orientation_components
+
+__all__ = ["AdvisedChoice", "TipMove", "simulate_tip_move"]
+
+ADVISOR_TRIES = 6
+"""How many of the advisor's best choices are tried (by a look-ahead on the model) before its best is taken."""
+
+CONVERGED_TOL = 1e-4
+"""A run has converged when its active components end within this of their target [m or rad]."""
+
+
+@dataclass(frozen=True)
+class AdvisedChoice:
+    """What the advisor chose for a run without ``active`` and ``q0``."""
+
+    choice: Choice
+    """The choice taken (components, coordinates, posture, measures)."""
+    rank: int
+    """Its rank among the advisor's choices, from 1."""
+    verified: bool
+    """Whether a look-ahead on the model predicted its run regular (else: no tried choice was, this is the best)."""
+    radius_rad: float
+    """The advisor's neighbourhood radius [rad]."""
+    rejected: tuple[tuple[tuple[str, ...], str], ...] = ()
+    """The choices tried and not taken, best-ranked first: (components, why: the look-ahead's message)."""
+    converges: bool = True
+    """Whether its predicted run ends within :data:`CONVERGED_TOL` of the target (when verified)."""
+
+    def describe(self, robot_name: str) -> str:
+        """The line ``uos simulate`` prints about the choice."""
+        c = self.choice
+        how = ("no choice's run was predicted regular on the model: this is the best-ranked" if not self.verified
+               else "its run predicted regular on the model" + ("" if self.converges else
+                                                               f", though not within {CONVERGED_TOL:g} of the "
+                                                               "target at the end"))
+        return (f"advisor's choice #{self.rank} (no --active/--q0): active {list(c.components)} at q0 = "
+                f"[{', '.join(f'{a:.4f}' for a in c.angles)}] (coupling measure {c.measure:.3f}, margin "
+                f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}; see `uos advise {robot_name}`)")
+
+
+@dataclass(frozen=True)
+class TipMove:
+    """The result of :func:`simulate_tip_move`."""
+
+    robot: Robot
+    coords: OperationalCoordinates
+    """The operational coordinates the controller read (the active components among them)."""
+    active: tuple[str, ...]
+    """The active components."""
+    active_rows: np.ndarray
+    """Their rows in ``coords``."""
+    q0: np.ndarray
+    """The start configuration, shape (nq,)."""
+    goal: np.ndarray
+    """The target of the active components at the end of the move [m or rad], shape (r,)."""
+    log: SimulationLog
+    engine: str
+    advised: AdvisedChoice | None = None
+    """The advisor's choice, when it chose (no ``active`` and no ``q0``)."""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def final_error(self) -> float:
+        """Largest distance of an active component from its target at the log's last state [m or rad].
+
+        Computed from the logged joint state through the coordinates (not from the controller's own error
+        record): ``inf`` when that state is not finite.
+        """
+        return component_error(self.coords, self.active_rows, self.goal, self.log.q[-1])
+
+    @property
+    def finite(self) -> bool:
+        """Whether every logged state, torque and error is finite."""
+        return all(np.isfinite(a).all() for a in (self.log.q, self.log.v, self.log.tau, self.log.error))
+
+    def summary(self, duration_s: float) -> str:
+        """The line ``uos simulate`` prints at the end (before the files it wrote)."""
+        return (f"{self.robot.name} on {self.engine}: passive {list(self.robot.passive_joints)}, active components "
+                f"{list(self.active)}; final error {np.abs(self.log.error[-1]).max():.3e} after {duration_s} s "
+                f"({self.log.meta['substeps']} integration substeps per period, {self.log.meta['substeps_mode']})")
+
+
+def step_reference(x0: np.ndarray, step_m: float, duration_s: float) -> MinimumJerk:
+    """The run's reference: the first active component moves by ``step_m`` (minimum jerk in 0.5 s, or less)."""
+    goal = np.array(x0, dtype=float).copy()
+    goal[0] += step_m
+    return MinimumJerk(np.array(x0, dtype=float), goal, min(0.5, duration_s))
+
+
+def component_error(coords: OperationalCoordinates, rows: np.ndarray, goal: np.ndarray, q: np.ndarray) -> float:
+    """Largest distance of the components ``rows`` of ``coords`` at q from ``goal`` [m or rad] (inf if q is not
+    finite), through the coordinates' own error (an orientation's is not a plain difference).
+    """
+    if not np.isfinite(q).all():
+        return float("inf")
+    value = coords.value(q)
+    desired = value.copy()
+    desired[rows] = goal
+    return float(np.abs(coords.error(desired, value)[rows]).max())
+
+
+def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
+                   pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL) -> AdvisedChoice:
+    """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
+    regular and ends within ``tolerance`` of its target; else the first that stays regular; else (``verified``
+    False) its best.
+    """
+    advice = advise(robot, axes=axes, starts=starts)
+    rejected, regular = [], None
+    for k, c in enumerate(advice.choices[:tries], 1):
+        ctrl = OperationalSpaceController(robot, c.coords, list(c.components), PIDGains.triple_pole(pole_rad_s))
+        reference = step_reference(c.coords.value(c.q), step_m, duration_s)
+        pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
+        if not pred.ok:
+            rejected.append((tuple(c.components), pred.message))
+            continue
+        err = component_error(c.coords, np.array(ctrl.active_rows), reference.goal, pred.log.q[-1])
+        if err <= tolerance:
+            return AdvisedChoice(c, k, True, advice.radius_rad, tuple(rejected))
+        rejected.append((tuple(c.components), f"its predicted run ends {err:.2e} from the target after "
+                                              f"{duration_s:g} s (tolerance {tolerance:g})"))
+        if regular is None and np.isfinite(err):
+            regular = (c, k)
+    if regular is not None:  # regular but slower than the tolerance: still the best bet
+        return AdvisedChoice(regular[0], regular[1], True, advice.radius_rad, tuple(rejected), converges=False)
+    return AdvisedChoice(advice.best, 1, False, advice.radius_rad, tuple(rejected))
+
+
+def default_coords(robot: Robot, axes: str | None = None) -> OperationalCoordinates:
+    """Cartesian coordinates of the tip: ``axes``, else the axes it can move along (all three, or the arm's)."""
+    if axes:
+        return Cartesian(robot, axes=axes)
+    full = Cartesian(robot, axes="xyz")
+    scale = typical_row_scale(full, [0, 1, 2])
+    movable = "".join(a for a, sc in zip("xyz", scale if scale is not None else [1, 1, 1], strict=True) if sc > 1e-9)
+    coords = Cartesian(robot, axes=movable) if len(movable) >= robot.n_active or len(movable) < 3 else None
+    return coords if coords is not None else arm_coordinates(robot)
+
+
+def simulate_tip_move(
+    robot: Robot,
+    *,
+    scenario: ArmScenario | None = None,
+    axes: str | None = None,
+    active: Sequence[str] | None = None,
+    switch_to: Sequence[str] | None = None,
+    q0: Sequence[float] | None = None,
+    step_m: float = 0.01,
+    duration_s: float = 2.0,
+    pole_rad_s: float = 10.0,
+    policy: str = "raise",
+    engine: str = "pinocchio",
+    substeps: int | None = None,
+    on_advice: Callable[[AdvisedChoice], None] | None = None,
+) -> TipMove:
+    """Step the first active component of an arm by ``step_m`` and hold: what ``uos simulate`` runs.
+
+    Args:
+        robot: the arm and its passive joints.
+        scenario: the arm's scenario (:data:`~underactuated_os.studies.arms.ARM_SCENARIOS`), if it has one: its
+            posture is a start of the advisor's search when its passive joints are the robot's, and the start
+            posture with ``active`` and no ``q0``.
+        axes: Cartesian components of the tip (default: those it can move along).
+        active: the active components (default, with no ``q0`` either: the advisor's choice).
+        switch_to: the components the ``"switch"`` policy makes active.
+        q0: the start posture, one angle per joint [rad] (default: the advisor's, or the scenario's, or 0.4 each).
+        step_m: the move of the first active component [m or rad].
+        duration_s: simulated time [s].
+        pole_rad_s: the triple pole of the gains [rad/s].
+        policy: near a dynamic singularity: ``"raise"``, ``"brake"`` or ``"switch"``.
+        engine: the simulation engine.
+        substeps: integration steps per control period (default: chosen from the plant's stiffness).
+        on_advice: called with the advisor's choice before the run starts (``uos simulate`` prints it there, so
+            that it is shown even when the run then fails).
+
+    Returns:
+        :class:`TipMove`.
+
+    Raises:
+        NoRegularChoice: the advisor chose, ``policy`` is ``"raise"`` and the predicted run of each of its best
+            choices meets a singularity or diverges (the run would stop with the error the model predicts).
+        what :func:`~underactuated_os.simulation.simulate` raises (a singularity, a divergence), and
+        :class:`~underactuated_os.exceptions.CoordinateError` for active components that do not exist or cannot be
+        active together.
+    """
+    scenario_start = scenario is not None and list(scenario.passive) == list(robot.passive_joints)
+    advised = None
+    if not active and q0 is None:  # the advisor chooses the active components and the start posture
+        starts = [np.array(scenario.q0)] if scenario_start else []
+        advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
+                                 pole_rad_s=pole_rad_s)
+        if not advised.verified and policy == "raise":  # its run would stop at the singularity the model predicts
+            raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected)
+        if on_advice is not None:
+            on_advice(advised)
+        coords, names, q_start = advised.choice.coords, list(advised.choice.components), advised.choice.q
+    else:
+        coords = default_coords(robot, axes)
+        extra = robot.n_active - coords.size
+        if extra > 0 and not active:
+            # more motors than components: the last active joints join as joint coordinates
+            coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[-extra:])))
+        if active:  # partial orientation by name (roll, pitch, yaw, xaxis_x, ...): coordinates, not rx, ry, rz
+            coords = with_orientation_components(robot, coords, list(active) + list(switch_to or []))
+        names = list(active) if active else list(coords.names[: robot.n_active])
+        if q0 is not None:
+            q_start = robot.configuration(np.array(q0, dtype=float))
+        elif scenario_start:
+            q_start = robot.configuration(np.array(scenario.q0))
+        else:  # the all-zero pose is singular for most arms (stretched out): start from a generic posture
+            q_start = robot.configuration(np.full(robot.nv, 0.4))
+    ctrl = OperationalSpaceController(robot, coords, names, PIDGains.triple_pole(pole_rad_s))
+    reference = step_reference(coords.value(q_start)[ctrl.active_rows], step_m, duration_s)
+    # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
+    log = simulate(robot, ctrl, q_start, None, duration_s, reference=reference, policy=policy, switch_to=switch_to,
+                   engine=engine, substeps=substeps)
+    return TipMove(robot, coords, tuple(names), np.array(ctrl.active_rows), q_start, reference.goal.copy(), log,
+                   engine, advised)
