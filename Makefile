@@ -5,8 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= results
+JOBS ?= 2
 
-.PHONY: test demo bench lint install clean
+.PHONY: test demo bench arms lint install clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +28,10 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m pytest benchmarks -o addopts="" --benchmark-only -q -p no:cacheprovider
+
+# The acceptance table: every arm with each revolute joint passive in turn, on `uos simulate`'s defaults.
+arms: $(STAMP)
+	$(PY) -m underactuated_os arms --all --jobs $(JOBS) --out docs/arms.md
 
 lint: $(STAMP)
 	$(PY) -m ruff check underactuated_os tests benchmarks examples

@@ -283,26 +283,51 @@ class TipError(UnderactuatedError, ValueError):
 
 
 class NoRegularChoice(UnderactuatedError, ValueError):
-    """No active-component set the advisor offers keeps a move regular for these passive joints.
+    """No active-component set the advisor offers keeps a move regular and settles, for these passive joints.
 
     Raised by :func:`~underactuated_os.studies.tip_move.simulate_tip_move` (``uos simulate`` without ``--active``
-    and ``--q0``) when the look-ahead on the model of each of the advisor's best choices meets a singularity or
-    diverges.
+    and ``--q0``, singularity policy ``raise``) when the run of each of the advisor's best choices, predicted on the
+    model, meets a singularity, diverges, or stays regular but does not end within the tolerance of its target.
 
     Attributes:
         robot: the arm's name.
         passive: its passive joints.
-        tried: the choices tried, best-ranked first: (active components, why its predicted run failed).
+        tried: the choices tried, best-ranked first: (active components, kind, why its predicted run was refused),
+            kind one of ``"dynamic"``, ``"kinematic"`` (a singularity met), ``"diverged"``, ``"unsettled"``
+            (regular, but not within the tolerance at the end).
+        closest: the smallest final distance from the target among the predicted runs that stayed regular [m or
+            rad] (None when none did).
+        tolerance: the distance a run must end within [m or rad]; duration_s: the run's duration [s].
     """
 
-    def __init__(self, robot: str, passive: Iterable[str], tried: Iterable[tuple[Iterable[str], str]]):
+    _KINDS = {"dynamic": "meet a dynamic singularity", "kinematic": "a kinematic singularity", "diverged": "diverge",
+              "unsettled": "stay regular but do not settle"}
+
+    def __init__(self, robot: str, passive: Iterable[str], tried: Iterable[tuple[Iterable[str], str, str]], *,
+                 closest: float | None = None, tolerance: float = 1e-4, duration_s: float | None = None):
         self.robot = robot
         self.passive = tuple(passive)
-        self.tried = tuple((tuple(c), str(why)) for c, why in tried)
-        listed = "; ".join(f"[{', '.join(c)}]: {why}" for c, why in self.tried)
+        self.tried = tuple((tuple(c), str(kind), str(why)) for c, kind, why in tried)
+        self.closest = None if closest is None else float(closest)
+        self.tolerance = float(tolerance)
+        self.duration_s = duration_s
+        within = f" in {duration_s:g} s" if duration_s is not None else ""
+        counts = self.counts()
+        why = ", ".join(f"{counts[k]} {what}" for k, what in self._KINDS.items() if counts.get(k))
+        closest = "" if closest is None else f"; the closest regular one ends {closest:.2e} from its target"
+        shown = "; ".join(f"[{', '.join(c)}] {why_}" for c, _, why_ in self.tried[:3])
+        more = f" (and {len(self.tried) - 3} more)" if len(self.tried) > 3 else ""
         super().__init__(
-            f"No regular choice for {robot} with passive joints {list(self.passive)}: the advisor's "
-            f"{len(self.tried)} best active-component sets, each at its best posture, all meet a singularity or "
-            f"diverge on the model ({listed}). Choose other passive joints, a smaller move, give --active and "
-            "--q0 yourself (see `uos advise`), or a singularity policy other than 'raise'."
+            f"No regular choice for {robot} with passive joints {list(self.passive)}: none of the advisor's "
+            f"{len(self.tried)} best active-component sets, each at its best posture, has a predicted run on the "
+            f"model that stays regular and ends within {self.tolerance:g} of its target{within} ({why}{closest}). "
+            f"Best-ranked: {shown}{more}. Choose other passive joints, a longer --duration or a smaller --step, "
+            "give --active and --q0 yourself (see `uos advise`), or a singularity policy other than 'raise'."
         )
+
+    def counts(self) -> dict[str, int]:
+        """How many tried choices were refused, per kind (``dynamic``, ``kinematic``, ``diverged``, ``unsettled``)."""
+        out: dict[str, int] = {}
+        for _, kind, _ in self.tried:
+            out[kind] = out.get(kind, 0) + 1
+        return out

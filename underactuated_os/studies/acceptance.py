@@ -70,6 +70,10 @@ class AcceptanceRow:
     """The class of the error that ended the row, if any."""
     message: str = ""
     """The head of its message, or why the row FAILED."""
+    goal: tuple[float, ...] = ()
+    """The target of the active components [m or rad] (empty when no run started)."""
+    q_end: tuple[float, ...] = ()
+    """The run's last configuration, shape (nq,) (empty when no run started)."""
 
     @property
     def ok(self) -> bool:
@@ -131,6 +135,13 @@ def _head(text: str, n: int = 160) -> str:
     return line if len(line) <= n else line[: n - 3] + "..."
 
 
+def _refusals(e: NoRegularChoice) -> str:
+    """Why the advisor's choices were refused, counted: the parenthesis of the error's first sentence."""
+    head = _head(e, 400)
+    start = head.find(" (")
+    return f"{len(e.tried)} tried: " + (head[start + 2: head.rfind(")")] if start > 0 else head)
+
+
 def run_row(arm: str, joint: str, *, duration_s: float = DURATION_S, timeout_s: float = TIMEOUT_S,
             tolerance: float = CONVERGED_TOL) -> AcceptanceRow:
     """Run ``uos simulate ARM --passive JOINT --duration duration_s`` in-process and classify it."""
@@ -149,14 +160,16 @@ def run_row(arm: str, joint: str, *, duration_s: float = DURATION_S, timeout_s: 
             return row("FAILED", error_class=type(e).__name__, message=_head(f"untyped error: {e}"))
         return row("TIMEOUT", message=f"longer than {timeout_s:g} s")
     except NoRegularChoice as e:
-        return row("no regular choice", error_class=type(e).__name__, message=_head(e))
+        return row("no regular choice", final_error=float("nan") if e.closest is None else e.closest,
+                   error_class=type(e).__name__, message=_refusals(e))
     except UnderactuatedError as e:
         log = getattr(e, "log", None)
         comps = tuple(log.active_components) if log is not None else ()
         return row("typed error", choice=comps, error_class=type(e).__name__, message=_head(e))
     except Exception as e:  # noqa: BLE001 - an untyped error is what the sweep looks for
         return row("FAILED", error_class=type(e).__name__, message=_head(f"untyped error: {e}"))
-    done = dict(choice=move.active, rank=move.advised.rank if move.advised else 0)
+    done = dict(choice=move.active, rank=move.advised.rank if move.advised else 0,
+                goal=tuple(float(g) for g in move.goal), q_end=tuple(float(x) for x in move.log.q[-1]))
     err = move.final_error
     logged = float(np.abs(move.log.error[-1]).max()) if len(move.log) else float("nan")
     if not move.finite or not np.isfinite(err):

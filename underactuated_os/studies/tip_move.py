@@ -3,11 +3,11 @@
 :func:`simulate_tip_move` is the body of ``uos simulate`` (the command only loads the robot, calls it, saves and
 prints what it returns) and the unit of the acceptance sweep (:mod:`underactuated_os.studies.acceptance`), so both
 run the same code. Without ``active`` and ``q0`` the advisor chooses the active components and the start posture:
-its first choice (of its six best) whose run, predicted on the model by
-:func:`~underactuated_os.simulation.look_ahead`, stays regular and ends within 1e-4 of its target (else the first
-that stays regular); when none stays regular and the singularity policy is ``"raise"``, a typed
-:class:`~underactuated_os.exceptions.NoRegularChoice` says so and why, set by set. The first active component
-moves by ``step_m`` (a minimum-jerk reference in 0.5 s), the others hold.
+its first choice (of its best :data:`ADVISOR_TRIES`) whose run, predicted on the model by
+:func:`~underactuated_os.simulation.look_ahead`, stays regular and ends within 1e-4 of its target. When none does
+and the singularity policy is ``"raise"``, a typed :class:`~underactuated_os.exceptions.NoRegularChoice` says so
+and why, set by set (with another policy the run goes on with the regular choice that ends closest, else the
+best-ranked). The first active component moves by ``step_m`` (a minimum-jerk reference in 0.5 s), the others hold.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 from ..advisor import Choice, advise
 from ..controllers import OperationalSpaceController, PIDGains
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
-from ..exceptions import NoRegularChoice
+from ..exceptions import KinematicSingularityError, NoRegularChoice
 from ..model import Robot
 from ..simulation import MinimumJerk, SimulationLog, look_ahead, simulate
 from ..singularity import typical_row_scale
@@ -28,8 +28,8 @@ from .arms import ArmScenario, arm_coordinates, with_orientation_components
 
 __all__ = ["AdvisedChoice", "TipMove", "simulate_tip_move"]
 
-ADVISOR_TRIES = 6
-"""How many of the advisor's best choices are tried (by a look-ahead on the model) before its best is taken."""
+ADVISOR_TRIES = 20
+"""How many of the advisor's best choices a look-ahead on the model tries, in rank order, for one that converges."""
 
 CONVERGED_TOL = 1e-4
 """A run has converged when its active components end within this of their target [m or rad]."""
@@ -47,10 +47,13 @@ class AdvisedChoice:
     """Whether a look-ahead on the model predicted its run regular (else: no tried choice was, this is the best)."""
     radius_rad: float
     """The advisor's neighbourhood radius [rad]."""
-    rejected: tuple[tuple[tuple[str, ...], str], ...] = ()
-    """The choices tried and not taken, best-ranked first: (components, why: the look-ahead's message)."""
+    rejected: tuple[tuple[tuple[str, ...], str, str], ...] = ()
+    """The choices tried and not taken, best-ranked first: (components, kind, why), kind ``"dynamic"``,
+    ``"kinematic"``, ``"diverged"`` or ``"unsettled"`` (see :class:`~underactuated_os.exceptions.NoRegularChoice`)."""
     converges: bool = True
     """Whether its predicted run ends within :data:`CONVERGED_TOL` of the target (when verified)."""
+    closest: float | None = None
+    """When it does not converge: where its predicted run ends, from the target [m or rad]."""
 
     def describe(self, robot_name: str) -> str:
         """The line ``uos simulate`` prints about the choice."""
@@ -128,27 +131,36 @@ def component_error(coords: OperationalCoordinates, rows: np.ndarray, goal: np.n
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
                    pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL) -> AdvisedChoice:
     """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
-    regular and ends within ``tolerance`` of its target; else the first that stays regular; else (``verified``
-    False) its best.
+    regular and ends within ``tolerance`` of its target (``verified`` and ``converges``); else the regular one that
+    ends closest (``converges`` False); else (``verified`` False) its best.
     """
     advice = advise(robot, axes=axes, starts=starts)
     rejected, regular = [], None
     for k, c in enumerate(advice.choices[:tries], 1):
         ctrl = OperationalSpaceController(robot, c.coords, list(c.components), PIDGains.triple_pole(pole_rad_s))
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
-        pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
+        try:
+            pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
+        except KinematicSingularityError as e:  # raised by the controller itself: the simulator gives it no log
+            rejected.append((tuple(c.components), "kinematic", f"meets a kinematic singularity (measure "
+                                                               f"{e.measure:.2e})" if e.measure is not None else
+                             "meets a kinematic singularity"))
+            continue
         if not pred.ok:
-            rejected.append((tuple(c.components), pred.message))
+            kind = pred.kind or "diverged"
+            what = "diverges" if kind == "diverged" else f"meets a {kind} singularity"
+            rejected.append((tuple(c.components), kind, f"{what} at t = {pred.t:.3f} s"))
             continue
         err = component_error(c.coords, np.array(ctrl.active_rows), reference.goal, pred.log.q[-1])
         if err <= tolerance:
             return AdvisedChoice(c, k, True, advice.radius_rad, tuple(rejected))
-        rejected.append((tuple(c.components), f"its predicted run ends {err:.2e} from the target after "
-                                              f"{duration_s:g} s (tolerance {tolerance:g})"))
-        if regular is None and np.isfinite(err):
-            regular = (c, k)
-    if regular is not None:  # regular but slower than the tolerance: still the best bet
-        return AdvisedChoice(regular[0], regular[1], True, advice.radius_rad, tuple(rejected), converges=False)
+        rejected.append((tuple(c.components), "unsettled",
+                         f"stays regular but ends {err:.2e} from its target"))
+        if np.isfinite(err) and (regular is None or err < regular[2]):
+            regular = (c, k, err)
+    if regular is not None:  # regular, but it does not settle within the tolerance: the closest
+        return AdvisedChoice(regular[0], regular[1], True, advice.radius_rad, tuple(rejected), converges=False,
+                             closest=regular[2])
     return AdvisedChoice(advice.best, 1, False, advice.radius_rad, tuple(rejected))
 
 
@@ -204,7 +216,7 @@ def simulate_tip_move(
 
     Raises:
         NoRegularChoice: the advisor chose, ``policy`` is ``"raise"`` and the predicted run of each of its best
-            choices meets a singularity or diverges (the run would stop with the error the model predicts).
+            choices meets a singularity, diverges, or does not end within 1e-4 of its target.
         what :func:`~underactuated_os.simulation.simulate` raises (a singularity, a divergence), and
         :class:`~underactuated_os.exceptions.CoordinateError` for active components that do not exist or cannot be
         active together.
@@ -215,8 +227,10 @@ def simulate_tip_move(
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
                                  pole_rad_s=pole_rad_s)
-        if not advised.verified and policy == "raise":  # its run would stop at the singularity the model predicts
-            raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected)
+        if policy == "raise" and not (advised.verified and advised.converges):
+            # the model predicts that its run stops at a singularity, or does not settle: say so, set by set
+            raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, closest=advised.closest,
+                                  tolerance=CONVERGED_TOL, duration_s=duration_s)
         if on_advice is not None:
             on_advice(advised)
         coords, names, q_start = advised.choice.coords, list(advised.choice.components), advised.choice.q
