@@ -33,7 +33,7 @@ FAST_ROWS = {
     ("arai2dof", "joint2"): "converged",  # bundled, planar: polar components about the shoulder
     ("ur5", "elbow_joint"): "converged",
     ("kinova", "j2s6s200_joint_1"): "converged",  # a continuous joint (nq = nv + 3) made passive
-    ("panda", "panda_joint2"): "no regular choice",  # the shoulder carries the arm: every choice turns singular
+    ("kinova", "j2s6s200_joint_2"): "no regular choice",  # the shoulder carries the arm: every choice turns singular
 }
 
 
@@ -102,9 +102,10 @@ def test_the_cli_runs_the_rows_code(tmp_path, capsys, fast_rows):
     assert tuple(log.active_components) == row.choice
     np.testing.assert_allclose(log.q[-1], row.q_end, rtol=0, atol=1e-12)
 
-    assert main(["simulate", "panda", "--passive", "panda_joint2", "--duration", "3", "--out", str(tmp_path)]) == 1
+    assert main(["simulate", "kinova", "--passive", "j2s6s200_joint_2", "--duration", "3", "--out",
+                 str(tmp_path)]) == 1
     err = capsys.readouterr().err
-    assert "No regular choice for panda with passive joints ['panda_joint2']" in err
+    assert "No regular choice for kinova with passive joints ['j2s6s200_joint_2']" in err
     assert "Choose other passive joints" in err
 
 

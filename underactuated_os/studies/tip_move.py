@@ -4,10 +4,11 @@
 prints what it returns) and the unit of the acceptance sweep (:mod:`underactuated_os.studies.acceptance`), so both
 run the same code. Without ``active`` and ``q0`` the advisor chooses the active components and the start posture:
 its first choice (of its best :data:`ADVISOR_TRIES`) whose run, predicted on the model by
-:func:`~underactuated_os.simulation.look_ahead`, stays regular and ends within 1e-4 of its target. When none does
-and the singularity policy is ``"raise"``, a typed :class:`~underactuated_os.exceptions.NoRegularChoice` says so
-and why, set by set (with another policy the run goes on with the regular choice that ends closest, else the
-best-ranked). The first active component moves by ``step_m`` (a minimum-jerk reference in 0.5 s), the others hold.
+:func:`~underactuated_os.simulation.look_ahead`, stays regular and ends within 1e-4 of its target, else the regular one
+that ends closest. When none stays regular and the singularity policy is ``"raise"``, a typed
+:class:`~underactuated_os.exceptions.NoRegularChoice` says so and why, set by set (with another policy the run
+goes on with the best-ranked). The first active component moves by ``step_m`` (a minimum-jerk reference in
+0.5 s), the others hold.
 """
 
 from __future__ import annotations
@@ -60,8 +61,8 @@ class AdvisedChoice:
         c = self.choice
         how = ("no choice's run was predicted regular on the model: this is the best-ranked" if not self.verified
                else "its run predicted regular on the model" + ("" if self.converges else
-                                                               f", though not within {CONVERGED_TOL:g} of the "
-                                                               "target at the end"))
+                                                               f", though it ends {self.closest:.2e} from "
+                                                               "the target"))
         return (f"advisor's choice #{self.rank} (no --active/--q0): active {list(c.components)} at q0 = "
                 f"[{', '.join(f'{a:.4f}' for a in c.angles)}] (coupling measure {c.measure:.3f}, margin "
                 f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}; see `uos advise {robot_name}`)")
@@ -216,7 +217,7 @@ def simulate_tip_move(
 
     Raises:
         NoRegularChoice: the advisor chose, ``policy`` is ``"raise"`` and the predicted run of each of its best
-            choices meets a singularity, diverges, or does not end within 1e-4 of its target.
+            choices meets a singularity or diverges.
         what :func:`~underactuated_os.simulation.simulate` raises (a singularity, a divergence), and
         :class:`~underactuated_os.exceptions.CoordinateError` for active components that do not exist or cannot be
         active together.
@@ -227,10 +228,10 @@ def simulate_tip_move(
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
                                  pole_rad_s=pole_rad_s)
-        if policy == "raise" and not (advised.verified and advised.converges):
-            # the model predicts that its run stops at a singularity, or does not settle: say so, set by set
-            raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, closest=advised.closest,
-                                  tolerance=CONVERGED_TOL, duration_s=duration_s)
+        if policy == "raise" and not advised.verified:
+            # the model predicts that every tried choice's run stops at a singularity or diverges: say so, set by set
+            raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, tolerance=CONVERGED_TOL,
+                                  duration_s=duration_s)
         if on_advice is not None:
             on_advice(advised)
         coords, names, q_start = advised.choice.coords, list(advised.choice.components), advised.choice.q
