@@ -334,3 +334,26 @@ def test_a_long_hand_written_chain_is_refused_before_its_data_is_made(tmp_path):
     assert uos.load_robot(small).nv == 12
     with pytest.raises(ResourceLimitError):
         uos.load_robot(small, limits=SizeLimits(max_memory_gb=1e-6))
+
+
+def test_a_stiff_plants_automatic_substeps_count_in_the_time_estimate():
+    """With substeps=None the run is first estimated at 4 substeps; once the plant's stiffness has chosen more (a
+    chain with a 20 g link at 0.2 N m s/rad needs more), the time is estimated again with them and refused past the
+    limit."""
+    from underactuated_os.sizes import simulation_estimate
+
+    r = uos.planar_chain(4, masses=[1.0, 1.0, 1.0, 0.02], lengths=[0.3, 0.3, 0.3, 0.05], plane="vertical",
+                         damping={"joint4": 0.2}, passive=["joint4"])
+    coords = uos.JointCoordinates(r, ["joint1", "joint2", "joint3"])
+    ctrl = uos.OperationalSpaceController(r, coords, list(coords.names))
+    q0 = r.configuration(np.array([0.3, 0.8, 0.5, 0.2]))
+    ref = uos.Constant(coords.value(q0))
+    log = uos.simulate(r, ctrl, q0, None, 0.02, reference=ref)
+    chosen = log.meta["substeps"]
+    assert chosen > 4
+    periods = 1000
+    at4 = simulation_estimate(periods, 4, r.nq, r.nv, r.n_active, 3).seconds
+    at_chosen = simulation_estimate(periods, chosen, r.nq, r.nv, r.n_active, 3).seconds
+    limit = SizeLimits(max_seconds=0.5 * (at4 + at_chosen))  # passes at 4 substeps, not at the chosen ones
+    with pytest.raises(ResourceLimitError):
+        uos.simulate(r, ctrl, q0, None, periods * 0.002, reference=ref, limits=limit)

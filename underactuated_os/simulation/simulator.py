@@ -253,6 +253,9 @@ def simulate(
             physics.reset(q, v)  # the automatic substeps are chosen here; an unstable explicit step is refused
         except StiffnessError as e:
             raise e.at(0.0) from e
+        chosen = getattr(physics, "substeps", None)
+        if substeps is None and isinstance(chosen, int) and chosen > 4:  # a stiff plant: its time, re-estimated
+            check_run_size(plant, len(sup.coords.names), n_steps, chosen, limits, value=duration)
         for i in range(N):
             t = i * control_dt
             while commands and commands[0][0] <= t + eps:
