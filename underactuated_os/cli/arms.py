@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .common import positive
+from .common import positive, positive_int
 
 __all__ = ["add_arms_command"]
 
@@ -37,19 +37,6 @@ def _cmd_arms(args) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
-def _jobs(text: str) -> int:
-    """An argparse type: an integer >= 1."""
-    import argparse
-
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
-    return n
-
-
 def add_arms_command(sub) -> None:
     """Register ``arms``."""
     s = sub.add_parser("arms", help="the acceptance table: `uos simulate ARM --passive J --duration 3` for every "
@@ -58,7 +45,7 @@ def add_arms_command(sub) -> None:
                                                       "`uos list` lists as arms, and trees with a default tip)")
     s.add_argument("--arm", nargs="+", metavar="NAME", help="these arms (with --all: added to them)")
     s.add_argument("--out", default=None, help="write the markdown table there (e.g. docs/arms.md; atomically)")
-    s.add_argument("--jobs", type=_jobs, default=1, help="worker processes (default 1)")
+    s.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     s.add_argument("--duration", type=positive, default=3.0, help="simulated time of each row [s] (default 3)")
     s.add_argument("--timeout", type=positive, default=60.0, help="wall-time bound of each row [s] (default 60)")
     s.set_defaults(func=_cmd_arms)

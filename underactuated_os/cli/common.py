@@ -16,7 +16,7 @@ import numpy as np
 from ..exceptions import InvalidArgument
 
 __all__ = ["add_limits_arg", "add_robot_args", "input_file", "limits_from_args", "load_from_args", "output_dir",
-           "output_file", "positive"]
+           "output_file", "positive", "positive_int"]
 
 
 def _reason(e: OSError) -> str:
@@ -105,6 +105,17 @@ def load_from_args(args):
         args.passive = list(scenario.passive)  # the arm's scenario: a passive joint that works
     payload = Payload(args.payload_kg, frame=args.tip or "tip") if args.payload_kg else None
     return load_robot(args.robot, passive=args.passive, tip=args.tip, payload=payload)
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1 (substeps, jobs)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return n
 
 
 def positive(text: str) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import add_limits_arg, add_robot_args, limits_from_args, load_from_args, output_dir, positive
+from .common import add_limits_arg, add_robot_args, limits_from_args, load_from_args, output_dir, positive, positive_int
 
 __all__ = ["add_simulate_command"]
 
@@ -37,19 +37,6 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _substeps(text: str) -> int:
-    """An argparse type: an integer >= 1."""
-    import argparse
-
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
-    return n
-
-
 def add_simulate_command(sub) -> None:
     """Register ``simulate``."""
     s = sub.add_parser("simulate", help="closed-loop move of the tip on any arm (engines: pinocchio, mujoco, "
@@ -75,7 +62,7 @@ def add_simulate_command(sub) -> None:
     s.add_argument("--q0", type=float, nargs="+",
                    help="initial joint angles [rad] (default, without --active either: the advisor's posture; "
                         "with --active: the arm's scenario posture, else 0.4 each)")
-    s.add_argument("--substeps", type=_substeps, default=None,
+    s.add_argument("--substeps", type=positive_int, default=None,
                    help="integration steps per 2 ms control period (default: chosen from the plant's stiffness, at "
                         "least 4)")
     s.add_argument("--out", default="results/simulate", help="output directory")
