@@ -123,8 +123,7 @@ class OperationalSpaceController:
         if gains is not None and not isinstance(gains, PIDGains):
             raise InvalidArgumentType("gains", gains, f"it must be PIDGains, not a {type(gains).__name__}",
                                       "Pass e.g. gains=PIDGains.triple_pole(10.0).")
-        self.gains = gains if gains is not None else PIDGains.triple_pole(DEFAULT_POLE_RAD_S)
-        self.pid = PID(self.gains, r)
+        self.pid = PID(gains if gains is not None else PIDGains.triple_pole(DEFAULT_POLE_RAD_S), r)
         """The PID of eq. (9): gains and the integral, which only the issued commands advance."""
         self.dt = check_number("dt", dt, low=0.0, low_open=True, unit="s",
                                fix="Pass the control period in seconds, e.g. dt=0.002.")
@@ -147,6 +146,11 @@ class OperationalSpaceController:
         if type(self).model_terms is not OperationalSpaceController.model_terms:
             return None
         return LeanLaw.build(self)
+
+    @property
+    def gains(self) -> PIDGains:
+        """The PID gains of eq. (9) (those of :attr:`pid`, which the law and the fast path read)."""
+        return self.pid.gains
 
     @property
     def n_active(self) -> int:
