@@ -11,7 +11,7 @@ from ..exceptions import InvalidArgument
 from .law import pid_acceleration
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PIDGains:
     r"""Diagonal PID gains of eq. (9): :math:`\ddot x_c = \ddot x_d + K_v \dot e + K_p e + K_i \int e\,dt`.
 
@@ -39,6 +39,19 @@ class PIDGains:
                 raise InvalidArgument(f"PIDGains.{name}", value, "it must be a finite number >= 0 or a 1-D array "
                                       "of them (one per active component)",
                                       "Use PIDGains.triple_pole(omega) for a stable choice.")
+
+    def _key(self) -> tuple:
+        return tuple((np.shape(g), tuple(np.asarray(g, dtype=float).ravel().tolist()))
+                     for g in (self.kp, self.kv, self.ki))
+
+    def __eq__(self, other) -> bool:
+        """Equal gains: the same numbers, given as the same shapes (arrays compared element by element)."""
+        if not isinstance(other, PIDGains):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     @classmethod
     def triple_pole(cls, omega: float) -> PIDGains:

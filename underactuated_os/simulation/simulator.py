@@ -210,6 +210,9 @@ def simulate(
     if limit is None:
         limit = effort_limits(plant)
         limit_source = None if limit is None else "urdf effort"
+    if brakes is not None and not isinstance(brakes, Brakes):
+        raise InvalidArgument("brakes", brakes, "it must be a Brakes object or None",
+                              "Pass brakes=Brakes(engaged=..., release_at=..., engage_at=...).")
     physics = make_plant(engine, plant, control_dt, substeps)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
