@@ -5,7 +5,14 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 """
 
 from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
-from .controllers import ControlCommand, OperationalSpaceController, PIDGains, eq11_torque, square_system_torque
+from .controllers import (
+    ControlCommand,
+    OperationalSpaceController,
+    PIDGains,
+    SampledDampingController,
+    eq11_torque,
+    square_system_torque,
+)
 from .controllers.path_tracking import (
     PathTrackingController,
     SpeedProfile,
@@ -146,6 +153,7 @@ __all__ = [
     "ResourcePathError",
     "Robot",
     "RobotNotFound",
+    "SampledDampingController",
     "Sensor",
     "SimulationError",
     "SimulationLog",

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..advisor import Choice, advise
-from ..controllers import OperationalSpaceController, PIDGains
+from ..controllers import OperationalSpaceController, PIDGains, SampledDampingController, needs_sampled_damping
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
 from ..exceptions import KinematicSingularityError, NoRegularChoice
 from ..model import Robot
@@ -108,7 +108,10 @@ class TipMove:
         """The line ``uos simulate`` prints at the end (before the files it wrote)."""
         return (f"{self.robot.name} on {self.engine}: passive {list(self.robot.passive_joints)}, active components "
                 f"{list(self.active)}; final error {np.abs(self.log.error[-1]).max():.3e} after {duration_s} s "
-                f"({self.log.meta['substeps']} integration substeps per period, {self.log.meta['substeps_mode']})")
+                f"({self.log.meta['substeps']} integration substeps per period, {self.log.meta['substeps_mode']})"
+                + (f"; the law's model takes the viscous friction over the {CONTROL_DT_S * 1e3:g} ms period "
+                   "(SampledDampingController: the damped modes are fast against it)"
+                   if self.meta.get("controller") == "SampledDampingController" else ""))
 
 
 def step_reference(x0: np.ndarray, step_m: float, duration_s: float) -> MinimumJerk:
@@ -130,6 +133,18 @@ def component_error(coords: OperationalCoordinates, rows: np.ndarray, goal: np.n
     return float(np.abs(coords.error(desired, value)[rows]).max())
 
 
+CONTROL_DT_S = 0.002
+"""The control period of the move [s] (``simulate``'s default)."""
+
+
+def controller_class(robot: Robot, q: np.ndarray) -> type[OperationalSpaceController]:
+    """:class:`~underactuated_os.controllers.SampledDampingController` when the arm's viscous friction is fast
+    against the control period at ``q`` (the held torque's mean acceleration differs from the law's; see
+    :mod:`underactuated_os.controllers.sampled`), else the plain controller.
+    """
+    return SampledDampingController if needs_sampled_damping(robot, q, CONTROL_DT_S) else OperationalSpaceController
+
+
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
                    pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL) -> AdvisedChoice:
     """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
@@ -139,7 +154,9 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
     advice = advise(robot, axes=axes, starts=starts)
     rejected, regular = [], None
     for k, c in enumerate(advice.choices[:tries], 1):
-        ctrl = OperationalSpaceController(robot, c.coords, list(c.components), PIDGains.triple_pole(pole_rad_s))
+        cls = controller_class(robot, c.q)
+        ctrl = cls(robot, c.coords, list(c.components), PIDGains.triple_pole(pole_rad_s))
+        ctrl.dt = CONTROL_DT_S
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
         try:
             pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
@@ -253,10 +270,10 @@ def simulate_tip_move(
             q_start = robot.configuration(np.array(scenario.q0))
         else:  # the all-zero pose is singular for most arms (stretched out): start from a generic posture
             q_start = robot.configuration(np.full(robot.nv, 0.4))
-    ctrl = OperationalSpaceController(robot, coords, names, PIDGains.triple_pole(pole_rad_s))
+    ctrl = controller_class(robot, q_start)(robot, coords, names, PIDGains.triple_pole(pole_rad_s))
     reference = step_reference(coords.value(q_start)[ctrl.active_rows], step_m, duration_s)
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
-    log = simulate(robot, ctrl, q_start, None, duration_s, reference=reference, policy=policy, switch_to=switch_to,
-                   engine=engine, substeps=substeps, limits=limits)
+    log = simulate(robot, ctrl, q_start, None, duration_s, CONTROL_DT_S, reference=reference, policy=policy,
+                   switch_to=switch_to, engine=engine, substeps=substeps, limits=limits)
     return TipMove(robot, coords, tuple(names), np.array(ctrl.active_rows), q_start, reference.goal.copy(), log,
-                   engine, advised)
+                   engine, advised, meta={"controller": type(ctrl).__name__})
