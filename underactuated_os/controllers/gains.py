@@ -40,7 +40,8 @@ class PIDGains:
                                       "of them (one per active component)",
                                       "Use PIDGains.triple_pole(omega) for a stable choice.")
 
-    def _key(self) -> tuple:
+    def key(self) -> tuple:
+        """The gains as a hashable value: (shape, numbers) of kp, kv and ki."""
         return tuple((np.shape(g), tuple(np.asarray(g, dtype=float).ravel().tolist()))
                      for g in (self.kp, self.kv, self.ki))
 
@@ -48,10 +49,10 @@ class PIDGains:
         """Equal gains: the same numbers, given as the same shapes (arrays compared element by element)."""
         if not isinstance(other, PIDGains):
             return NotImplemented
-        return self._key() == other._key()
+        return self.key() == other.key()
 
     def __hash__(self) -> int:
-        return hash(self._key())
+        return hash(self.key())
 
     @classmethod
     def triple_pole(cls, omega: float) -> PIDGains:

@@ -20,6 +20,8 @@ import numpy as np
 
 from ..advisor import Choice, advise
 from ..controllers import OperationalSpaceController, PIDGains, SampledDampingController, needs_sampled_damping
+from ..controllers.settle import SettlingSupervisor
+from ..controllers.supervisor import TrackingSupervisor
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
 from ..exceptions import KinematicSingularityError, NoRegularChoice
 from ..model import Robot
@@ -56,6 +58,9 @@ class AdvisedChoice:
     """Whether its predicted run ends within :data:`CONVERGED_TOL` of the target (when verified)."""
     closest: float | None = None
     """When it does not converge: where its predicted run ends, from the target [m or rad]."""
+    settle: bool = False
+    """Whether the move ends with the passive brakes engaged (:class:`~underactuated_os.controllers.settle.
+    SettlingSupervisor`): no choice's run settled with the brakes released (the passive joints keep swinging)."""
 
     def describe(self, robot_name: str) -> str:
         """The line ``uos simulate`` prints about the choice."""
@@ -64,9 +69,12 @@ class AdvisedChoice:
                else "its run predicted regular on the model" + ("" if self.converges else
                                                                f", though it ends {self.closest:.2e} from "
                                                                "the target"))
+        settle = ("; the passive brakes engage at the first turning point of the passive joints after the move, and "
+                  "the locked arm holds the components (with the brakes released no tried choice settles: the "
+                  "passive joints keep swinging)" if self.settle else "")
         return (f"advisor's choice #{self.rank} (no --active/--q0): active {list(c.components)} at q0 = "
                 f"[{', '.join(f'{a:.4f}' for a in c.angles)}] (coupling measure {c.measure:.3f}, margin "
-                f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}; see `uos advise {robot_name}`)")
+                f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}{settle}; see `uos advise {robot_name}`)")
 
 
 @dataclass(frozen=True)
@@ -145,18 +153,34 @@ def controller_class(robot: Robot, q: np.ndarray) -> type[OperationalSpaceContro
     return SampledDampingController if needs_sampled_damping(robot, q, CONTROL_DT_S) else OperationalSpaceController
 
 
+def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequence[str], q: np.ndarray,
+                    reference, pole_rad_s: float, *, settle: bool, policy: str = "raise",
+                    switch_to: Sequence[str] | None = None):
+    """The move's controller (:func:`controller_class`), wrapped in a
+    :class:`~underactuated_os.controllers.settle.SettlingSupervisor` when ``settle``; returns (controller,
+    what ``simulate`` runs).
+    """
+    ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s))
+    ctrl.dt = CONTROL_DT_S
+    if not settle:
+        return ctrl, ctrl
+    inner = TrackingSupervisor(ctrl, reference, policy=policy, switch_to=switch_to)
+    return ctrl, SettlingSupervisor(inner, reference.t0 + reference.duration)
+
+
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
-                   pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL) -> AdvisedChoice:
+                   pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL,
+                   brakes: bool = True) -> AdvisedChoice:
     """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
-    regular and ends within ``tolerance`` of its target (``verified`` and ``converges``); else the regular one that
-    ends closest (``converges`` False); else (``verified`` False) its best.
+    regular and ends within ``tolerance`` of its target (``verified`` and ``converges``); else, when the engine
+    has brakes (``brakes``), the first whose run does so ending with the passive brakes engaged once the move is
+    done (``settle``: the passive joints keep swinging with them released); else the regular one that ends closest
+    (``converges`` False); else (``verified`` False) its best.
     """
     advice = advise(robot, axes=axes, starts=starts)
     rejected, regular = [], None
     for k, c in enumerate(advice.choices[:tries], 1):
-        cls = controller_class(robot, c.q)
-        ctrl = cls(robot, c.coords, list(c.components), PIDGains.triple_pole(pole_rad_s))
-        ctrl.dt = CONTROL_DT_S
+        ctrl = move_supervisor(robot, c.coords, c.components, c.q, None, pole_rad_s, settle=False)[0]
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
         try:
             pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
@@ -177,10 +201,36 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
                          f"stays regular but ends {err:.2e} from its target"))
         if np.isfinite(err) and (regular is None or err < regular[2]):
             regular = (c, k, err)
+    if brakes:
+        settled = _settled_choice(robot, advice, rejected, step_m, duration_s, pole_rad_s, tries, tolerance)
+        if settled is not None:
+            return settled
     if regular is not None:  # regular, but it does not settle within the tolerance: the closest
         return AdvisedChoice(regular[0], regular[1], True, advice.radius_rad, tuple(rejected), converges=False,
                              closest=regular[2])
     return AdvisedChoice(advice.best, 1, False, advice.radius_rad, tuple(rejected))
+
+
+def _settled_choice(robot: Robot, advice, rejected: list, step_m: float, duration_s: float, pole_rad_s: float,
+                    tries: int, tolerance: float) -> AdvisedChoice | None:
+    """The first of the advisor's ``tries`` best choices whose predicted run converges when the passive brakes
+    engage after the move (:class:`~underactuated_os.controllers.settle.SettlingSupervisor`), or None.
+    """
+    if robot.n_passive == 0:
+        return None
+    for k, c in enumerate(advice.choices[:tries], 1):
+        if any(tuple(c.components) == comp and kind in ("dynamic", "kinematic") for comp, kind, _ in rejected):
+            continue  # singular before the move ends: the brakes come too late
+        reference = step_reference(c.coords.value(c.q), step_m, duration_s)
+        ctrl, sup = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=True)
+        try:
+            pred = look_ahead(sup, c.q, None, duration_s, on_crossing="ignore")
+        except KinematicSingularityError:
+            continue
+        if pred.ok and component_error(c.coords, np.array(ctrl.active_rows), reference.goal,
+                                       pred.log.q[-1]) <= tolerance:
+            return AdvisedChoice(c, k, True, advice.radius_rad, tuple(rejected), settle=True)
+    return None
 
 
 def default_coords(robot: Robot, axes: str | None = None) -> OperationalCoordinates:
@@ -247,7 +297,7 @@ def simulate_tip_move(
     if not active and q0 is None:  # the advisor chooses the active components and the start posture
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
-                                 pole_rad_s=pole_rad_s)
+                                 pole_rad_s=pole_rad_s, brakes=engine != "mujoco")
         if policy == "raise" and not advised.verified:
             # the model predicts that every tried choice's run stops at a singularity or diverges: say so, set by set
             raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, tolerance=CONVERGED_TOL,
@@ -270,10 +320,14 @@ def simulate_tip_move(
             q_start = robot.configuration(np.array(scenario.q0))
         else:  # the all-zero pose is singular for most arms (stretched out): start from a generic posture
             q_start = robot.configuration(np.full(robot.nv, 0.4))
-    ctrl = controller_class(robot, q_start)(robot, coords, names, PIDGains.triple_pole(pole_rad_s))
-    reference = step_reference(coords.value(q_start)[ctrl.active_rows], step_m, duration_s)
+    settle = advised is not None and advised.settle
+    rows = OperationalSpaceController(robot, coords, names, PIDGains()).active_rows
+    reference = step_reference(coords.value(q_start)[rows], step_m, duration_s)
+    ctrl, run = move_supervisor(robot, coords, names, q_start, reference, pole_rad_s, settle=settle, policy=policy,
+                                switch_to=switch_to)
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
-    log = simulate(robot, ctrl, q_start, None, duration_s, CONTROL_DT_S, reference=reference, policy=policy,
-                   switch_to=switch_to, engine=engine, substeps=substeps, limits=limits)
+    log = simulate(robot, run, q_start, None, duration_s, CONTROL_DT_S, reference=None if settle else reference,
+                   policy="raise" if settle else policy, switch_to=None if settle else switch_to, engine=engine,
+                   substeps=substeps, limits=limits)
     return TipMove(robot, coords, tuple(names), np.array(ctrl.active_rows), q_start, reference.goal.copy(), log,
                    engine, advised, meta={"controller": type(ctrl).__name__})
