@@ -266,7 +266,10 @@ class SetPool:
                     pass
             start = 5
             for p in self.extra_parts:
-                J[k, start:start + p.size] = p.read(data, q, zero)[1]
+                try:
+                    J[k, start:start + p.size] = p.read(data, q, zero)[1]
+                except KinematicSingularityError:  # e.g. Euler angles at gimbal lock: rows 0 (measure 0)
+                    J[k, start:start + p.size] = 0.0
                 start += p.size
             if M_p is None:
                 Mp[k] = robot.terms(q, zero, check=False).M_p

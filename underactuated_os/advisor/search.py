@@ -34,7 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..checks import check_int, check_number
-from ..coordinates import OperationalCoordinates
+from ..coordinates import EulerAngles, OperationalCoordinates
 from ..exceptions import InvalidArgument
 from ..model import Robot
 from ..singularity import batched_measures
@@ -191,6 +191,7 @@ def advise(
     frame: str | None = None,
     axes: str | None = None,
     extra_parts: Sequence[OperationalCoordinates] = (),
+    orientation: bool = False,
     starts: Sequence[np.ndarray] = (),
     n_starts: int = 160,
     per_set: int = 3,
@@ -211,6 +212,9 @@ def advise(
         frame: the tip frame (default: the robot's tip).
         axes: restrict the Cartesian axes of the default sets (e.g. ``"xz"``).
         extra_parts: more coordinates the default sets draw from (see :func:`~.candidates.candidate_sets`).
+        orientation: also offer the tip's roll, pitch and yaw (:class:`~underactuated_os.coordinates.EulerAngles`,
+            any subset of which is a valid coordinate; gimbal lock counts as singular) among the extra parts. Off
+            by default: on a 6-joint arm it multiplies the candidate sets (and the advisor's time) several fold.
         starts: postures to start from besides the random ones, one coordinate per joint each (nv,).
         n_starts: number of random postures.
         per_set: postures per set whose neighbourhood is checked.
@@ -228,6 +232,8 @@ def advise(
     if check_int("n_starts", n_starts, low=0) < 1 and not starts:
         raise InvalidArgument("n_starts", n_starts, "it must be >= 1 when no starts are given")
     rng = np.random.default_rng(seed)
+    if orientation:
+        extra_parts = (*extra_parts, EulerAngles(robot, frame))
     if sets is None:
         sets = candidate_sets(robot, frame=frame, axes=axes, extra_parts=extra_parts)
     pool = SetPool(robot, sets, frame=frame, extra_parts=extra_parts)

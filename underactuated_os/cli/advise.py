@@ -15,7 +15,7 @@ def _cmd_advise(args) -> int:
     if args.plot:
         output_file(args.plot, "--plot")
     robot = load_from_args(args)
-    advice = advise(robot, radius_rad=args.radius, seed=args.seed, axes=args.axes)
+    advice = advise(robot, radius_rad=args.radius, seed=args.seed, axes=args.axes, orientation=args.orientation)
     print(advice.table(top=args.top))
     best = advice.best
     print(f"best: active {list(best.components)} at q0 = [{', '.join(f'{a:.4f}' for a in best.angles)}] "
@@ -37,6 +37,8 @@ def add_advise_command(sub) -> None:
     s.add_argument("--seed", type=int, default=0, help="seed of the posture search (default 0)")
     s.add_argument("--axes", default=None, help="Cartesian axes the sets may use (default: those the tip moves "
                                                 "along)")
+    s.add_argument("--orientation", action="store_true",
+                   help="also offer the tip's roll, pitch and yaw (any subset is a valid coordinate; slower)")
     s.add_argument("--top", type=int, default=10, help="rows of the table (default 10)")
     s.add_argument("--plot", metavar="PNG", help="write the advisor's figure there")
     s.set_defaults(func=_cmd_advise)

@@ -24,7 +24,7 @@ def _cmd_simulate(args) -> int:
     move = simulate_tip_move(robot, scenario=ARM_SCENARIOS.get(args.robot), axes=args.axes, active=args.active,
                              switch_to=args.switch_to, q0=args.q0, step_m=args.step, duration_s=args.duration,
                              pole_rad_s=args.pole, policy=args.policy, engine=args.engine, substeps=args.substeps,
-                             limits=limits_from_args(args),
+                             limits=limits_from_args(args), orientation=args.orientation,
                              on_advice=lambda a: print(a.describe(args.robot)))
     log = move.log
     out = Path(args.out)
@@ -43,6 +43,8 @@ def add_simulate_command(sub) -> None:
                                         "compiled)")
     add_robot_args(s)
     s.add_argument("--axes", default=None, help="Cartesian components of the tip (default: those it can move along)")
+    s.add_argument("--orientation", action="store_true",
+                   help="let the advisor also offer the tip's roll, pitch and yaw (slower: more candidate sets)")
     s.add_argument("--engine", choices=["pinocchio", "mujoco", "compiled"], default="pinocchio",
                    help="the simulated plant: our RK4 on Pinocchio, MuJoCo built from the same URDF, or our RK4 "
                         "generated to C by CasADi (needs casadi and a C compiler; same numbers, faster)")

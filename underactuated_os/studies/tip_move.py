@@ -170,14 +170,14 @@ def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequenc
 
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
                    pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL,
-                   brakes: bool = True) -> AdvisedChoice:
+                   brakes: bool = True, orientation: bool = False) -> AdvisedChoice:
     """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
     regular and ends within ``tolerance`` of its target (``verified`` and ``converges``); else, when the engine
     has brakes (``brakes``), the first whose run does so ending with the passive brakes engaged once the move is
     done (``settle``: the passive joints keep swinging with them released); else the regular one that ends closest
     (``converges`` False); else (``verified`` False) its best.
     """
-    advice = advise(robot, axes=axes, starts=starts)
+    advice = advise(robot, axes=axes, starts=starts, orientation=orientation)
     rejected, regular = [], None
     for k, c in enumerate(advice.choices[:tries], 1):
         ctrl = move_supervisor(robot, c.coords, c.components, c.q, None, pole_rad_s, settle=False)[0]
@@ -260,6 +260,7 @@ def simulate_tip_move(
     substeps: int | None = None,
     on_advice: Callable[[AdvisedChoice], None] | None = None,
     limits: SizeLimits | None = None,
+    orientation: bool = False,
 ) -> TipMove:
     """Step the first active component of an arm by ``step_m`` and hold: what ``uos simulate`` runs.
 
@@ -281,6 +282,8 @@ def simulate_tip_move(
         on_advice: called with the advisor's choice before the run starts (``uos simulate`` prints it there, so
             that it is shown even when the run then fails).
         limits: the most memory and time the run may need (:class:`~underactuated_os.sizes.SizeLimits`).
+        orientation: let the advisor also offer the tip's roll, pitch and yaw (see
+            :func:`~underactuated_os.advisor.advise`).
 
     Returns:
         :class:`TipMove`.
@@ -297,7 +300,7 @@ def simulate_tip_move(
     if not active and q0 is None:  # the advisor chooses the active components and the start posture
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
-                                 pole_rad_s=pole_rad_s, brakes=engine != "mujoco")
+                                 pole_rad_s=pole_rad_s, brakes=engine != "mujoco", orientation=orientation)
         if policy == "raise" and not advised.verified:
             # the model predicts that every tried choice's run stops at a singularity or diverges: say so, set by set
             raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, tolerance=CONVERGED_TOL,
