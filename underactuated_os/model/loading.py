@@ -2,8 +2,9 @@
 
 :func:`load_robot` resolves the source (example-robot-data names through :mod:`.erd`), checks the URDF
 (:mod:`.validation`) and reads its tree (:mod:`.urdf`: a missing ``world`` base, mimic joints, the default tip),
-builds the Pinocchio model, locks joints, sets rotor inertia and viscous friction per joint, merges payloads and
-declares the passive joints.
+builds the Pinocchio model, locks joints, sets rotor inertia, viscous and dry friction per joint (the dry friction
+from the URDF's ``<dynamics friction>`` and the sidecar, :mod:`.friction`) and gravity, merges payloads and declares
+the passive joints.
 """
 
 from __future__ import annotations
@@ -20,9 +21,10 @@ try:  # Python >= 3.11
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-from ..checks import check_number, check_strings
+from ..checks import check_number, check_strings, check_vector
 from ..exceptions import (
     ActuationError,
+    InvalidArgument,
     InvalidArgumentType,
     JointNotFound,
     RobotNotFound,
@@ -31,6 +33,7 @@ from ..exceptions import (
     URDFError,
 )
 from ..sizes import SizeLimits, chain_estimate, resolve_limits
+from .friction import DEFAULT_SMOOTHING_RAD_S, DryFriction
 from .erd import ERD_DEFAULTS, captured_stderr, erd_floating, erd_names, erd_urdf
 from .payload import Payload, merge_payload, payload_list
 from .robot import SUPPORTED_JOINTS, Robot
@@ -83,7 +86,9 @@ def _build_model(path: Path) -> tuple[pin.Model, UrdfTree, str | None]:
 
 
 
-_SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock"}
+_SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock", "friction", "static_friction",
+              "stribeck_velocity", "friction_smoothing", "gravity"}
+_PER_JOINT_KEYS = ("armature", "damping", "friction", "static_friction", "stribeck_velocity", "friction_smoothing")
 
 
 SPEC_PLANES = ("horizontal", "vertical")
@@ -130,7 +135,12 @@ def _read_spec(path: Path) -> dict:
                 raise SpecError(str(path), f"lock.{j} = {val!r} must be a finite position [rad or m]")
     elif lock is not None:
         _spec_names(path, spec, "lock")
-    for key in ("armature", "damping"):
+    gravity = spec.get("gravity")
+    if gravity is not None and not (isinstance(gravity, list) and len(gravity) == 3 and all(
+            isinstance(g, int | float) and not isinstance(g, bool) and np.isfinite(g) for g in gravity)):
+        raise SpecError(str(path), f"gravity = {gravity!r} must be 3 finite numbers [m/s^2], e.g. gravity = "
+                                   "[0.0, 0.0, -9.81]")
+    for key in _PER_JOINT_KEYS:
         table = spec.get(key, {})
         if not isinstance(table, dict):
             raise SpecError(str(path), f"[{key}] must be a table of joint = number, got {table!r}")
@@ -254,6 +264,51 @@ def _per_joint(
     return out
 
 
+def _per_joint_or_all(values, joint_names: Sequence[str], what: str, unit: str) -> dict[str, float]:
+    """``values`` given per joint name, or as one number for every joint, as ``{joint: value >= 0}``."""
+    if isinstance(values, int | float | np.floating | np.integer) and not isinstance(values, bool):
+        number = check_number(what, values, low=0.0, unit=unit, fix=f"Pass {what} >= 0, or one per joint name.")
+        return dict.fromkeys(joint_names, number)
+    return _per_joint(values, joint_names, what, unit)
+
+
+def _dry_friction(model: pin.Model, spec_tables: Mapping[str, dict], friction, static_friction,
+                  stribeck_velocity) -> DryFriction | None:
+    """The dry friction: the URDF's ``<dynamics friction>`` (Pinocchio's ``model.friction``, the Coulomb level),
+    then the sidecar's tables, then the arguments (``friction`` may be a whole :class:`DryFriction`).
+    """
+    if isinstance(friction, DryFriction):
+        if static_friction is not None or stribeck_velocity is not None:
+            raise InvalidArgument("static_friction", static_friction, "a DryFriction passed as friction= holds "
+                                  "every level already", "Pass the levels in the DryFriction, or friction per "
+                                  "joint name with static_friction=... beside it.")
+        check_vector("friction", friction.coulomb_N_m, (model.nv,),
+                     fix=f"Pass a DryFriction of the {model.nv} movable joints (in model order).")
+        return friction
+    names = list(model.names[1:])
+    idx = {j: model.joints[model.getJointId(j)].idx_v for j in names}
+    levels = {"friction": np.array(model.friction, dtype=float), "static_friction": None,
+              "stribeck_velocity": np.zeros(model.nv), "friction_smoothing": np.full(model.nv, DEFAULT_SMOOTHING_RAD_S)}
+    units = {"friction": "N m", "static_friction": "N m", "stribeck_velocity": "rad/s", "friction_smoothing": "rad/s"}
+    given = {"friction": friction, "static_friction": static_friction, "stribeck_velocity": stribeck_velocity}
+    for key in levels:
+        table = _per_joint(spec_tables.get(key), names, key, units[key])
+        table.update({} if given.get(key) is None else _per_joint_or_all(given[key], names, key, units[key]))
+        if key == "static_friction":
+            levels[key] = levels["friction"].copy()  # default: no breakaway excess
+        for j, val in table.items():
+            levels[key][idx[j]] = val
+    fc, fs = levels["friction"], levels["static_friction"]
+    low = np.flatnonzero(fs < fc)
+    if low.size:
+        j = names[[idx[n] for n in names].index(int(low[0]))]
+        raise InvalidArgument(f"static_friction[{j!r}]", float(fs[low[0]]), f"the breakaway level must be >= the "
+                              f"Coulomb friction {fc[low[0]]:.6g} N m of {j!r}", "Raise the static friction (sidecar "
+                              "[static_friction] or static_friction=...) to at least the Coulomb friction.")
+    found = DryFriction(fc, fs, levels["stribeck_velocity"], levels["friction_smoothing"])
+    return None if found.is_zero() else found
+
+
 def _lock_spec(lock) -> dict[str, float]:
     """``lock`` (names, or ``{name: position}``) as ``{name: finite position [rad or m]}``."""
     fix = "Pass lock=['joint', ...] (locked at 0) or lock={'joint': position}."
@@ -316,6 +371,10 @@ def load_robot(
     tip: str | None = None,
     lock: Mapping[str, float] | Iterable[str] | None = None,
     limits: SizeLimits | None = None,
+    friction: Mapping[str, float] | float | DryFriction | None = None,
+    static_friction: Mapping[str, float] | float | None = None,
+    stribeck_velocity: Mapping[str, float] | float | None = None,
+    gravity: Sequence[float] | None = None,
 ) -> Robot:
     """Load an arm from a URDF and declare its passive joints.
 
@@ -334,6 +393,16 @@ def load_robot(
             sidecar (panda's fingers are locked by default). A joint that ``<mimic>``-s a locked joint is locked
             with it (at ``multiplier * position + offset``).
         limits: the most memory and time loading may take (default :data:`~underactuated_os.sizes.DEFAULT_LIMITS`).
+        friction: Coulomb (sliding) friction per joint name, or one number for every joint [N m (N)]; overrides the
+            URDF's ``<dynamics friction>`` and the sidecar's ``[friction]``. Or a whole
+            :class:`~underactuated_os.model.friction.DryFriction` (of the movable joints, in model order).
+        static_friction: breakaway friction per joint name, or one number [N m (N)], >= the Coulomb level;
+            overrides the sidecar's ``[static_friction]``; default: the Coulomb level.
+        stribeck_velocity: Stribeck velocity per joint name, or one number [rad/s (m/s)], 0 for none; overrides
+            the sidecar's ``[stribeck_velocity]``. (The smooth model's velocity is the sidecar's
+            ``[friction_smoothing]``, default 0.01 rad/s.)
+        gravity: the gravity vector in the world frame [m/s^2], 3 numbers (default the sidecar's ``gravity``, else
+            the URDF convention [0, 0, -9.81]).
 
     Returns:
         A validated :class:`Robot`.
@@ -370,6 +439,13 @@ def load_robot(
     for jname, val in spec_damp.items():
         damp[model.joints[model.getJointId(jname)].idx_v] = val
 
+    dry = _dry_friction(model, {k: _movable(spec.get(k)) for k in _PER_JOINT_KEYS[2:]}, friction, static_friction,
+                        stribeck_velocity)
+    g = spec.get("gravity") if gravity is None else gravity
+    if g is not None:
+        model.gravity.linear = check_vector("gravity", g, (3,), unit="m/s^2",
+                                            fix="Pass gravity=[gx, gy, gz] in the world frame, e.g. [0, 0, -9.81].")
+
     # Payloads.
     payloads = [] if payload is None else payload_list(payload)
     tip_name, tip_source = tip, "given"
@@ -399,4 +475,5 @@ def load_robot(
         payloads=payloads,
         urdf_xml=xml,
         tip_source=tip_source,
+        dry_friction=dry,
     )

@@ -13,7 +13,9 @@ The equation of motion, paper eq. (1)-(3), with the rows of the passive joints s
     u_a = \tau, \quad u_p = 0.
 
 Pinocchio's RNEA and ABA include the armature but ignore ``model.damping``; the viscous term :math:`\Gamma\dot q`
-is added here and in every simulation.
+is added here and in every simulation. Dry friction (:mod:`.friction`, ``robot.dry_friction``) is not in
+:math:`b` unless asked for (``terms(..., dry_friction=True)`` adds its smooth model); the simulator makes it stick
+and slip exactly.
 """
 
 
@@ -29,6 +31,7 @@ import pinocchio as pin
 
 from ..checks import check_vector
 from ..exceptions import ActuationError, FrameNotFound, InvalidArgument, InvalidArgumentType, JointNotFound
+from .friction import DryFriction
 from .payload import Payload, find_frame, merge_payload, payload_list
 
 __all__ = ["SUPPORTED_JOINTS", "Payload", "Robot", "Terms", "merge_payload"]
@@ -102,6 +105,7 @@ class Robot:
         active_joints, passive_joints: names, in model order.
         active_idx, passive_idx: their indices into v, int arrays.
         damping: viscous friction per joint [N m s/rad or N s/m], shape (nv,).
+        dry_friction: the joints' Coulomb and static friction (:class:`DryFriction`), or None when there is none.
         tip: the default end-effector frame.
         tip_source: where the tip came from: ``"given"``, ``"sidecar"``, ``"example-robot-data default"`` or
             ``"last link"`` (the origin of the serial chain's last link, when none was named).
@@ -123,6 +127,7 @@ class Robot:
         payloads: Sequence[Payload] = (),
         urdf_xml: str | None = None,
         tip_source: str = "given",
+        dry_friction: DryFriction | None = None,
     ):
         self.model = model
         self.urdf_xml = urdf_xml
@@ -160,11 +165,15 @@ class Robot:
         if not self.has_frame(tip):
             raise FrameNotFound(tip, self.frame_names, " Choose the tip frame among these.")
         self.tip = tip
+        if dry_friction is not None and (not isinstance(dry_friction, DryFriction) or dry_friction.nv != model.nv):
+            raise InvalidArgument("dry_friction", dry_friction, f"it must be a DryFriction of {model.nv} joints",
+                                  "Build it with DryFriction.from_levels(robot.nv, coulomb=..., static=...).")
+        self.dry_friction = None if dry_friction is None or dry_friction.is_zero() else dry_friction
         self._frame_ids: dict[str, int] = {}
 
     # ------------------------------------------------------------------ copies (a Robot is never changed in place)
     def copy(self, *, name: str | None = None, model: pin.Model | None = None, damping: np.ndarray | None = None,
-             payloads: Sequence[Payload] | None = None) -> Robot:
+             payloads: Sequence[Payload] | None = None, dry_friction: DryFriction | None | str = "same") -> Robot:
         """A Robot with its own copy of the Pinocchio model (or ``model``), the same joints, passive joints and tip.
 
         Args:
@@ -172,12 +181,14 @@ class Robot:
             model: a model to use instead of a copy of ``self.model`` (the copy takes ownership).
             damping: viscous friction per joint [N m s/rad or N s/m], shape (nv,) (default: the same).
             payloads: the payloads it is said to carry (default: the same; the model holds their inertia).
+            dry_friction: the copy's :class:`DryFriction` (None: none; default ``"same"``: this robot's).
         """
         return Robot(pin.Model(self.model) if model is None else model, name=self.name if name is None else name,
                      passive=self.passive_joints, damping=self.damping.copy() if damping is None else damping,
                      tip=self.tip, urdf_path=self.urdf_path, package_dirs=self.package_dirs, locked=self.locked,
                      payloads=self.payloads if payloads is None else payloads, urdf_xml=self.urdf_xml,
-                     tip_source=self.tip_source)
+                     tip_source=self.tip_source,
+                     dry_friction=self.dry_friction if isinstance(dry_friction, str) else dry_friction)
 
     def with_payload(self, payload: Payload | Sequence[Payload], *, name: str | None = None) -> Robot:
         """A copy carrying one or several more :class:`Payload` (``frame="tip"`` means the robot's tip frame)."""
@@ -188,14 +199,16 @@ class Robot:
         return self.copy(name=name, model=model, payloads=[*self.payloads, *new])
 
     def perturbed(self, *, mass_scale=1.0, inertia_scale=1.0, com_scale=1.0, armature_scale=1.0,
-                  damping: np.ndarray | None = None, name: str | None = None) -> Robot:
+                  damping: np.ndarray | None = None, name: str | None = None,
+                  dry_friction: DryFriction | None | str = "same") -> Robot:
         """A copy whose bodies' inertial parameters are scaled (the robustness campaign's perturbed plants).
 
         Per body i (a number, or an array over the model's ``njoints`` bodies; massless bodies are left alone):
         the mass by ``mass_scale[i]``, the rotational inertia about the centre of mass by
         ``mass_scale[i] * inertia_scale[i]`` (a denser body), the centre of mass's lever by ``com_scale[i]``.
         Positive factors keep the tensor positive and its triangle inequality. The armature is scaled per joint by
-        ``armature_scale`` (shape (nv,) or a number); ``damping`` replaces the viscous friction.
+        ``armature_scale`` (shape (nv,) or a number); ``damping`` replaces the viscous friction, ``dry_friction``
+        the dry friction (None: none; default: the same).
         """
         model = pin.Model(self.model)
         nb = model.njoints
@@ -215,17 +228,20 @@ class Robot:
             model.inertias[i] = pin.Inertia(Y.mass * k_mass[i], Y.lever * k_com[i],
                                             Y.inertia * (k_mass[i] * k_inertia[i]))
         model.armature = np.asarray(model.armature) * armature_scale
-        return self.copy(name=name, model=model, damping=damping)
+        return self.copy(name=name, model=model, damping=damping, dry_friction=dry_friction)
 
     def fingerprint(self) -> str:
         """A hash (hex) of everything the dynamics and the run depend on: the whole Pinocchio model as Pinocchio
         serializes it (joint kinds, axes and placements, frames, inertias, armature, limits, gravity), the viscous
-        friction, which joints are passive and the tip. Equal robots give equal fingerprints; copies too.
+        friction, the dry friction (when there is some), which joints are passive and the tip. Equal robots give
+        equal fingerprints; copies too.
         """
         h = hashlib.sha256()
         h.update(self.model.saveToString().encode())
         h.update(repr((self.joint_names, self.passive_joints, self.tip)).encode())
         h.update(np.asarray(self.damping, dtype=float).tobytes())
+        if self.dry_friction is not None:  # absent: the fingerprint of a robot without dry friction is unchanged
+            h.update(b"dry friction" + self.dry_friction.tobytes())
         return h.hexdigest()
 
     def urdf_text(self) -> str | None:
@@ -352,13 +368,16 @@ class Robot:
         return out
 
     # ------------------------------------------------------------------ dynamics
-    def terms(self, q: np.ndarray, v: np.ndarray, *, check: bool = True) -> Terms:
+    def terms(self, q: np.ndarray, v: np.ndarray, *, check: bool = True, dry_friction: bool = False) -> Terms:
         r"""Inertia matrix M (CRBA, armature included) and bias b (RNEA at zero acceleration + friction), eq. (1).
 
         Args:
             q: configuration, shape (nq,).
-            v: joint velocities [rad/s or m/s], shape (nv,).
+            v: joint velocities [rad/s or m/s], shape (nv,) (the measured ones, for a controller).
             check: validate q and v (shapes, finiteness); callers that validated them already pass False.
+            dry_friction: add the smooth model of the dry friction at v, :meth:`DryFriction.torque` (the
+                controller's model of it; nothing when the robot has none). Default False: ``b`` is the rigid
+                body's with the viscous friction, as before dry friction existed.
 
         Returns:
             :class:`Terms` with ``M``, ``b`` and their active/passive partitions.
@@ -367,6 +386,8 @@ class Robot:
             q, v = self.check_q(q), self.check_v(v)
         M = pin.crba(self.model, self.data, q).copy()
         b = pin.nonLinearEffects(self.model, self.data, q, v) + self.damping * v
+        if dry_friction and self.dry_friction is not None:
+            b += self.dry_friction.torque(v)
         if check:
             self._finite_result(b, "the bias b", q, v)
         M.setflags(write=False)
@@ -493,6 +514,8 @@ class Robot:
                 f"{self.model.inertias[i].mass:>12.4g}"
             )
         lines.append("  units: armature [kg m^2], damping [N m s/rad], mass [kg]")
+        lines += ["  dry friction: none"] if self.dry_friction is None else self.dry_friction.summary_lines(
+            self.joint_names)
         for p in self.payloads:
             lines.append(f"  payload: {p.mass} kg on frame {p.frame!r} at {list(p.com)} m")
         if self.locked:
