@@ -8,8 +8,10 @@ parser and multibody dynamics (:func:`build_mujoco_model`) and runs the controll
 - the torque of the active joints is held over each control period (zero-order hold: ``substeps`` calls of
   ``mj_step`` with the same ``ctrl``), integrated by MuJoCo's classical RK4 at ``control_dt / substeps``;
 - the passive joints have no actuator; each active joint has one motor (gear 1, no control or force range);
-- rotor inertia (``robot.model.armature``) and viscous friction (``robot.damping``) are set per joint name; dry
-  friction, springs and joint limits are off; contacts cannot occur (visual and collision geometry is dropped);
+- rotor inertia (``robot.model.armature``) and viscous friction (``robot.damping``) are set per joint name; the
+  dry friction's Coulomb level (``robot.dry_friction``) is MuJoCo's ``frictionloss`` (a robot whose static level
+  exceeds its Coulomb level, or with a Stribeck velocity, is refused: MuJoCo has one level); springs and joint
+  limits are off; contacts cannot occur (visual and collision geometry is dropped);
 - the plant's payloads are welded bodies on the MuJoCo body of their frame; locked joints (panda's fingers) are
   removed and their child bodies placed at the locked position; gravity is ``robot.model.gravity``.
 
@@ -220,6 +222,19 @@ def _payload_body_name(robot: Robot, frame: str, link_names: set[str], joint_chi
     raise FrameNotFound(frame, sorted(link_names | set(joint_child)), " (a payload's frame, for MuJoCo)")
 
 
+def _frictionloss(robot: Robot, name: str, iv: int) -> float:
+    """MuJoCo's ``frictionloss`` of a joint: its Coulomb level; EngineError for levels MuJoCo cannot hold."""
+    dry = robot.dry_friction
+    if dry is None:
+        return 0.0
+    fc, fs, vs = (float(a[iv]) for a in (dry.coulomb_N_m, dry.static_N_m, dry.stribeck_rad_s))
+    if fs > fc:
+        raise EngineError(f"joint {name!r} has static friction {fs:.6g} N m above its Coulomb friction {fc:.6g} N m"
+                          f"{f' (Stribeck velocity {vs:.6g} rad/s)' if vs > 0 else ''}: MuJoCo's frictionloss is "
+                          "one level; use engine='pinocchio', or make the static level equal to the Coulomb one")
+    return fc
+
+
 def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.MjModel, MujocoJointMap]:
     """Build the MuJoCo model of a robot from its URDF, with the robot's actuation, armature, damping and payloads.
 
@@ -272,7 +287,7 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
         damping = np.zeros_like(np.asarray(joint.damping, dtype=float))
         damping.reshape(-1)[0] = float(robot.damping[iv])
         joint.damping = damping
-        joint.frictionloss = 0.0
+        joint.frictionloss = _frictionloss(robot, name, iv)
         joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, dtype=float))
         joint.springref = 0.0
         joint.ref = 0.0
@@ -434,6 +449,11 @@ class MujocoPlant:
         self.step = StepControl(robot, control_dt, substeps, engine=self.engine)
         self.model, self.jmap = build_mujoco_model(robot, timestep=self.step.h)
         self.data = self._mujoco.MjData(self.model)
+        self.disturbance: np.ndarray | None = None
+
+    def set_disturbance(self, u_ext: np.ndarray | None) -> None:
+        """Generalized forces (nv,) [N m or N] added over the next periods (MuJoCo's ``qfrc_applied``)."""
+        self.disturbance = None if u_ext is None else np.asarray(u_ext, dtype=float)
 
     @property
     def substeps(self) -> int:
@@ -483,13 +503,16 @@ class MujocoPlant:
             self.model.opt.timestep = step.h
         saved = (data.qpos.copy(), data.qvel.copy(), float(data.time))
         data.ctrl[self.jmap.actuator_idx] = tau
+        data.qfrc_applied[:] = 0.0
+        if self.disturbance is not None:
+            data.qfrc_applied[self.jmap.dof_idx] = self.disturbance
         messages: list[str] = []
         while True:
             finished = self._period(messages)
             warnings = _mujoco_warnings(self._mujoco, data)
             if finished:
                 q1, v1 = self.state()
-                if step.accept(q, v, q1, v1, tau):
+                if step.accept(q, v, q1, v1, tau, self.disturbance):
                     return
             if not step.refine(q, v, tau):
                 error = step.error(q, v, tau, self.engine)

@@ -5,6 +5,11 @@ FreeRK4`; the stage-wise :func:`~..simulation.integrators.rk4` for continuous jo
 the reduced dynamics, stage-wise. Engine ``"compiled"``: the same, with the free period generated to C
 (:func:`underactuated_os.engines.compiled.compile_plant`, equal to round-off), imported only when asked for.
 
+A robot with dry friction (``robot.dry_friction``) is integrated by the event-exact stick-slip scheme
+(:class:`~..simulation.stick_slip.StickSlip`: RK4 between the instants a joint stops or breaks away), free or
+braked; the compiled engine refuses it (:class:`~..exceptions.EngineError`). A disturbance
+(``simulate(..., disturbance=...)``, held over the period) is added to the generalized forces of the stage-wise RK4.
+
 The number of RK4 steps per period is explicit or chosen from the plant's stiffness, and every period passes the
 energy guard (:class:`~..simulation.stiffness.StepControl`): a numerical blow-up is caught before the controller
 sees the state.
@@ -16,9 +21,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..exceptions import EngineError
 from ..model import Robot
 from ..simulation.integrators import FreeRK4, lock_impact, rk4
 from ..simulation.plant import register_engine
+from ..simulation.stick_slip import StickSlip
 from ..simulation.stiffness import StepControl
 
 __all__ = ["PinocchioPlant"]
@@ -58,6 +65,12 @@ class PinocchioPlant:
         self._built_for = 0
         self.q = robot.neutral()
         self.v = np.zeros(robot.nv)
+        self.stick_slip = None if robot.dry_friction is None else StickSlip(robot)
+        self.disturbance: np.ndarray | None = None
+
+    def set_disturbance(self, u_ext: np.ndarray | None) -> None:
+        """Generalized forces (nv,) [N m or N] added to the plant's over the next periods (None: none)."""
+        self.disturbance = None if u_ext is None else np.asarray(u_ext, dtype=float)
 
     @property
     def substeps(self) -> int:
@@ -71,8 +84,8 @@ class PinocchioPlant:
 
     @property
     def meta(self) -> dict:
-        """The step's settings and the stiffness met, for ``log.meta``."""
-        return self.step.meta
+        """The step's settings and the stiffness met (and the stick-slip events), for ``log.meta``."""
+        return self.step.meta if self.stick_slip is None else {**self.step.meta, **self.stick_slip.meta}
 
     def _build(self) -> None:
         if self._built_for != self.step.substeps:
@@ -92,6 +105,13 @@ class PinocchioPlant:
         self.step.state_changed()
 
     def _period(self, q, v, tau, engaged: bool):
+        if self.stick_slip is not None or self.disturbance is not None:
+            u = self.robot.actuate(tau) if self.disturbance is None else self.robot.actuate(tau) + self.disturbance
+            if self.stick_slip is not None:
+                return self.stick_slip.period(q, v, u, self.step.h, self.step.substeps, engaged)
+            for _ in range(self.step.substeps):
+                q, v = rk4(self.robot, q, v, u, self.step.h, engaged)
+            return q, v
         if self.free_period is not None and not engaged:
             state = self.free_period(q, v, tau)
             return (np.full_like(q, np.nan), v) if state is None else state
@@ -107,7 +127,7 @@ class PinocchioPlant:
             self._build()
         while True:
             q1, v1 = self._period(q, v, tau, engaged)
-            if step.accept(q, v, q1, v1, tau):
+            if step.accept(q, v, q1, v1, tau, self.disturbance):
                 break
             if not step.refine(q, v, tau):
                 raise step.error(q, v, tau, self.engine)
@@ -116,6 +136,10 @@ class PinocchioPlant:
 
 
 def _compiled_plant(robot: Robot, control_dt: float, substeps: int | None) -> PinocchioPlant:
+    if robot.dry_friction is not None:
+        joints = [robot.joint_names[i] for i in robot.dry_friction.joints]
+        raise EngineError(f"the compiled engine has no dry friction, and {robot.name} has some on {joints}: use "
+                          "engine='pinocchio' (its stick-slip scheme), or load the robot with friction=0")
     from .compiled import compile_plant
 
     return PinocchioPlant(robot, control_dt, substeps,

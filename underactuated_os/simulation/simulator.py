@@ -30,6 +30,7 @@ from ..kinematics import Launch
 from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
+from .disturbance import Disturbance
 from .limits import LimitMonitor, effort_limits
 from .log import SimulationLog
 from .plant import Plant, make_plant
@@ -153,6 +154,7 @@ def simulate(
     switch_to: Sequence[str] | None = None,
     engine: str | Plant = "pinocchio",
     limits: SizeLimits | None = None,
+    disturbance: Callable | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -186,6 +188,9 @@ def simulate(
             :class:`~underactuated_os.simulation.plant.Plant` object.
         limits: the most memory and time the run may need (:class:`~underactuated_os.sizes.SizeLimits`; default
             2 GB and a day; ``UNLIMITED`` lifts them), checked before the log is allocated.
+        disturbance: ``disturbance(t, q, v) -> (nv,)`` generalized forces [N m or N] on every joint added to the
+            plant's, evaluated at each period's start on the plant's state and held over the period
+            (:mod:`underactuated_os.simulation.disturbance`; engines ``"pinocchio"`` and ``"mujoco"``).
 
     Returns:
         The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine, ``log.meta["torque_limit_source"]``
@@ -211,6 +216,7 @@ def simulate(
         limit = effort_limits(plant)
         limit_source = None if limit is None else "urdf effort"
     physics = make_plant(engine, plant, control_dt, substeps)
+    pushed = None if disturbance is None else Disturbance(disturbance, plant, physics)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
     if brakes is None:
@@ -223,7 +229,7 @@ def simulate(
         "closed_loop_pole_rad_s": max(poles) if poles else None,
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
-        **physics.meta})
+        **physics.meta, **({} if pushed is None else {"disturbance": "held over each control period"})})
     monitor = LimitMonitor(plant)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
@@ -286,6 +292,8 @@ def simulate(
             if out.stop:
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
+            if pushed is not None:
+                pushed.apply(t, q, v)
             try:
                 physics.advance(tau, engaged)
             except StiffnessError as e:

@@ -318,9 +318,10 @@ class StepControl:
         pin.computeMechanicalEnergy(self.robot.model, self._data, q, v)
         return self._data.mechanical_energy, self._data.kinetic_energy
 
-    def accept(self, q0, v0, q1, v1, tau) -> bool:
+    def accept(self, q0, v0, q1, v1, tau, disturbance=None) -> bool:
         """Whether the period from (q0, v0) to (q1, v1) under the held active torques tau is physical: finite, and
-        its energy gain within the torque's work (see the module doc). On True the period is counted.
+        its energy gain within the torque's work (see the module doc), and the held ``disturbance``'s (nv,
+        generalized forces, or None). On True the period is counted.
         """
         if self._energy is None:
             self._energy = self._energies(q0, v0)
@@ -334,6 +335,8 @@ class StepControl:
                 work += tau[k] * (a1[i] - a0[i])
         else:
             work = float(np.dot(tau, pin.difference(self.robot.model, q0, q1)[self._active]))
+        if disturbance is not None:
+            work += float(np.dot(disturbance, q1 - q0 if self._vector_q else pin.difference(self.robot.model, q0, q1)))
         excess = e1 - e0 - work
         if not excess <= _ENERGY_REL * (t0 + t1) + _ENERGY_ABS * (1.0 + abs(e0)):  # also False on NaN
             return False
