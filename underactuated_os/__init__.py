@@ -59,11 +59,12 @@ from .exceptions import (
     URDFError,
 )
 from .kinematics import Launch, inverse_kinematics, plan_launch
-from .model import Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
+from .model import DryFriction, Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
 from .paths import ArcPath, CompositePath, CurvePath, FramedPath, LinePath, Path
 from .simulation import (
     Brakes,
     Constant,
+    Disturbance,
     LookAhead,
     MinimumJerk,
     Plant,
@@ -78,6 +79,7 @@ from .simulation import (
     look_ahead,
     simulate,
     stiffness,
+    wrench_at,
 )
 from .singularity import (
     coupling_measure,
@@ -106,6 +108,8 @@ __all__ = [
     "CoordinateError",
     "CoordinateState",
     "CurvePath",
+    "Disturbance",
+    "DryFriction",
     "DurationMismatch",
     "DynamicSingularityError",
     "EngineError",
@@ -192,5 +196,6 @@ __all__ = [
     "square_system_torque",
     "stiffness",
     "velocity_along_path",
+    "wrench_at",
     "write_planar_chain",
 ]

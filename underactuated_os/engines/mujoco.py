@@ -222,6 +222,10 @@ def _payload_body_name(robot: Robot, frame: str, link_names: set[str], joint_chi
     raise FrameNotFound(frame, sorted(link_names | set(joint_child)), " (a payload's frame, for MuJoCo)")
 
 
+_FRICTION_TIMECONST_STEPS = 2.0
+"""MuJoCo's frictionloss is a soft constraint: its time constant (``solref_friction``) in steps (MuJoCo's least)."""
+
+
 def _frictionloss(robot: Robot, name: str, iv: int) -> float:
     """MuJoCo's ``frictionloss`` of a joint: its Coulomb level; EngineError for levels MuJoCo cannot hold."""
     dry = robot.dry_friction
@@ -288,6 +292,9 @@ def build_mujoco_model(robot: Robot, timestep: float = 0.0005) -> tuple[mujoco.M
         damping.reshape(-1)[0] = float(robot.damping[iv])
         joint.damping = damping
         joint.frictionloss = _frictionloss(robot, name, iv)
+        if joint.frictionloss > 0:  # the stiffest soft constraint MuJoCo allows at this step: closest to sticking
+            joint.solref_friction = [_FRICTION_TIMECONST_STEPS * float(timestep), 1.0]
+            joint.solimp_friction = [0.99, 0.9999, 0.001, 0.5, 2.0]
         joint.stiffness = np.zeros_like(np.asarray(joint.stiffness, dtype=float))
         joint.springref = 0.0
         joint.ref = 0.0

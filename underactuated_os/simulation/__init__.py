@@ -3,18 +3,21 @@ integration step chosen from the plant's stiffness.
 """
 
 from ..controllers.references import Constant, MinimumJerk, Ramp, Step
+from .disturbance import Disturbance, wrench_at
 from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
 from .run_size import check_run_size, run_periods
 from .sensors import Sensor
+from .stick_slip import StickSlip
 from .simulator import Brakes, simulate
 from .stiffness import StepControl, Stiffness, closed_loop_pole, linearized_dynamics, rk4_amplification, stiffness
 
 __all__ = [
     "Brakes",
     "Constant",
+    "Disturbance",
     "LookAhead",
     "MinimumJerk",
     "Plant",
@@ -24,6 +27,7 @@ __all__ = [
     "SingularityWarning",
     "Step",
     "StepControl",
+    "StickSlip",
     "Stiffness",
     "closed_loop_pole",
     "check_run_size",
@@ -36,4 +40,5 @@ __all__ = [
     "run_periods",
     "simulate",
     "stiffness",
+    "wrench_at",
 ]
