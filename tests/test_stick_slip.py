@@ -9,13 +9,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from scipy.optimize import brentq
+from support.controllers import cartesian_controller
 
 import underactuated_os as uos
 from underactuated_os.engines.pinocchio import PinocchioPlant
 from underactuated_os.exceptions import EngineError
 from underactuated_os.model import DryFriction
 from underactuated_os.simulation import simulate
-from support.controllers import cartesian_controller
 
 BLOCK_URDF = """<robot name="block">
   <link name="world"/>
@@ -75,9 +75,10 @@ def _turning_points(robot, q1, start, fc, fs):
         a = points[-1]
         direction = -np.sign(g(a))
         xs = a + direction * np.linspace(0.0, 3.0, 3001)[1:]
-        f = [U(a) - U(x) - fc * abs(x - a) for x in xs]
-        k = next(i for i in range(len(xs)) if f[i] < 0)
-        points.append(brentq(lambda x: U(a) - U(x) - fc * abs(x - a), xs[k - 1], xs[k], xtol=1e-15))
+        def balance(x, a=a):
+            return U(a) - U(x) - fc * abs(x - a)
+        k = next(i for i, x in enumerate(xs) if balance(x) < 0)
+        points.append(brentq(balance, xs[k - 1], xs[k], xtol=1e-15))
     return points
 
 

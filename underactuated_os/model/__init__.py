@@ -7,6 +7,7 @@ from .loading import bundled_robots, erd_names, load_robot, movable_joint_names,
 from .robot import Payload, Robot, Terms
 from .urdf import UrdfTree, read_urdf_tree
 
-__all__ = ["DryFriction", "ErdEntry", "Payload", "Robot", "Terms", "UrdfTree", "bundled_robots", "erd_catalog", "erd_names",
+__all__ = ["DryFriction", "ErdEntry", "Payload", "Robot", "Terms", "UrdfTree",
+           "bundled_robots", "erd_catalog", "erd_names",
            "load_robot", "movable_joint_names", "planar_chain", "read_urdf_tree", "source_urdf", "urdf_dir",
            "write_planar_chain"]

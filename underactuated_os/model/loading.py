@@ -33,8 +33,8 @@ from ..exceptions import (
     URDFError,
 )
 from ..sizes import SizeLimits, chain_estimate, resolve_limits
-from .friction import DEFAULT_SMOOTHING_RAD_S, DryFriction
 from .erd import ERD_DEFAULTS, captured_stderr, erd_floating, erd_names, erd_urdf
+from .friction import DEFAULT_SMOOTHING_RAD_S, DryFriction
 from .payload import Payload, merge_payload, payload_list
 from .robot import SUPPORTED_JOINTS, Robot
 from .urdf import UrdfTree, read_urdf_tree

@@ -10,8 +10,8 @@ from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
 from .run_size import check_run_size, run_periods
 from .sensors import Sensor
-from .stick_slip import StickSlip
 from .simulator import Brakes, simulate
+from .stick_slip import StickSlip
 from .stiffness import StepControl, Stiffness, closed_loop_pole, linearized_dynamics, rk4_amplification, stiffness
 
 __all__ = [

@@ -126,8 +126,8 @@ class StickSlip:
         return rk4_step(acc, self._move, q, v, h)
 
     def _margin(self, q, v, u, held, s, locked: bool, start: bool = False) -> float:
-        """The smallest event function at a state (> 0: no event yet): :math:`s_i v_i` of the sliding joints (those
-        that start from rest excluded at the step's start), :math:`1 - |\\varphi_i| / F_{s,i}` of the stuck ones.
+        r"""The smallest event function at a state (> 0: no event yet): :math:`s_i v_i` of the sliding joints (those
+        that start from rest excluded at the step's start), :math:`1 - |\varphi_i| / F_{s,i}` of the stuck ones.
         """
         g = np.inf
         sliding = s != 0
