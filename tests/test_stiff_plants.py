@@ -34,12 +34,14 @@ _robots: dict[str, uos.Robot] = {}
 
 
 def robot(name: str) -> uos.Robot:
-    """xarm7 (URDF damping 2-10 N m s/rad, no armature) with a passive joint, and generated stiff chains."""
+    """xarm7 (URDF damping 2-10 N m s/rad, no armature) with a passive joint, and generated stiff chains. xarm7's
+    URDF dry friction (1 N m per joint, read since issue 16) is left out: these runs are about the viscous stiffness.
+    """
     if name not in _robots:
         if name == "xarm7":
-            _robots[name] = uos.load_robot("xarm7", passive=["joint4"])
+            _robots[name] = uos.load_robot("xarm7", passive=["joint4"], friction=0.0)
         elif name == "xarm7_j3":
-            _robots[name] = uos.load_robot("xarm7", passive=["joint3"])
+            _robots[name] = uos.load_robot("xarm7", passive=["joint3"], friction=0.0)
         elif name == "chain4":  # vertical, a light last link (20 g, 5 cm) with a large damping, passive
             _robots[name] = uos.planar_chain(4, masses=[1.0, 1.0, 1.0, 0.02], lengths=[0.3, 0.3, 0.3, 0.05],
                                              plane="vertical", damping={"joint4": 0.2}, passive=["joint4"])
