@@ -86,12 +86,14 @@ class StickSlip:
         rhs = u + self._friction_force(v, s)
         if not held.any():
             return pin.aba(self.model, self.data, q, v, rhs - self.robot.damping * v), None
-        terms = self.robot.terms(q, v, check=False)
+        model, data = self.model, self.data
+        M = pin.crba(model, data, q)  # the same M and b as Robot.terms, without its copies and checks
+        b = pin.nonLinearEffects(model, data, q, v) + self.robot.damping * v
         free = ~held
         a = np.zeros(self.robot.nv)
         if free.any():
-            a[free] = np.linalg.solve(terms.M[np.ix_(free, free)], rhs[free] - terms.b[free])
-        hold = terms.M[held] @ a + terms.b[held] - rhs[held]
+            a[free] = np.linalg.solve(M[np.ix_(free, free)], rhs[free] - b[free])
+        hold = M[held] @ a + b[held] - rhs[held]
         return a, hold
 
     def modes(self, q, v, u, locked: bool) -> tuple[np.ndarray, np.ndarray]:
