@@ -142,7 +142,7 @@ def test_several_frictional_joints_come_to_rest_without_gaining_energy(planar3):
     robot = planar3.copy(dry_friction=f)
     plant = PinocchioPlant(robot, 0.002, 4)
     plant.reset(robot.configuration(np.array([0.1, 0.5, -0.4])), np.array([1.0, -2.0, 3.0]))
-    states = _run(plant, 1500)
+    states = _run(plant, 850)  # every joint is at rest after 792 periods
     energies = [_energy(robot, q, v) for q, v in states]
     assert max(np.diff(energies)) <= 1e-12 * max(1.0, abs(energies[0]))
     q_end, v_end = states[-1]
