@@ -24,5 +24,8 @@ def test_orientation_sets_are_offered_and_their_choices_are_exact_coordinates(ur
     rng = np.random.default_rng(0)
     dq = rng.normal(size=ur5.nv)
     h = 1e-6
-    fd = (c.coords.value(pin.integrate(ur5.model, c.q, h * dq)) - c.coords.value(pin.integrate(ur5.model, c.q, -h * dq))) / (2 * h)
+    def at(s):
+        return c.coords.value(pin.integrate(ur5.model, c.q, s * dq))
+
+    fd = (at(h) - at(-h)) / (2 * h)
     assert np.allclose(c.coords.jacobian(c.q) @ dq, fd, atol=1e-7)
