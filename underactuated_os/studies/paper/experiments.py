@@ -171,6 +171,19 @@ def run_experiment(
     return _metrics(log, exp, s.t_start_s, s.band_m, t_settle_from), log, s.plant
 
 
+def _plot_experiment(exp: Experiment, log: SimulationLog, plant: Robot, out: Path,
+                     nominal: SimulationLog | None) -> None:
+    """The experiment's figure: Fig. 8's stick diagram (and its time response), else the time response, with the
+    nominal run overlaid on a payload run."""
+    if exp.kind == "launch":
+        plot_stick_diagram(plant, log, out / f"{exp.key}.png", every_s=0.05,
+                           title=f"{exp.title}\n(posture every 50 ms, dark to light; grey: brake on)")
+        plot_response(log, out / f"{exp.key}_response.png", title=exp.title, robot=plant)
+    else:
+        plot_response(log, out / f"{exp.key}.png", title=exp.title, robot=plant, nominal=nominal,
+                      nominal_label="nominal run (no payload)")
+
+
 def all_keys() -> list[str]:
     """Every experiment key that ``reproduce(keys=...)`` and ``uos reproduce --only`` accept."""
     from .paths import PATH_EXPERIMENTS
@@ -268,20 +281,18 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
         t0 = time.perf_counter()
         metrics, log, plant = run_experiment(key, pole_rad_s=pole_rad_s, robot=model)
         plot = f"{key}.png"
-        if exp.kind == "launch":
-            plot_stick_diagram(plant, log, out / plot, every_s=0.05,
-                               title=f"{exp.title}\n(posture every 50 ms, dark to light; grey: brake on)")
-            plot_response(log, out / f"{key}_response.png", title=exp.title)
-        else:
-            plot_response(log, out / plot, title=exp.title)
-        log.save(out / key)
-        html = write_html(plant, log, out / f"{key}.html", title=exp.title)
+        nominal = None
         if exp.payload:
             nominal = logs.get(key.replace("payload", "fig"))
-            if nominal is not None and len(nominal) == len(log):
+            if nominal is None:  # the nominal run was not asked for: run it for the overlay and the comparison
+                nominal = run_experiment(key.replace("payload", "fig"), pole_rad_s=pole_rad_s, robot=model)[1]
+            if len(nominal) == len(log):
                 passive_rows = [i for i, n in enumerate(log.component_names) if n != exp.active]
                 metrics["passive_deviation_from_nominal_m"] = float(
                     np.abs(log.p[:, passive_rows] - nominal.p[:, passive_rows]).max())
+        _plot_experiment(exp, log, plant, out, nominal)
+        log.save(out / key)
+        html = write_html(plant, log, out / f"{key}.html", title=exp.title)
         logs[key] = log
         entry = {
             "title": exp.title,
@@ -333,6 +344,26 @@ def _links(e: dict) -> str:
     return out
 
 
+def _travel_md(t_s: float) -> str:
+    """A travel time for the tables: "did not arrive" for a run that never reaches the path's end (inf)."""
+    return f"{t_s:.4g} s" if np.isfinite(t_s) else "did not arrive"
+
+
+def _end_speed_md(v_m_s: float, t_s: float | None) -> str:
+    return f"{v_m_s:.4g} m/s" if t_s is None or np.isfinite(t_s) else "-"
+
+
+def _max_deviation_md(v: dict) -> str:
+    """The largest deviation after release; for a run that starts off the path (Fig. 11), after its start-up
+    transient, with the starting offset beside it."""
+    offset = v.get("initial_offset_m") or 0.0
+    after = v.get("max_deviation_after_0.5s_m")
+    if offset and after is not None and np.isfinite(after):
+        return (f"{after * 1e3:.3g} mm after the {v.get('transient_s', 0.5):g} s start-up transient "
+                f"(starts {offset * 1e3:.3g} mm off the path)")
+    return f"{v['max_deviation_m'] * 1e3:.3g} mm"
+
+
 def _extras_markdown(summary: dict) -> list[str]:
     e = summary["experiments"]
     lines = []
@@ -354,18 +385,21 @@ def _extras_markdown(summary: dict) -> list[str]:
             pt = v.get("predicted_travel_time_s")
             pe = v.get("predicted_end_speed_m_s")
             lines.append(
-                f"| `{k}` | {v['title']} | {v['max_deviation_m'] * 1e3:.3g} mm "
+                f"| `{k}` | {v['title']} | {_max_deviation_md(v)} "
                 f"| {_fmt_mm(v.get('paper_max_deviation_m'))} "
-                f"| {v['final_deviation_m'] * 1e3:.3g} mm | {v['travel_time_s']:.4g} s / "
-                f"{'-' if pt is None else format(pt, '.4g') + ' s'} | {v['end_speed_m_s']:.4g} / "
-                f"{'-' if pe is None else format(pe, '.4g')} m/s | {_links(v)} |")
+                f"| {v['final_deviation_m'] * 1e3:.3g} mm | {_travel_md(v['travel_time_s'])} / "
+                f"{'-' if pt is None else _travel_md(pt)} | "
+                f"{_end_speed_md(v['end_speed_m_s'], v['travel_time_s'])} / "
+                f"{'-' if pe is None else _end_speed_md(pe, pt)} | {_links(v)} |")
         if "vertical2_above" in e:
             lo, hi = e["vertical2_below"], e["vertical2_above"]
             lines += ["", f"**Minimum initial speed** (eq. (28)) on `vertical2`, a line straight up against gravity: "
                           f"{hi['predicted_minimum_speed_m_s']:.4g} m/s. At 5 % below it the motion reverses at "
                           f"s = {lo['max_s_m'] * 1e3:.4g} mm (predicted {lo['predicted_reversal_s_m'] * 1e3:.4g} mm) "
                           f"and the run stops ({lo['stop']}); at 5 % above it the tip reaches the end "
-                          f"({hi['stop']})."]
+                          f"({hi['stop']})."
+                          + (f" Both runs in one figure: [{hi['min_speed_plot']}]({hi['min_speed_plot']})."
+                             if hi.get("min_speed_plot") else "")]
         lines.append("")
     if "p2p" in e:
         p = e["p2p"]

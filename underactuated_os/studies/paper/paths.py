@@ -25,7 +25,7 @@ from ...controllers.path_tracking import (
 from ...model import Robot, load_robot
 from ...paths import ArcPath, CompositePath, LinePath
 from ...simulation import SimulationLog, simulate
-from ...viz.plots import plot_path_run
+from ...viz.plots import SpeedRun, plot_minimum_speed, plot_path_run
 from .common import ELBOW_GUESS, LAUNCH_S, PATH_SPEED_M_S, write_html
 
 __all__ = ["PATH_EXPERIMENTS", "path_paths", "run_path_experiment", "run_path_experiments"]
@@ -33,6 +33,9 @@ __all__ = ["PATH_EXPERIMENTS", "path_paths", "run_path_experiment", "run_path_ex
 SPEED_M_S = PATH_SPEED_M_S
 OFFSET_M = 0.01
 """Initial normal offset of Fig. 11 [m]."""
+TRANSIENT_S = 0.5
+"""Start-up transient after release of a run that starts off the path (Fig. 11): its maximum deviation is also
+reported after it, ``max_deviation_after_0.5s_m`` [s]."""
 ELBOW = ELBOW_GUESS
 VERTICAL_ELBOW = np.array([0.84, -1.68])
 PLANAR3_GUESS = np.array([-0.9, 1.4, 0.4])
@@ -93,8 +96,10 @@ def run_path_experiment(robot: Robot, path, *, speed: float, offset: float = 0.0
     stops = log.events_of("stop")
     entry = {
         "max_deviation_m": float(dev.max()),
-        "max_deviation_after_0.5s_m": float(dev[log.t[rel] >= LAUNCH_S + 0.5].max()) if np.any(
-            log.t[rel] >= LAUNCH_S + 0.5) else float("nan"),
+        "max_deviation_after_0.5s_m": float(dev[log.t[rel] >= LAUNCH_S + TRANSIENT_S].max()) if np.any(
+            log.t[rel] >= LAUNCH_S + TRANSIENT_S) else float("nan"),
+        "initial_offset_m": offset,
+        "transient_s": TRANSIENT_S,
         "final_deviation_m": float(dev[-1].max()),
         "path_length_m": path.length,
         "initial_speed_m_s": speed,
@@ -109,15 +114,18 @@ def run_path_experiment(robot: Robot, path, *, speed: float, offset: float = 0.0
         prof = velocity_along_path(tracker, speed, q_guess=launch.q_release)
         entry.update({"predicted_travel_time_s": prof.travel_time, "predicted_end_speed_m_s": prof.end_speed,
                       "predicted_reversal_s_m": prof.s_reversal})
-        prediction = (prof.s, prof.sdot)
+        prediction = (prof.s, prof.sdot, prof.t)
+        entry["_reversal"] = prof.s_reversal
     entry["_prediction"] = prediction
     return entry, log, tracker
 
 
 def _plot(entry, log, tracker, path_points, out_png, title, plane):
-    tips = np.array([tracker.cartesian.value(q) for q in log.q])
-    plot_path_run(log, path_points, out_png, title=title, tip_points=tips, prediction=entry.pop("_prediction"),
-                  t_release=LAUNCH_S, plane=plane)
+    """The run's path figure: the arm along the motion, the deviation [mm] (after the start-up transient when it
+    starts off the path), the speed against eq. (24), the torque."""
+    entry.pop("_reversal", None)
+    plot_path_run(log, path_points, out_png, title=title, robot=tracker.robot, prediction=entry.pop("_prediction"),
+                  t_release=LAUNCH_S, plane=plane, transient_s=TRANSIENT_S if entry["initial_offset_m"] else None)
 
 
 def run_path_experiments(out: Path, *, pole_rad_s: float = 10.0, progress: Callable[[str], None] = print,
@@ -140,7 +148,10 @@ def run_path_experiments(out: Path, *, pole_rad_s: float = 10.0, progress: Calla
                         "paper_max_deviation_m": paper, "paper_steady_error_m": None}
         pred = (f", predicted travel {entry['predicted_travel_time_s']:.3f} s vs {entry['travel_time_s']:.3f} s"
                 if "predicted_travel_time_s" in entry else "")
-        progress(f"{key:<10} max deviation {entry['max_deviation_m'] * 1e3:.3g} mm"
+        dev = (f"max deviation {entry['max_deviation_after_0.5s_m'] * 1e3:.3g} mm after the {TRANSIENT_S:g} s "
+               f"start-up transient (starts {offset * 1e3:.3g} mm off the path)" if offset else
+               f"max deviation {entry['max_deviation_m'] * 1e3:.3g} mm")
+        progress(f"{key:<10} {dev}"
                  f"{' (paper ' + format(paper * 1e3, '.2g') + ' mm)' if paper else ''}{pred}  "
                  f"[{time.perf_counter() - t0:.2f} s]")
     for key, which in (("planar3_line", "planar3_line"), ("planar3_arc", "planar3_arc")):
@@ -176,10 +187,11 @@ def _vertical(out: Path, path, pole_rad_s: float) -> dict[str, dict]:
     tracker = PathTrackingController(robot, path, axes="xz")
     q_rel = tracker.release_configuration(None, VERTICAL_ELBOW)
     vmin = minimum_initial_speed(tracker, q_guess=q_rel)
-    entries = {}
+    entries, runs = {}, []
     for name, factor in (("vertical2_below", 0.95), ("vertical2_above", 1.05)):
         entry, log, tr = run_path_experiment(robot, path, speed=factor * vmin, q_guess=VERTICAL_ELBOW, axes="xz",
                                              pole_rad_s=pole_rad_s, duration=3.0)
+        runs.append(SpeedRun(f"{factor:.2f} x minimum", log, LAUNCH_S, entry["_prediction"], entry["_reversal"]))
         rel = log.t >= LAUNCH_S - 1e-12
         title = (f"vertical2: straight line up against gravity at {factor:.2f} x the minimum initial speed "
                  f"{vmin:.3f} m/s")
@@ -191,5 +203,8 @@ def _vertical(out: Path, path, pole_rad_s: float) -> dict[str, dict]:
         entries[name] = {"title": title, **entry, "predicted_minimum_speed_m_s": vmin, "speed_factor": factor,
                          "max_s_m": float(np.nanmax(log.p[rel, -1])), "reached_end": bool(
                              np.nanmax(log.p[rel, -1]) >= path.length), "plot": f"{name}.png", "html": html,
-                         "log": f"{name}.npz", "paper_steady_error_m": None}
+                         "log": f"{name}.npz", "min_speed_plot": "vertical2.png", "paper_steady_error_m": None}
+    plot_minimum_speed(runs, out / "vertical2.png", path_length_m=path.length, minimum_speed_m_s=vmin,
+                       title=f"vertical2: minimum initial speed {vmin:.3f} m/s (eq. (28)) for the line straight up "
+                             "against gravity, 5 % below and 5 % above it")
     return entries
