@@ -14,6 +14,7 @@ def _cmd_simulate(args) -> int:
     from ..studies.arms import ARM_SCENARIOS
     from ..studies.tip_move import simulate_tip_move
     from ..viz import plot_response
+    from ..viz.figures import unit_of
 
     output_dir(args.out)
     robot = load_from_args(args)
@@ -29,7 +30,9 @@ def _cmd_simulate(args) -> int:
     log = move.log
     out = Path(args.out)
     log.save(out / "simulate")
-    plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {move.active[0]} moves {args.step}")
+    step_unit = {"mm": "m", "rad": "rad"}.get(unit_of(move.active[0], log).label, "")
+    plot_response(log, out / "simulate.png", robot=robot,
+                  title=f"{robot.name} ({args.engine}): {move.active[0]} moves {args.step:g} {step_unit}".rstrip())
     for e in log.events_of("singularity"):
         print(f"near a dynamic singularity at t = {e['t']:.4f} s (measure {e['measure']:.3e}): policy "
               f"{e['policy']!r} {'engaged the brakes' if e['policy'] == 'brake' else 'switched the components'}")

@@ -174,7 +174,8 @@ def run_experiment(
 def _plot_experiment(exp: Experiment, log: SimulationLog, plant: Robot, out: Path,
                      nominal: SimulationLog | None) -> None:
     """The experiment's figure: Fig. 8's stick diagram (and its time response), else the time response, with the
-    nominal run overlaid on a payload run."""
+    nominal run overlaid on a payload run.
+    """
     if exp.kind == "launch":
         plot_stick_diagram(plant, log, out / f"{exp.key}.png", every_s=0.05,
                            title=f"{exp.title}\n(posture every 50 ms, dark to light; grey: brake on)")
@@ -355,7 +356,8 @@ def _end_speed_md(v_m_s: float, t_s: float | None) -> str:
 
 def _max_deviation_md(v: dict) -> str:
     """The largest deviation after release; for a run that starts off the path (Fig. 11), after its start-up
-    transient, with the starting offset beside it."""
+    transient, with the starting offset beside it.
+    """
     offset = v.get("initial_offset_m") or 0.0
     after = v.get("max_deviation_after_0.5s_m")
     if offset and after is not None and np.isfinite(after):

@@ -122,7 +122,8 @@ def run_path_experiment(robot: Robot, path, *, speed: float, offset: float = 0.0
 
 def _plot(entry, log, tracker, path_points, out_png, title, plane):
     """The run's path figure: the arm along the motion, the deviation [mm] (after the start-up transient when it
-    starts off the path), the speed against eq. (24), the torque."""
+    starts off the path), the speed against eq. (24), the torque.
+    """
     entry.pop("_reversal", None)
     plot_path_run(log, path_points, out_png, title=title, robot=tracker.robot, prediction=entry.pop("_prediction"),
                   t_release=LAUNCH_S, plane=plane, transient_s=TRANSIENT_S if entry["initial_offset_m"] else None)
@@ -191,7 +192,8 @@ def _vertical(out: Path, path, pole_rad_s: float) -> dict[str, dict]:
     for name, factor in (("vertical2_below", 0.95), ("vertical2_above", 1.05)):
         entry, log, tr = run_path_experiment(robot, path, speed=factor * vmin, q_guess=VERTICAL_ELBOW, axes="xz",
                                              pole_rad_s=pole_rad_s, duration=3.0)
-        runs.append(SpeedRun(f"{factor:.2f} x minimum", log, LAUNCH_S, entry["_prediction"], entry["_reversal"]))
+        runs.append(SpeedRun(f"{factor:.2f} x minimum = {factor * vmin:.3f} m/s", log, LAUNCH_S,
+                             entry["_prediction"], entry["_reversal"]))
         rel = log.t >= LAUNCH_S - 1e-12
         title = (f"vertical2: straight line up against gravity at {factor:.2f} x the minimum initial speed "
                  f"{vmin:.3f} m/s")

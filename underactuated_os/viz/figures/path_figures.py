@@ -14,8 +14,18 @@ import numpy as np
 from ...model import Robot
 from ...simulation.log import SimulationLog
 from .arm import draw_arm, instants, tip_positions
-from .style import (ACTIVE, PASSIVE, REFERENCE, choose_plane, finish, legend, mark_events, pyplot, shade_braked,
-                    time_axis)
+from .style import (
+    ACTIVE,
+    PASSIVE,
+    REFERENCE,
+    choose_plane,
+    finish,
+    legend,
+    mark_events,
+    pyplot,
+    shade_braked,
+    time_axis,
+)
 
 __all__ = ["SpeedRun", "minimum_speed_figure", "path_figure", "plot_minimum_speed", "plot_path_run",
            "speed_along_path"]
@@ -23,7 +33,8 @@ __all__ = ["SpeedRun", "minimum_speed_figure", "path_figure", "plot_minimum_spee
 
 def speed_along_path(log: SimulationLog, t_release: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None]:
     """From release on: (t [s], s [m], sdot [m/s] by central differences, index of the reversal or None), cut at
-    the first sample where the speed along the path is no longer positive (the motion reverses there)."""
+    the first sample where the speed along the path is no longer positive (the motion reverses there).
+    """
     rel = log.t >= t_release - 1e-12
     t, s = log.t[rel], log.p[rel, -1]
     sdot = np.gradient(s, t) if len(t) > 2 else np.zeros_like(s)
@@ -116,7 +127,8 @@ def _path_panel(ax, log, path_points, robot, tip_points, plane, t_release, arms)
     drawn = [pp]
     if robot is not None:
         cmap = pyplot().get_cmap("viridis")
-        draw_arm(ax, robot, log.q[0], plane, color="0.7", lw=1.2, label="arm at the launch start (brake on)")
+        drawn.append(draw_arm(ax, robot, log.q[0], plane, color="0.7", lw=1.2,
+                              label="arm at the launch start (brake on)"))
         idx = instants(log, arms, t_release)
         for n, i in enumerate(idx):
             pts = draw_arm(ax, robot, log.q[i], plane, color=cmap(0.85 * n / max(1, len(idx) - 1)), lw=1.4,
@@ -177,7 +189,7 @@ def _speed_panel(ax, log, t_release, prediction) -> None:
         if tp is not None:
             ax.plot(tp, vp, "--", color=REFERENCE, lw=1.2, label="predicted, eq. (24)")
     if rev is not None:
-        ax.plot(t[-1], 0.0, "x", color="tab:red", ms=9, mew=2,
+        ax.plot(t[-1], 0.0, "x", color="tab:red", ms=9, mew=2, clip_on=False, zorder=6,
                 label=f"motion reverses: t = {t[-1]:.3f} s, s = {s[-1] * 1e3:.1f} mm")
     ax.set_ylim(bottom=0.0)
     ax.set_ylabel("speed along the path\n[m/s]")
@@ -206,17 +218,17 @@ class SpeedRun:
 def minimum_speed_figure(runs: list[SpeedRun], *, path_length_m: float, minimum_speed_m_s: float, title: str = ""):
     """The minimum initial speed (eq. (28)) in one figure: the speed along the path against s (until the motion
     reverses: never negative) with eq. (24)'s prediction, s against time, and the deviation [mm] against time,
-    every run in its own colour and every mark in the legend. Returns the Figure."""
+    every run in its own colour and every mark in the legend. Returns the Figure.
+    """
     plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(16, 5.4), constrained_layout=True)
     colors = ["tab:orange", "tab:blue", "tab:green", "tab:purple"]
     end_mm = path_length_m * 1e3
     for run, c in zip(runs, colors, strict=False):
         t, s, sdot, rev = speed_along_path(run.log, run.t_release)
-        v0 = sdot[0] if len(sdot) else float("nan")
         arrived = bool(np.nanmax(run.log.p[:, -1]) >= path_length_m)
         fate = "reaches the end" if arrived else "does not arrive: reverses"
-        axes[0].plot(s * 1e3, sdot, color=c, lw=1.8, label=f"{run.label} ({v0:.3f} m/s): {fate}")
+        axes[0].plot(s * 1e3, sdot, color=c, lw=1.8, label=f"{run.label}: {fate}")
         if run.prediction is not None:
             _tp, sp, vp = _predicted_in_time(run.prediction, run.t_release)
             axes[0].plot(sp * 1e3, vp, "--", color="k", lw=1.0,
@@ -224,7 +236,7 @@ def minimum_speed_figure(runs: list[SpeedRun], *, path_length_m: float, minimum_
         if rev is not None:
             pred = (f" (predicted {run.predicted_reversal_m * 1e3:.1f} mm)" if run.predicted_reversal_m is not None
                     else "")
-            axes[0].plot(s[-1] * 1e3, 0.0, "x", color=c, ms=10, mew=2.2,
+            axes[0].plot(s[-1] * 1e3, 0.0, "x", color=c, ms=10, mew=2.2, clip_on=False, zorder=6,
                          label=f"reverses at s = {s[-1] * 1e3:.1f} mm{pred}")
         rel = run.log.t >= run.t_release - 1e-12
         axes[1].plot(run.log.t[rel], run.log.p[rel, -1] * 1e3, color=c, lw=1.6, label=f"{run.label}: {fate}")
@@ -246,9 +258,9 @@ def minimum_speed_figure(runs: list[SpeedRun], *, path_length_m: float, minimum_
         ax.set_xlabel("time [s]")
         ax.set_xlim(0.0, max(float(r.log.t[-1]) for r in runs))
         shade_braked(ax, runs[0].log)
-    for ax in axes:
+    for ax, where in zip(axes, ("lower left", "center left", "lower left"), strict=True):
         ax.grid(alpha=0.3)
-        legend(ax, loc="best", fontsize=7.5)
+        legend(ax, loc=where, fontsize=7.5)
     if title:
         fig.suptitle(title)
     return fig

@@ -146,7 +146,8 @@ def time_axis(ax, log: SimulationLog, *others: SimulationLog) -> None:
 
 def choose_plane(points: np.ndarray) -> tuple[int, int]:
     """The two world axes (indices into ``"xyz"``, in order) along which ``points`` (N, 3) spread the most: the
-    plane of motion."""
+    plane of motion.
+    """
     pts = np.asarray(points, dtype=float)
     spread = np.nanmax(pts, axis=0) - np.nanmin(pts, axis=0) if len(pts) else np.zeros(3)
     spread = np.where(np.isfinite(spread), spread, 0.0)

@@ -14,8 +14,20 @@ import numpy as np
 from ...model import Robot
 from ...simulation.log import SimulationLog
 from .arm import tip_positions
-from .style import (ACTIVE, NOMINAL_STYLE, PASSIVE, REFERENCE, choose_plane, finish, legend, mark_events, pyplot,
-                    shade_braked, time_axis, unit_of)
+from .style import (
+    ACTIVE,
+    NOMINAL_STYLE,
+    PASSIVE,
+    REFERENCE,
+    choose_plane,
+    finish,
+    legend,
+    mark_events,
+    pyplot,
+    shade_braked,
+    time_axis,
+    unit_of,
+)
 
 __all__ = ["plot_modes", "plot_response", "prismatic_joints", "response_figure"]
 
@@ -47,7 +59,8 @@ def _time_row(ax, log: SimulationLog, *, events: bool = True, labels: bool = Tru
 
 def _tip_points(log: SimulationLog, robot: Robot | None) -> np.ndarray | None:
     """The tip's positions (N, 3) [m]: by forward kinematics with a robot, else from the log's Cartesian
-    components (missing axes held at 0); None when neither gives two axes."""
+    components (missing axes held at 0); None when neither gives two axes.
+    """
     if robot is not None:
         return tip_positions(robot, log)
     axes = [a for a in "xyz" if a in log.component_names]
@@ -105,7 +118,7 @@ def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationL
         last = ax
     last.set_xlabel("time [s]")
     if tips is not None:
-        _tip_path_panel(fig.add_subplot(grid[:, 1]), log, tips, nominal, nominal_label, robot)
+        _tip_path_panel(fig.add_subplot(grid[: min(3, len(rows)), 1]), log, tips, nominal, nominal_label, robot)
     if title:
         fig.suptitle(title)
     return fig
@@ -114,23 +127,36 @@ def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationL
 def _quantity_row(ax, kind: str, spec, log: SimulationLog, nominal, nominal_label: str) -> None:
     unit, names = spec
     t = log.t
+    relative = len(names) > 1 and kind != "error"
     for k, n in enumerate(names):
         ls = _STYLES[k % len(_STYLES)]
+        # several components in one axis: each drawn as its change since t = 0 (their offsets would hide the move)
+        base = (lambda y: y - y[0]) if relative else (lambda y: y)
         if kind == "active":
-            ax.plot(t, log.component(n) * unit.scale, ls, color=ACTIVE, lw=1.8, label=f"{n} (active)")
-            ax.plot(t, log.x_des[:, log.active_components.index(n)] * unit.scale, ":", color=REFERENCE, lw=1.5,
-                    label=f"{n} reference")
-            _overlay(ax, nominal, nominal_label if k == 0 else None, lambda lg, n=n: lg.component(n) * unit.scale, n)
+            ax.plot(t, base(log.component(n)) * unit.scale, ls, color=ACTIVE, lw=1.8, label=f"{n} (active)")
+            ref = log.x_des[:, log.active_components.index(n)]
+            ax.plot(t, (ref - (log.component(n)[0] if relative else 0.0)) * unit.scale, ":", color=REFERENCE,
+                    lw=1.5, label=f"{n} reference")
+            _overlay(ax, nominal, nominal_label if k == 0 else None,
+                     lambda lg, n=n, base=base: base(lg.component(n)) * unit.scale, n)
         elif kind == "passive":
-            ax.plot(t, log.component(n) * unit.scale, ls, color=PASSIVE, lw=1.6, label=f"{n} (passive)")
-            _overlay(ax, nominal, nominal_label if k == 0 else None, lambda lg, n=n: lg.component(n) * unit.scale, n)
+            ax.plot(t, base(log.component(n)) * unit.scale, ls, color=PASSIVE, lw=1.6, label=f"{n} (passive)")
+            _overlay(ax, nominal, nominal_label if k == 0 else None,
+                     lambda lg, n=n, base=base: base(lg.component(n)) * unit.scale, n)
+            if nominal is not None and n in nominal.component_names and len(nominal) == len(log):
+                gap = np.abs(log.component(n) - nominal.component(n)) * unit.scale
+                i = int(np.nanargmax(gap))
+                ax.plot([t[i], t[i]], [base(nominal.component(n))[i] * unit.scale,
+                                       base(log.component(n))[i] * unit.scale],
+                        color="tab:red", lw=3, clip_on=False, solid_capstyle="butt",
+                        label=f"{n} leaves the nominal run by up to {gap[i]:.3g} {unit.label}")
         elif kind == "joints":
             is_active = n in log.active_joints
             j = log.joint_names.index(n)
-            ax.plot(t, log.q[:, j] * unit.scale, ls, color=ACTIVE if is_active else PASSIVE, lw=1.4,
+            ax.plot(t, base(log.q[:, j]) * unit.scale, ls, color=ACTIVE if is_active else PASSIVE, lw=1.4,
                     label=f"{n} ({'active' if is_active else 'passive'} joint)")
             _overlay(ax, nominal, nominal_label if k == 0 else None,
-                     lambda lg, j=j: lg.q[:, j] * unit.scale if lg.q.shape[1] > j else None, n)
+                     lambda lg, j=j, base=base: base(lg.q[:, j]) * unit.scale if lg.q.shape[1] > j else None, n)
         else:  # |error| on a log scale; exact zeros (and their neighbours' 1e-16) are not drawn
             i = log.active_components.index(n)
             err = np.abs(log.error[:, i]) * unit.scale
@@ -146,7 +172,7 @@ def _quantity_row(ax, kind: str, spec, log: SimulationLog, nominal, nominal_labe
                 ax.text(0.5, 0.5, "zero error at every sample", transform=ax.transAxes, ha="center", va="center")
     what = {"active": "active component", "passive": "passive component", "joints": "joint angle" if
             unit.kind == "angle" else "joint position", "error": "error |x_d - x|"}[kind]
-    ax.set_ylabel(f"{what}\n[{unit.label}]")
+    ax.set_ylabel(f"{what}{' change' if relative else ''}\n{'since t = 0 ' if relative else ''}[{unit.label}]")
 
 
 def _overlay(ax, nominal, label, values, name) -> None:
@@ -179,10 +205,24 @@ def _tip_path_panel(ax, log, tips, nominal, nominal_label, robot) -> None:
     ax.plot(tips[-1, a] * 1e3, tips[-1, b] * 1e3, "s", color="tab:red", label="end")
     ax.set_xlabel(f"tip {'xyz'[a]} [mm]")
     ax.set_ylabel(f"tip {'xyz'[b]} [mm]")
-    ax.set_aspect("equal", adjustable="datalim")
+    _square_window(ax, tips[:, [a, b]] * 1e3)
     ax.grid(alpha=0.3)
     ax.set_title(f"tip path in the {'xyz'[a]}-{'xyz'[b]} plane (its plane of motion)", fontsize=10)
     legend(ax, loc="best")
+
+
+def _square_window(ax, pts: np.ndarray) -> None:
+    """Frame the points in a square window (equal scales) around their centre, 10 % margin, no tick offset."""
+    from matplotlib.ticker import ScalarFormatter
+
+    lo, hi = np.nanmin(pts, axis=0), np.nanmax(pts, axis=0)
+    half = 0.55 * max(float(np.max(hi - lo)), 1e-3)
+    mid = (lo + hi) / 2
+    ax.set_xlim(mid[0] - half, mid[0] + half)
+    ax.set_ylim(mid[1] - half, mid[1] + half)
+    ax.set_aspect("equal", adjustable="box")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(ScalarFormatter(useOffset=False))
 
 
 def plot_response(log: SimulationLog, path: str | os.PathLike, *, title: str = "",
@@ -194,7 +234,8 @@ def plot_response(log: SimulationLog, path: str | os.PathLike, *, title: str = "
 
 def modes_figure(log: SimulationLog, *, title: str = ""):
     """Point-to-point run: the supervisor's mode, the joint angles and velocities (active blue, passive orange) and
-    the torque on one time axis from t = 0, with the braked spans and the policy events. Returns the Figure."""
+    the torque on one time axis from t = 0, with the braked spans and the policy events. Returns the Figure.
+    """
     plt = pyplot()
     fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True, constrained_layout=True)
     t = log.t
