@@ -345,7 +345,7 @@ def _links(e: dict) -> str:
     return out
 
 
-def _travel_md(t_s: float) -> str:
+def travel_time_text(t_s: float) -> str:
     """A travel time for the tables: "did not arrive" for a run that never reaches the path's end (inf)."""
     return f"{t_s:.4g} s" if np.isfinite(t_s) else "did not arrive"
 
@@ -354,7 +354,7 @@ def _end_speed_md(v_m_s: float, t_s: float | None) -> str:
     return f"{v_m_s:.4g} m/s" if t_s is None or np.isfinite(t_s) else "-"
 
 
-def _max_deviation_md(v: dict) -> str:
+def max_deviation_text(v: dict) -> str:
     """The largest deviation after release; for a run that starts off the path (Fig. 11), after its start-up
     transient, with the starting offset beside it.
     """
@@ -387,10 +387,10 @@ def _extras_markdown(summary: dict) -> list[str]:
             pt = v.get("predicted_travel_time_s")
             pe = v.get("predicted_end_speed_m_s")
             lines.append(
-                f"| `{k}` | {v['title']} | {_max_deviation_md(v)} "
+                f"| `{k}` | {v['title']} | {max_deviation_text(v)} "
                 f"| {_fmt_mm(v.get('paper_max_deviation_m'))} "
-                f"| {v['final_deviation_m'] * 1e3:.3g} mm | {_travel_md(v['travel_time_s'])} / "
-                f"{'-' if pt is None else _travel_md(pt)} | "
+                f"| {v['final_deviation_m'] * 1e3:.3g} mm | {travel_time_text(v['travel_time_s'])} / "
+                f"{'-' if pt is None else travel_time_text(pt)} | "
                 f"{_end_speed_md(v['end_speed_m_s'], v['travel_time_s'])} / "
                 f"{'-' if pe is None else _end_speed_md(pe, pt)} | {_links(v)} |")
         if "vertical2_above" in e:

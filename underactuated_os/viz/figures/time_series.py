@@ -127,10 +127,10 @@ def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationL
 def _quantity_row(ax, kind: str, spec, log: SimulationLog, nominal, nominal_label: str) -> None:
     unit, names = spec
     t = log.t
-    relative = len(names) > 1 and kind != "error"
+    relative = kind != "error" and _offsets_hide_motion(_values(kind, names, log))
     for k, n in enumerate(names):
         ls = _STYLES[k % len(_STYLES)]
-        # several components in one axis: each drawn as its change since t = 0 (their offsets would hide the move)
+        # several series whose offsets would hide their motion: each drawn as its change since t = 0
         base = (lambda y: y - y[0]) if relative else (lambda y: y)
         if kind == "active":
             ax.plot(t, base(log.component(n)) * unit.scale, ls, color=ACTIVE, lw=1.8, label=f"{n} (active)")
@@ -173,6 +173,26 @@ def _quantity_row(ax, kind: str, spec, log: SimulationLog, nominal, nominal_labe
     what = {"active": "active component", "passive": "passive component", "joints": "joint angle" if
             unit.kind == "angle" else "joint position", "error": "error |x_d - x|"}[kind]
     ax.set_ylabel(f"{what}{' change' if relative else ''}\n{'since t = 0 ' if relative else ''}[{unit.label}]")
+
+
+def _values(kind: str, names, log: SimulationLog) -> list[np.ndarray]:
+    if kind == "joints":
+        return [log.q[:, log.joint_names.index(n)] for n in names]
+    return [log.component(n) for n in names]
+
+
+def _offsets_hide_motion(series: list[np.ndarray]) -> bool:
+    """Whether several series on one axis move by less than 5 % of the axis' span (their offsets would hide the
+    motion): they are then drawn as their change since t = 0.
+    """
+    if len(series) < 2:
+        return False
+    finite = [y[np.isfinite(y)] for y in series if np.isfinite(y).any()]
+    if len(finite) < 2:
+        return False
+    motion = max(float(np.ptp(y)) for y in finite)
+    span = max(float(y.max()) for y in finite) - min(float(y.min()) for y in finite)
+    return motion < 0.05 * span
 
 
 def _overlay(ax, nominal, label, values, name) -> None:
