@@ -137,7 +137,7 @@ def _path_panel(ax, log, path_points, robot, tip_points, plane, t_release, arms)
             drawn.append(pts)
         ax.plot([], [], "o", color=ACTIVE, label="active joint")
         ax.plot([], [], "o", color=PASSIVE, label="passive joint")
-    ax.plot(pp[:, a], pp[:, b], ":", color=REFERENCE, lw=2.4, label="desired path", zorder=4)
+    ax.plot(pp[:, a], pp[:, b], ":", color=REFERENCE, lw=2.4, label="desired path", zorder=6)
     if tip_points is not None:
         tp = _as3(tip_points, plane)
         on = ~log.brake.astype(bool)

@@ -139,9 +139,13 @@ def mark_events(ax, log: SimulationLog, label: bool = True) -> list[str]:
 
 
 def time_axis(ax, log: SimulationLog, *others: SimulationLog) -> None:
-    """Time axis from t = 0 to the last sample of the longest of the logs."""
+    """Time axis from t = 0 to the last sample of the longest of the logs (and 2 % more when the log ends with a
+    marked event, so that its line shows).
+    """
     end = max(float(lg.t[-1]) for lg in (log, *others) if len(lg.t))
-    ax.set_xlim(0.0, end if end > 0 else 1.0)
+    end = end if end > 0 else 1.0
+    marks = event_marks(log)
+    ax.set_xlim(0.0, end * 1.02 if marks and marks[-1][0] >= end - 1e-9 else end)
 
 
 def choose_plane(points: np.ndarray) -> tuple[int, int]:
