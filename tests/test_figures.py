@@ -259,3 +259,21 @@ def test_units_from_names_and_the_summary_text():
              "transient_s": 0.5}
     assert max_deviation_text(fig11) == "1.26 mm after the 0.5 s start-up transient (starts 10 mm off the path)"
     assert max_deviation_text({"max_deviation_m": 7.85e-6, "initial_offset_m": 0.0}) == "0.00785 mm"
+
+
+def test_path_figure_overlays_a_nominal_run(line_run, arai):
+    entry, log, tracker = line_run
+    heavier = uos.load_robot("arai2dof", payload=uos.Payload(0.5, frame="tip"))
+    _, other, _ = run_path_experiment(heavier, path_paths()["line"], speed=0.7, duration=0.4, predict=False)
+    fig = path_figure(other, tracker.path.sample(50), robot=heavier, t_release=0.3, nominal=log,
+                      nominal_label="nominal run (no payload)")
+    assert _labels(fig).count("nominal run (no payload)") == 4  # tip, deviation, speed, torque
+    _, tau = [(ax, line) for ax in fig.axes for line in ax.get_lines()
+              if line.get_label() == "nominal run (no payload)"][-1]
+    np.testing.assert_allclose(tau.get_ydata(), log.tau[:, 0], rtol=0, atol=0)
+    assert tau.get_linestyle() == "--"
+    plt.close(fig)
+    fig = response_figure(log, robot=arai, plane=(0, 2))  # the plane can be given
+    tip_ax = [a for a in fig.axes if a.get_xlabel().startswith("tip")][0]
+    assert (tip_ax.get_xlabel(), tip_ax.get_ylabel()) == ("tip x [mm]", "tip z [mm]")
+    plt.close(fig)

@@ -16,6 +16,7 @@ from ...simulation.log import SimulationLog
 from .arm import draw_arm, instants, tip_positions
 from .style import (
     ACTIVE,
+    NOMINAL_STYLE,
     PASSIVE,
     REFERENCE,
     choose_plane,
@@ -58,7 +59,7 @@ def _predicted_in_time(prediction, t_release: float):
 def path_figure(log: SimulationLog, path_points: np.ndarray, *, robot: Robot | None = None,
                 tip_points: np.ndarray | None = None, plane: tuple[int, int] | None = None,
                 prediction=None, t_release: float = 0.0, transient_s: float | None = None, title: str = "",
-                arms: int = 6):
+                arms: int = 6, nominal: SimulationLog | None = None, nominal_label: str = "nominal run"):
     """A path-tracking run as a matplotlib Figure.
 
     Left: the desired path (dotted), the tip (blue after release, grey during the braked launch) and, with a
@@ -79,6 +80,9 @@ def path_figure(log: SimulationLog, path_points: np.ndarray, *, robot: Robot | N
         transient_s: length of the start-up transient after release [s] (the deviation's maximum is taken after it).
         title: the figure's title.
         arms: how many postures are drawn.
+        nominal: a run of the same path to overlay (grey dashed: its tip, deviation, speed and torque), e.g. the
+            simulated run under a hardware-like or payload run.
+        nominal_label: its legend entry.
     """
     plt = pyplot()
     fig = plt.figure(figsize=(14, 8.5), constrained_layout=True)
@@ -101,6 +105,8 @@ def path_figure(log: SimulationLog, path_points: np.ndarray, *, robot: Robot | N
     _speed_panel(axes[1], log, t_release, prediction)
     for k, n in enumerate(log.active_joints):
         axes[2].plot(log.t, log.tau[:, k], color=ACTIVE, lw=1.3, label=f"tau {n}")
+    if nominal is not None:
+        _overlay_nominal(fig.axes[0], axes, nominal, nominal_label, robot, plane, t_release)
     axes[2].set_ylabel("active joint torque\n[N m]")
     axes[2].set_xlabel("time [s]")
     for ax in axes[:2]:
@@ -110,6 +116,21 @@ def path_figure(log: SimulationLog, path_points: np.ndarray, *, robot: Robot | N
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _overlay_nominal(path_ax, axes, nominal: SimulationLog, label: str, robot, plane, t_release: float) -> None:
+    """The nominal run in grey dashed on every panel of a path figure (its tip needs the robot)."""
+    if robot is not None:
+        tips = tip_positions(robot, nominal)
+        path_ax.plot(tips[:, plane[0]], tips[:, plane[1]], **NOMINAL_STYLE, label=label, zorder=5)
+    rel = nominal.t >= t_release - 1e-12
+    for k in range(len(nominal.component_names) - 1):
+        axes[0].plot(nominal.t, np.where(rel, nominal.p[:, k] * 1e3, np.nan), **NOMINAL_STYLE,
+                     label=label if k == 0 else None)
+    t, _s, sdot, _rev = speed_along_path(nominal, t_release)
+    axes[1].plot(t, sdot, **NOMINAL_STYLE, label=label)
+    for k in range(nominal.tau.shape[1]):
+        axes[2].plot(nominal.t, nominal.tau[:, k], **NOMINAL_STYLE, label=label if k == 0 else None)
 
 
 def _as3(points: np.ndarray, plane: tuple[int, int]) -> np.ndarray:

@@ -73,7 +73,8 @@ def _tip_points(log: SimulationLog, robot: Robot | None) -> np.ndarray | None:
 
 
 def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationLog | None = None,
-                    nominal_label: str = "nominal run", robot: Robot | None = None):
+                    nominal_label: str = "nominal run", robot: Robot | None = None,
+                    plane: tuple[int, int] | None = None):
     """The time response of a run, one quantity and unit per axis, as a matplotlib Figure.
 
     Left, on one time axis from t = 0: the active components and their reference; the passive components; the
@@ -88,6 +89,7 @@ def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationL
         nominal_label: its legend entry.
         robot: the plant (its forward kinematics gives the tip path and which joints are prismatic); default: the
             tip path from the log's Cartesian components, if it has two.
+        plane: the world axes of the tip path, as indices into ``"xyz"`` (default: its plane of motion).
     """
     plt = pyplot()
     prismatic = prismatic_joints(robot)
@@ -118,7 +120,8 @@ def response_figure(log: SimulationLog, *, title: str = "", nominal: SimulationL
         last = ax
     last.set_xlabel("time [s]")
     if tips is not None:
-        _tip_path_panel(fig.add_subplot(grid[: min(3, len(rows)), 1]), log, tips, nominal, nominal_label, robot)
+        _tip_path_panel(fig.add_subplot(grid[: min(3, len(rows)), 1]), log, tips, nominal, nominal_label, robot,
+                        plane)
     if title:
         fig.suptitle(title)
     return fig
@@ -214,8 +217,8 @@ def _torque_row(ax, log: SimulationLog, nominal, nominal_label: str) -> None:
     ax.set_ylabel("active joint torque\n[N m]")
 
 
-def _tip_path_panel(ax, log, tips, nominal, nominal_label, robot) -> None:
-    a, b = choose_plane(tips)
+def _tip_path_panel(ax, log, tips, nominal, nominal_label, robot, plane) -> None:
+    a, b = plane if plane is not None else choose_plane(tips)
     ax.plot(tips[:, a] * 1e3, tips[:, b] * 1e3, color=ACTIVE, lw=1.6, label="tip")
     if nominal is not None:
         nt = _tip_points(nominal, robot)
@@ -245,11 +248,11 @@ def _square_window(ax, pts: np.ndarray) -> None:
         axis.set_major_formatter(ScalarFormatter(useOffset=False))
 
 
-def plot_response(log: SimulationLog, path: str | os.PathLike, *, title: str = "",
-                  nominal: SimulationLog | None = None, nominal_label: str = "nominal run",
-                  robot: Robot | None = None) -> Path:
-    """Write :func:`response_figure` to ``path`` (PNG, atomically); returns the path."""
-    return finish(response_figure(log, title=title, nominal=nominal, nominal_label=nominal_label, robot=robot), path)
+def plot_response(log: SimulationLog, path: str | os.PathLike, **kwargs) -> Path:
+    """Write :func:`response_figure` (same keyword arguments: ``title``, ``nominal``, ``nominal_label``, ``robot``,
+    ``plane``) to ``path`` (PNG, atomically); returns the path.
+    """
+    return finish(response_figure(log, **kwargs), path)
 
 
 def modes_figure(log: SimulationLog, *, title: str = ""):
