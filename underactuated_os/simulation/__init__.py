@@ -1,24 +1,34 @@
-"""Closed-loop simulation: one loop for every engine, its plant protocol, sensors, references, logs, and the
-integration step chosen from the plant's stiffness.
+"""Closed-loop simulation: one loop for every engine, its plant protocol, sensors, the hardware model (motors,
+encoders, delays, torque perturbation profiles), references, logs, and the integration step chosen from the plant's
+stiffness.
 """
 
 from ..controllers.references import Constant, MinimumJerk, Ramp, Step
+from .delay import DelayLine
+from .hardware import Encoder, Hardware, Motor
 from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
+from .profiles import BandLimitedNoise, RandomSteps
 from .run_size import check_run_size, run_periods
 from .sensors import Sensor
 from .simulator import Brakes, simulate
 from .stiffness import StepControl, Stiffness, closed_loop_pole, linearized_dynamics, rk4_amplification, stiffness
 
 __all__ = [
+    "BandLimitedNoise",
     "Brakes",
     "Constant",
+    "DelayLine",
+    "Encoder",
+    "Hardware",
     "LookAhead",
     "MinimumJerk",
+    "Motor",
     "Plant",
     "Ramp",
+    "RandomSteps",
     "Sensor",
     "SimulationLog",
     "SingularityWarning",

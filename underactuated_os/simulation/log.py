@@ -15,7 +15,8 @@ from ..io import atomic_path
 
 __all__ = ["SimulationLog"]
 
-_ARRAYS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "brake", "mode", "saturated")
+_ARRAYS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "brake", "mode", "saturated",
+           "tau_applied")
 
 
 @dataclass
@@ -35,6 +36,9 @@ class SimulationLog:
         mode: controller mode per sample ("braked", "operational", ...), shape (N,) str.
         saturated: the torque limit (``torque_limit=`` or the URDF's effort limits) clipped this sample's torque,
             shape (N,) bool; ``meta["saturated_samples"]`` counts them.
+        tau_applied: with a :class:`~.hardware.Hardware` (``simulate(hardware=...)``), the mean torque the plant
+            got from this sample to the next (delay, lag, noise, perturbation and motor limit applied) [N m], shape
+            (N, r), NaN on the last sample (never applied); empty, shape (0, r), without hardware.
         joint_names, active_joints, component_names, active_components: names.
         events: list of dicts with at least ``t`` and ``kind`` (brake commands and changes, singularity events,
             mode switches, stop reasons).
@@ -53,6 +57,7 @@ class SimulationLog:
     brake: np.ndarray
     mode: np.ndarray
     saturated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    tau_applied: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     joint_names: list[str] = field(default_factory=list)
     active_joints: list[str] = field(default_factory=list)
     component_names: list[str] = field(default_factory=list)
@@ -71,7 +76,7 @@ class SimulationLog:
             t=np.zeros(n), q=np.zeros((n, plant.nq)), v=np.zeros((n, plant.nv)), tau=np.zeros((n, r)),
             p=np.zeros((n, k)), x_des=np.zeros((n, r)), xd_des=np.zeros((n, r)), error=np.zeros((n, r)),
             measure=np.full(n, np.nan), brake=np.zeros(n, dtype=bool), mode=np.empty(n, dtype="<U16"),
-            saturated=np.zeros(n, dtype=bool), joint_names=list(plant.joint_names),
+            saturated=np.zeros(n, dtype=bool), tau_applied=np.zeros((0, r)), joint_names=list(plant.joint_names),
             active_joints=list(plant.active_joints),
             component_names=list(supervisor.coords.names), active_components=list(supervisor.active),
             meta={"plant": plant.name, "plant_urdf": None if plant.urdf_path is None else str(plant.urdf_path),
@@ -149,6 +154,8 @@ class SimulationLog:
         cols += [("measure", self.measure), ("brake", self.brake.astype(int))]
         if len(self.saturated) == len(self.t):
             cols.append(("saturated", self.saturated.astype(int)))
+        if len(self.tau_applied) == len(self.t) and len(self.t):
+            cols += [(f"tau_applied_{n}", self.tau_applied[:, i]) for i, n in enumerate(self.active_joints)]
         header = ",".join([c[0] for c in cols] + ["mode"])
         lines = ["# underactuated_os log: angles [rad], positions [m], torques [N m], time [s]", header]
         data = np.column_stack([c[1] for c in cols]) if cols else np.zeros((len(self.t), 0))
@@ -177,6 +184,7 @@ class SimulationLog:
                 arrays = {k: z[k] for k in _ARRAYS if k in z.files}
                 header = json.loads(str(z["header_json"]))
             arrays.setdefault("saturated", np.zeros(len(arrays["t"]), dtype=bool))  # written before it existed
+            arrays.setdefault("tau_applied", np.zeros((0, arrays["tau"].shape[1])))  # the same
             return cls(**arrays, **header)
         except LogFileError:
             raise

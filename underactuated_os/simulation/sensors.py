@@ -9,7 +9,28 @@ import numpy as np
 from ..model import Robot
 from .arguments import check_sensor
 
-__all__ = ["Sensor", "SensorState"]
+__all__ = ["Sensor", "SensorState", "encoder_steps", "quantize", "wrapped_difference"]
+
+
+def encoder_steps(counts, prismatic: np.ndarray) -> np.ndarray:
+    """Encoder resolution per joint: 2 pi / counts [rad] for revolute joints, 1 / counts [m] for prismatic ones
+    (``counts`` a number or one per joint: counts per revolution, or per metre, of the joint).
+    """
+    return np.where(prismatic, 1.0 / counts, 2 * np.pi / counts)
+
+
+def quantize(angles: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """The encoder reading of ``angles``: the nearest whole number of ``step`` s (per joint) [rad or m]."""
+    return np.round(angles / step) * step
+
+
+def wrapped_difference(angles: np.ndarray, previous: np.ndarray, continuous: np.ndarray) -> np.ndarray:
+    """``angles - previous``, the continuous joints' (``continuous``: bool per joint) taken in [-pi, pi) so that a
+    crossing of +-pi does not jump.
+    """
+    d = angles - previous
+    d[continuous] = (d[continuous] + np.pi) % (2 * np.pi) - np.pi
+    return d
 
 
 @dataclass(frozen=True)
@@ -46,10 +67,6 @@ class SensorState:
         self._prismatic = robot.prismatic
         self._continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
 
-    def _steps(self, counts: float) -> np.ndarray:
-        """Encoder resolution per joint: 2 pi / counts [rad] for revolute joints, 1 / counts [m] for prismatic."""
-        return np.where(self._prismatic, 1.0 / counts, 2 * np.pi / counts)
-
     def measure(self, q, v):
         """The measured (q, v) of the true state (q, v); exact when there is no sensor."""
         s = self.sensor
@@ -61,12 +78,9 @@ class SensorState:
         if s.position_noise_std:
             ang = ang + self.rng.normal(0.0, s.position_noise_std, ang.shape)
         if s.counts_per_rev is not None:
-            step = self._steps(s.counts_per_rev)
-            ang = np.round(ang / step) * step
+            ang = quantize(ang, encoder_steps(s.counts_per_rev, self._prismatic))
             if self.prev is not None:
-                d = ang - self.prev
-                d[self._continuous] = (d[self._continuous] + np.pi) % (2 * np.pi) - np.pi  # no jump across pi
-                vm = d / self.dt
+                vm = wrapped_difference(ang, self.prev, self._continuous) / self.dt  # no jump across pi
             self.prev = ang.copy()
         if s.velocity_noise_std:
             vm = vm + self.rng.normal(0.0, s.velocity_noise_std, vm.shape)

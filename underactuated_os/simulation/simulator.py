@@ -30,9 +30,11 @@ from ..kinematics import Launch
 from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
+from .hardware import Hardware
+from .hardware_run import hardware_plant, start_hardware
 from .limits import LimitMonitor, effort_limits
 from .log import SimulationLog
-from .plant import Plant, make_plant
+from .plant import Plant
 from .run_size import check_run_size
 from .sensors import Sensor, SensorState
 from .stiffness import closed_loop_pole
@@ -153,6 +155,7 @@ def simulate(
     switch_to: Sequence[str] | None = None,
     engine: str | Plant = "pinocchio",
     limits: SizeLimits | None = None,
+    hardware: Hardware | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -186,6 +189,9 @@ def simulate(
             :class:`~underactuated_os.simulation.plant.Plant` object.
         limits: the most memory and time the run may need (:class:`~underactuated_os.sizes.SizeLimits`; default
             2 GB and a day; ``UNLIMITED`` lifts them), checked before the log is allocated.
+        hardware: motors (torque limit, lag, noise, rotor inertia), encoders and delays per joint
+            (:class:`~underactuated_os.simulation.hardware.Hardware`; default None, the ideal). ``log.meta
+            ["hardware"]`` records it, ``log.tau_applied`` the torque the plant got.
 
     Returns:
         The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine, ``log.meta["torque_limit_source"]``
@@ -210,7 +216,8 @@ def simulate(
     if limit is None:
         limit = effort_limits(plant)
         limit_source = None if limit is None else "urdf effort"
-    physics = make_plant(engine, plant, control_dt, substeps)
+    hw = start_hardware(hardware, plant, control_dt, substeps, sensor)  # None: ideal, the run without hardware
+    physics = hardware_plant(hw, engine, plant, control_dt, substeps)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
     if brakes is None:
@@ -224,6 +231,9 @@ def simulate(
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
         **physics.meta})
+    if hw is not None:
+        log.meta["hardware"] = hw.meta()
+        log.tau_applied = np.full((N, plant.n_active), np.nan)
     monitor = LimitMonitor(plant)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
@@ -272,6 +282,8 @@ def simulate(
             q, v = physics.state()
             log.events += monitor.check(t, q, v)
             q_m, v_m = sensor_state.measure(q, v)
+            if hw is not None:
+                q_m, v_m = hw.measure(q_m, v_m)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
             out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
             if out.brake_command and not physics.has_brakes:
@@ -287,7 +299,10 @@ def simulate(
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
             try:
-                physics.advance(tau, engaged)
+                if hw is None:
+                    physics.advance(tau, engaged)
+                else:
+                    log.tau_applied[i] = hw.advance(physics, tau, engaged, t)
             except StiffnessError as e:
                 raise e.at(t + control_dt) from e
             except SimulationError as e:

@@ -1,4 +1,9 @@
-"""The delayed loop of the ``delay`` axis: a supervisor whose torque reaches the motors some periods late."""
+"""The delayed loop of the ``delay`` axis: a supervisor whose torque reaches the motors some periods late.
+
+The delay itself is :class:`~underactuated_os.simulation.delay.DelayLine`, the one the hardware model's command
+delay (:class:`~underactuated_os.simulation.hardware.Hardware`, ``command_delay_periods``) uses: the campaign's
+``delay`` axis runs through ``Hardware``; this wrapper stays for a supervisor that must carry its own delay.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +13,7 @@ import numpy as np
 
 from ...controllers.supervisor import StepOutput, Supervisor
 from ...exceptions import PerturbationError
+from ...simulation.delay import DelayLine
 
 __all__ = ["DelayedSupervisor"]
 
@@ -32,17 +38,13 @@ class DelayedSupervisor(Supervisor):
         self.coords = inner.coords
         self.active = inner.active
         self.launch = getattr(inner, "launch", None)
-        self._queue: list[np.ndarray] = []
+        self._line = DelayLine(self.delay, fill="zero")
 
     def reset(self) -> None:
         self.inner.reset()
-        self._queue = []
+        self._line.reset()
 
     def step(self, t, q, v, brake_engaged) -> StepOutput:
         out = self.inner.step(t, q, v, brake_engaged)
-        self._queue.append(np.asarray(out.tau, dtype=float).copy())
-        if len(self._queue) > self.delay:
-            tau = self._queue.pop(0)
-        else:
-            tau = np.zeros_like(self._queue[0])
+        tau = self._line.push(np.asarray(out.tau, dtype=float).copy())
         return dataclasses.replace(out, tau=tau)
