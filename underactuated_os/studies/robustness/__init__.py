@@ -26,7 +26,15 @@ axis                      size            the plant differs from the model by
 ``velocity_noise``        rad/s           Gaussian noise on the measured velocities (std)
 ``torque_limit``          N m             the motors saturate at +/- this torque
 ``delay``                 samples         the torque applied is the one computed k control periods earlier
+``measurement_delay``     samples         the controller sees the state measured k control periods earlier
+``torque_noise``          N m             Gaussian noise on every motor's torque (std, a draw per period)
+``torque_lag``            s               every motor's torque follows its command with this time constant
+``torque_steps``          N m             random +-size torque steps on every motor, every 0.25 s
+``torque_band_noise``     N m             5 Hz band-limited noise on every motor's torque (std)
 ========================  ==============  =============================================================
+
+The sensor, motor and delay axes run through :class:`~underactuated_os.simulation.hardware.Hardware`
+(:mod:`.hardware_axes`). Coulomb and static friction axes come with the dry-friction model.
 
 Each run's random numbers come from ``numpy.random.SeedSequence(seed, spawn_key=(stream,))`` where the stream is
 a function of the run's index in the campaign's plan (never of the worker), so a campaign gives the same records
@@ -45,7 +53,7 @@ them and runs only the missing runs, so every run ends up exactly once. Before a
 size (its runs' records and time, :func:`campaign_size`) is checked against ``limits``.
 
 The sub-package's modules, lowest first: :mod:`.axes` (axes and perturbations), :mod:`.plants` (perturbed plants),
-:mod:`.delay` (the delayed loop), :mod:`.scenarios` (the experiments and their metrics), :mod:`.runner` (one run,
+:mod:`.delay` (the delayed loop), :mod:`.hardware_axes` (the runs' hardware), :mod:`.scenarios` (the experiments and their metrics), :mod:`.runner` (one run,
 the plan, chunks and executors), :mod:`.workers` (worker processes that die with their parent), :mod:`.store` (the
 resumable results directory), :mod:`.report` (Markdown and figure) and :mod:`.results` (the campaign and its
 result). The command line is ``uos robustness`` (:mod:`underactuated_os.cli.robustness`).
@@ -56,6 +64,7 @@ from __future__ import annotations
 from ...exceptions import CampaignError, CampaignMismatch, PerturbationError
 from .axes import AXES, CONTROLLERS, DEFAULT_SIZES, Axis, Perturbation, default_perturbations
 from .delay import DelayedSupervisor
+from .hardware_axes import HARDWARE_AXES, run_hardware
 from .plants import PLANT_AXES, copy_robot, perturbed_robot
 from .report import format_number, plot_scores, scores_markdown
 from .results import CampaignResult, campaign_size, robustness_campaign
@@ -69,6 +78,7 @@ __all__ = [
     "CONTROLLERS",
     "DEFAULT_SIZES",
     "FORMAT_VERSION",
+    "HARDWARE_AXES",
     "PLANT_AXES",
     "SCENARIOS",
     "Axis",
@@ -98,6 +108,7 @@ __all__ = [
     "process_pool",
     "robustness_campaign",
     "run_generator",
+    "run_hardware",
     "run_scenario",
     "scores_markdown",
 ]

@@ -1,7 +1,9 @@
 r"""Perturbation axes and perturbations: what a robustness campaign can change, by how much, and for which controller.
 
-:data:`AXES` names the twelve axes (the table of :mod:`underactuated_os.studies.robustness`), each an :class:`Axis`
-that knows its unit, whether it draws random numbers, which way is worse and what it perturbs (plant, sensor or loop).
+:data:`AXES` names the eighteen axes (the table of :mod:`underactuated_os.studies.robustness`), each an :class:`Axis`
+that knows its unit, whether it draws random numbers, which way is worse and what it perturbs (plant, sensor, motor
+or loop; the hardware axes' runs get a :class:`~underactuated_os.simulation.hardware.Hardware`, see
+:mod:`.hardware_axes`).
 A :class:`Perturbation` is one axis at one size faced by one controller; :func:`default_perturbations` lists the
 default campaign's (:data:`DEFAULT_SIZES`) and :func:`perturbation_list` reads the forms a campaign accepts.
 """
@@ -30,7 +32,8 @@ class Axis:
             once per size).
         worse_when: ``"larger"`` when a larger size is a larger perturbation, ``"smaller"`` when a smaller one is
             (encoder counts, torque limit).
-        target: ``"plant"`` (the simulated arm), ``"sensor"`` or ``"loop"`` (torque limit, delay).
+        target: ``"plant"`` (the simulated arm), ``"sensor"``, ``"motor"`` (the torque the plant gets) or ``"loop"``
+            (torque limit, delays).
         description: what the size does.
     """
 
@@ -59,8 +62,8 @@ class Axis:
         if self.unit == "fraction" and not (0.0 <= s < 1.0):
             raise PerturbationError(f"axis {self.name!r} takes a fraction in [0, 1) (a factor 1 +/- fraction must "
                                     f"stay positive), got {s}")
-        if self.name == "delay" and (s < 0 or s != int(s)):
-            raise PerturbationError(f"axis 'delay' takes a whole number of control periods >= 0, got {s}")
+        if self.unit == "samples" and (s < 0 or s != int(s)):
+            raise PerturbationError(f"axis {self.name!r} takes a whole number of control periods >= 0, got {s}")
         if self.worse_when == "smaller" and s <= 0:
             raise PerturbationError(f"axis {self.name!r} takes a positive size [{self.unit}], got {s}")
         if self.name == "quantization" and s != int(s):
@@ -83,6 +86,11 @@ AXES: dict[str, Axis] = {a.name: a for a in (
     Axis("velocity_noise", "rad/s", True, "larger", "sensor", "std of Gaussian noise on measured velocities"),
     Axis("torque_limit", "N m", False, "smaller", "loop", "symmetric saturation of every motor torque"),
     Axis("delay", "samples", False, "larger", "loop", "control periods between measurement and torque"),
+    Axis("measurement_delay", "samples", False, "larger", "loop", "control periods before a measurement is seen"),
+    Axis("torque_noise", "N m", True, "larger", "motor", "std of Gaussian noise on every motor torque, per period"),
+    Axis("torque_lag", "s", False, "larger", "motor", "time constant of every motor's first-order torque response"),
+    Axis("torque_steps", "N m", True, "larger", "motor", "random +-size torque steps on every motor, every 0.25 s"),
+    Axis("torque_band_noise", "N m", True, "larger", "motor", "std of 5 Hz band-limited noise on every motor"),
 )}
 """The perturbation axes, by name."""
 
@@ -102,6 +110,11 @@ DEFAULT_SIZES: dict[str, tuple[float, ...]] = {
     "velocity_noise": (1e-3, 1e-2, 3e-2, 0.1, 0.3),
     "torque_limit": (10.0, 5.0, 2.5, 1.5, 1.0),
     "delay": (4, 8, 16, 24, 32),
+    "measurement_delay": (4, 8, 16, 24, 32),
+    "torque_noise": (0.03, 0.1, 0.3, 1.0, 3.0),
+    "torque_lag": (0.005, 0.01, 0.02, 0.05, 0.1),
+    "torque_steps": (0.01, 0.03, 0.1, 0.3, 1.0),
+    "torque_band_noise": (0.01, 0.03, 0.1, 0.3, 1.0),
 }
 """Sizes of the default campaign, per axis (in each axis' unit, from mild to severe)."""
 

@@ -67,7 +67,7 @@ def plot_scores(scores: dict, path: str | os.PathLike) -> Path:
     dev = fig.add_subplot(gs[0, ncols // 2:])
     import matplotlib as mpl
 
-    cmap = mpl.colormaps["tab20"]  # twelve axes: ten colours would repeat
+    cmap = mpl.colormaps["tab20"]  # eighteen axes: ten colours would repeat
     colors = {a: cmap(i % 20) for i, a in enumerate(axes_names)}
     markers = "osD^v<>ph*XP"
     for name, c in curves.items():

@@ -11,6 +11,7 @@ many workers an executor has.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -21,9 +22,9 @@ import numpy as np
 from ...controllers.adaptive import PayloadEstimatingController
 from ...exceptions import CampaignError, UnderactuatedError
 from ...model import Robot
-from ...simulation import Sensor, SimulationLog, simulate
+from ...simulation import Hardware, Sensor, SimulationLog, simulate
 from .axes import AXES, Perturbation
-from .delay import DelayedSupervisor
+from .hardware_axes import run_hardware
 from .plants import draw_numbers, plant_from_draws
 from .scenarios import Nominal, Scenario
 
@@ -51,7 +52,8 @@ def _clean(x):
 # ============================================================================ one run
 def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: str = "nominal",
                  sensor: Sensor | None = None, torque_limit: float | None = None, delay: int = 0,
-                 nominal: Nominal | None = None) -> tuple[dict, SimulationLog | None]:
+                 nominal: Nominal | None = None, hardware: Hardware | None = None
+                 ) -> tuple[dict, SimulationLog | None]:
     """Run ``scenario`` once: ``plant`` is simulated, the controller uses a copy of ``model``.
 
     Args:
@@ -61,8 +63,10 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
         controller: ``"nominal"`` or ``"adaptive"``.
         sensor: encoders and noise.
         torque_limit: motor saturation [N m].
-        delay: control periods between measurement and applied torque.
+        delay: control periods between measurement and applied torque (the hardware's
+            ``command_delay_periods``).
         nominal: the nominal run, for the deviation metrics.
+        hardware: motors, encoders and delays (:class:`~underactuated_os.simulation.hardware.Hardware`).
 
     Returns:
         (record, log): the metrics (``success``, ``reason``, ``error`` (the exception's type or None),
@@ -76,9 +80,9 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
     try:
         sup, q0 = scenario.setup(model, controller)
         if delay:
-            sup = DelayedSupervisor(sup, delay)
+            hardware = dataclasses.replace(hardware or Hardware(), command_delay_periods=int(delay))
         log = simulate(plant, sup, q0, None, scenario.duration_s, scenario.control_dt_s, sensor=sensor,
-                       torque_limit=torque_limit)
+                       torque_limit=torque_limit, hardware=hardware)
     except _RUN_ERRORS as e:
         error = e
         log = getattr(e, "log", None)
@@ -91,10 +95,7 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
         rec["success"] = False
         rec["reason"] = f"{type(error).__name__}: {str(error).splitlines()[0][:200]}"
     rec["error"] = None if error is None else type(error).__name__
-    ctrl = None
-    if sup is not None:
-        inner = sup.inner if isinstance(sup, DelayedSupervisor) else sup
-        ctrl = getattr(inner, "controller", None)
+    ctrl = None if sup is None else getattr(sup, "controller", None)
     rec["estimated_payload_kg"] = ctrl.mass if isinstance(ctrl, PayloadEstimatingController) else None
     return _clean(rec), log
 
@@ -153,15 +154,13 @@ def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nomi
     plant_axes = {p.axis: p.size} if axis.target == "plant" else {}
     plant = plant_from_draws(robot, draws, plant_axes)
     sensor = None
-    if p.axis == "quantization":
-        sensor = Sensor(counts_per_rev=int(p.size), seed=sensor_seed)
-    elif p.axis == "position_noise":
+    if p.axis == "position_noise":
         sensor = Sensor(position_noise_std=p.size, seed=sensor_seed)
     elif p.axis == "velocity_noise":
         sensor = Sensor(velocity_noise_std=p.size, seed=sensor_seed)
     rec, _ = run_scenario(scenario, plant, robot, controller=p.controller, sensor=sensor,
-                          torque_limit=p.size if p.axis == "torque_limit" else None,
-                          delay=int(p.size) if p.axis == "delay" else 0, nominal=nominal)
+                          torque_limit=p.size if p.axis == "torque_limit" else None, nominal=nominal,
+                          hardware=run_hardware(p, robot, sensor_seed))
     head = {"index": spec.index, "axis": p.axis, "size": p.size, "controller": p.controller,
             "replicate": spec.replicate}
     return _clean({**head, **rec})

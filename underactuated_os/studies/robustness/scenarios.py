@@ -110,6 +110,15 @@ def _deviation(a: np.ndarray, b: np.ndarray | None, start: int = 0) -> float | N
     return _nanmax(np.abs(a[start:n] - b[start:n]))
 
 
+def _peak_torque(log: SimulationLog) -> float:
+    """The largest torque the motors gave [N m]: the plant's (``log.tau_applied``) with hardware, else the
+    command's.
+    """
+    if len(log.tau_applied) == len(log) and len(log) > 1:
+        return float(np.nanmax(np.abs(log.tau_applied[:-1])))
+    return float(np.abs(log.tau).max())
+
+
 def _common_metrics(log: SimulationLog, nominal: Nominal | None, window_s: float, start_s: float = 0.0) -> dict:
     e = np.abs(log.error)
     t = log.t
@@ -120,7 +129,7 @@ def _common_metrics(log: SimulationLog, nominal: Nominal | None, window_s: float
         "peak_error_m": _nanmax(e[k:]),
         "deviation_m": _deviation(log.error, None if nominal is None else nominal.error, k),
         "passive_deviation_m": _deviation(log.p[:, passive_rows], None if nominal is None else nominal.passive, k),
-        "peak_torque_Nm": float(np.abs(log.tau).max()),
+        "peak_torque_Nm": _peak_torque(log),
         "min_measure": float(np.nanmin(log.measure)) if np.any(np.isfinite(log.measure)) else None,
         "simulated_s": float(t[-1]),
     }
