@@ -260,7 +260,7 @@ def test_uos_robustness_writes_scores_and_plot(tmp_path, capsys):
     t0 = time.perf_counter()
     assert args.func(args) == 0
     elapsed = time.perf_counter() - t0
-    assert elapsed < 120
+    assert elapsed < 170  # 90 runs since the hardware axes joined the default campaign (65 before: 120 s)
     out = capsys.readouterr().out
     assert "payload 0.5 kg" in out and "tolerated" in out
     scores = json.loads((tmp_path / "scores.json").read_text())

@@ -53,10 +53,11 @@ them and runs only the missing runs, so every run ends up exactly once. Before a
 size (its runs' records and time, :func:`campaign_size`) is checked against ``limits``.
 
 The sub-package's modules, lowest first: :mod:`.axes` (axes and perturbations), :mod:`.plants` (perturbed plants),
-:mod:`.delay` (the delayed loop), :mod:`.hardware_axes` (the runs' hardware), :mod:`.scenarios` (the experiments and their metrics), :mod:`.runner` (one run,
-the plan, chunks and executors), :mod:`.workers` (worker processes that die with their parent), :mod:`.store` (the
-resumable results directory), :mod:`.report` (Markdown and figure) and :mod:`.results` (the campaign and its
-result). The command line is ``uos robustness`` (:mod:`underactuated_os.cli.robustness`).
+:mod:`.delay` (the delayed loop), :mod:`.hardware_axes` (the runs' hardware), :mod:`.scenarios` (the experiments
+and their metrics), :mod:`.runner` (one run, the plan, chunks and executors), :mod:`.workers` (worker processes that
+die with their parent), :mod:`.store` (the resumable results directory), :mod:`.report` (Markdown and figure) and
+:mod:`.results` (the campaign and its result). The command line is ``uos robustness``
+(:mod:`underactuated_os.cli.robustness`).
 """
 
 from __future__ import annotations
