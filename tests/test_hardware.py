@@ -296,3 +296,66 @@ def test_settings_that_do_not_fit_the_robot(arai, q_start):
     with pytest.raises(uos.InvalidArgument, match="engine's name"):
         uos.simulate(arai, cartesian_controller(arai, ["y"]), q_start, None, 0.1, engine=plant,
                      hardware=uos.Hardware(motors=uos.Motor(time_constant_s=0.01)), **kw)
+
+
+# ------------------------------------------------------------------ coupled rotors
+class _Zero(Supervisor):
+    def __init__(self, robot):
+        self.robot, self.coords, self.active = robot, uos.Cartesian(robot), ("x", "y")
+
+    def reset(self):
+        pass
+
+    def step(self, t, q, v, engaged):
+        z = np.zeros(2)
+        return StepOutput(np.zeros(self.robot.n_active), "operational", np.zeros(2), z, z, z)
+
+
+def _coupled(planar3, coupling):
+    return uos.Hardware(motors=[uos.Motor(rotor_inertia_kg_m2=j) for j in (2e-5, 3e-5)], coupling=coupling)
+
+
+def test_coupled_rotors_conserve_the_cyclic_momentum(planar3):
+    """A planar arm without friction or gravity in its plane, free and unforced: q1 is cyclic, so
+    p1 = [(M(q) + A) v]_1 and the energy 1/2 v^T (M + A) v are conserved; A = T^T diag(J) T is the coupled rotors'
+    inertia. Without A's off-diagonal part p1 would drift by 0.035 here.
+    """
+    r = planar3.copy(damping=np.zeros(planar3.nv))
+    q0, v0 = r.configuration(np.array([0.2, -0.5, 0.7])), np.array([1.0, -2.0, 1.5])
+    hw = _coupled(r, [[50.0, 0.0], [50.0, 80.0]])  # motor 2 at the base: it turns with joint 1 and joint 2
+    A = hw.reflected_inertia_matrix(r)
+    np.testing.assert_allclose(A[:2, :2], [[50**2 * 2e-5 + 50**2 * 3e-5, 50 * 80 * 3e-5], [50 * 80 * 3e-5,
+                                                                                           80**2 * 3e-5]], rtol=1e-14)
+    log = uos.simulate(r, _Zero(r), q0, v0, 1.0, DT_S, hardware=hw)
+    assert log.meta["engine"] == "pinocchio, coupled rotors"
+    M = [r.terms(q, np.zeros(3)).M + A for q in log.q]
+    p1 = np.array([m[0] @ v for m, v in zip(M, log.v, strict=True)])
+    energy = np.array([0.5 * v @ m @ v for m, v in zip(M, log.v, strict=True)])
+    assert np.abs(log.v[-1] - v0).max() > 0.5  # it moved
+    assert np.abs(p1 - p1[0]).max() < 1e-10 and np.abs(energy / energy[0] - 1).max() < 1e-10
+
+
+def test_diagonal_coupling_is_the_gear_ratios_and_the_lock_keeps_free_momentum(planar3):
+    r = planar3.copy(damping=np.zeros(planar3.nv))
+    q0, v0 = r.configuration(np.array([0.2, -0.5, 0.7])), np.array([1.0, -2.0, 1.5])
+    a = uos.simulate(r, _Zero(r), q0, v0, 0.1, DT_S, hardware=_coupled(r, [[50.0, 0.0], [0.0, 80.0]]))
+    gears = uos.Hardware(motors=[uos.Motor(rotor_inertia_kg_m2=j, gear_ratio=g) for j, g in ((2e-5, 50.0),
+                                                                                             (3e-5, 80.0))])
+    b = uos.simulate(r, _Zero(r), q0, v0, 0.1, DT_S, hardware=gears)
+    np.testing.assert_array_equal(a.q, b.q)
+    assert a.meta["engine"] == "pinocchio"  # a diagonal: Pinocchio's armature
+    from underactuated_os.simulation.coupled_plant import CoupledRotorPlant
+
+    hw = _coupled(r, [[50.0, 0.0], [50.0, 80.0]])
+    plant = CoupledRotorPlant(hw.plant_robot(r), hw.coupled_inertia(r), DT_S, 4, r)
+    plant.reset(q0, v0)
+    plant.lock()
+    M = r.terms(q0, np.zeros(3)).M + hw.reflected_inertia_matrix(r)
+    _, v1 = plant.state()
+    assert v1[2] == 0.0
+    np.testing.assert_allclose((M @ v1)[:2], (M @ v0)[:2], rtol=1e-13)  # the free joints' momentum is kept
+    with pytest.raises(uos.InvalidArgument, match="gear ratios must stay 1"):
+        uos.Hardware(motors=uos.Motor(gear_ratio=2.0, rotor_inertia_kg_m2=1e-5), coupling=np.eye(2)
+                     ).reflected_inertia_matrix(r)
+    with pytest.raises(uos.InvalidArgument, match="'pinocchio' engine only"):
+        uos.simulate(r, _Zero(r), q0, v0, 0.01, DT_S, hardware=hw, engine="mujoco")

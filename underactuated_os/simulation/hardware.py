@@ -22,8 +22,11 @@ no noise, no limit, exact measurements, no delay): ``Hardware()`` gives the run 
   sidecar's) plus :math:`n^2 J`, so the mass matrix of eq. (1) holds it. The controller's model is the one the
   controller was built with: give it :meth:`Hardware.plant_robot` of the model for a controller that knows the
   rotors, or leave it for a controller that does not (the model mismatch the robustness campaign's ``armature``
-  axis studies). A coupling between joints' rotors (a non-diagonal reflected inertia) is not modelled: Pinocchio's
-  ABA takes a diagonal armature.
+  axis studies). Rotors coupled between joints (a motor at the base driving its joint through the joints before
+  it): ``Hardware.coupling`` is the transmission T (r x r, rotor revolutions per joint revolution, the gears in
+  it), the rotors' inertia :math:`T^T \mathrm{diag}(J) T`; its diagonal goes into the armature, its off-diagonal
+  part into :class:`~.coupled_plant.CoupledRotorPlant` (engine ``"pinocchio"`` only: ABA takes a diagonal
+  armature). The torques stay those at the joints.
 
 **Encoders** (:class:`Encoder`, one per joint, passive ones too): ``counts_per_rev`` counts per revolution of the
 encoder's shaft, which turns ``gear_ratio`` times per joint revolution (an encoder on the motor behind a harmonic
@@ -52,7 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import check_choice, check_int, check_number, check_optional_number
+from ..checks import check_choice, check_int, check_number, check_optional_number, check_vector
 from ..exceptions import InvalidArgument, InvalidArgumentType
 from ..model import Robot
 
@@ -199,6 +202,9 @@ class Hardware:
             :class:`~.profiles.BandLimitedNoise` or :class:`~.profiles.RandomSteps`.
         torque_substeps: holds per control period for the torque lag (None: the automatic choice).
         seed: seed of the torque noise.
+        coupling: the rotors' transmission T, r x r (rotor revolutions per joint revolution: rotor speeds
+            ``T @ v_active``; the gears in it, so the motors' ``gear_ratio`` stay 1), or None for
+            ``diag(gear_ratio)``; the rotors' inertia is ``T.T @ diag(rotor_inertia) @ T``.
     """
 
     motors: Motor | Sequence[Motor] | Mapping[str, Motor] = field(default_factory=Motor)
@@ -208,8 +214,17 @@ class Hardware:
     torque_perturbation: Callable | None = None
     torque_substeps: int | None = None
     seed: int = 0
+    coupling: Sequence[Sequence[float]] | None = None
 
     def __post_init__(self):
+        if self.coupling is not None:
+            T = np.array(check_vector("Hardware.coupling", np.ravel(np.asarray(self.coupling, dtype=float)), None,
+                                      fix="Pass the rotors' transmission as a square matrix of finite numbers."))
+            n = int(round(np.sqrt(T.size)))
+            if np.asarray(self.coupling, dtype=float).shape != (n, n) or n == 0:
+                raise InvalidArgument("Hardware.coupling", self.coupling, "it must be a square matrix (r x r, r the "
+                                      "active joints)", "Pass one row per motor, one column per active joint.")
+            object.__setattr__(self, "coupling", tuple(tuple(float(x) for x in row) for row in T.reshape(n, n)))
         for name in ("measurement_delay_periods", "command_delay_periods"):
             check_int(f"Hardware.{name}", getattr(self, name), low=0,
                       fix="Pass the delay as a whole number of control periods >= 0.")
@@ -236,20 +251,54 @@ class Hardware:
 
     def is_ideal(self, robot: Robot) -> bool:
         """Whether it changes nothing of a run of ``robot`` (then ``simulate`` runs without it, bit for bit)."""
-        return (all(m.ideal for m in self.motors_for(robot)) and all(e.ideal for e in self.encoders_for(robot))
+        return (all(m.ideal for m in self.motors_for(robot)) and self.coupled_inertia(robot) is None and all(e.ideal for e in self.encoders_for(robot))
                 and self.measurement_delay_periods == 0 and self.command_delay_periods == 0
                 and self.torque_perturbation is None)
 
-    def reflected_inertia(self, robot: Robot) -> np.ndarray:
-        """The armature the motors add, per joint of ``robot`` (zero on passive joints) [kg m^2], shape (nv,)."""
-        out = np.zeros(robot.nv)
-        out[robot.active_idx] = [m.reflected_inertia_kg_m2 for m in self.motors_for(robot)]
+    def reflected_inertia_matrix(self, robot: Robot) -> np.ndarray:
+        """The inertia the rotors add to ``robot``'s joints [kg m^2], shape (nv, nv): ``diag(n^2 J)``, or
+        ``T^T diag(J) T`` with a ``coupling`` T, on the active joints' rows and columns.
+
+        Raises:
+            InvalidArgument: a coupling that is not r x r, or given with motors' gear ratios other than 1.
+        """
+        motors = self.motors_for(robot)
+        J = np.array([m.rotor_inertia_kg_m2 for m in motors], dtype=float)
+        if self.coupling is None:
+            block = np.diag([m.reflected_inertia_kg_m2 for m in motors])
+        else:
+            T = np.array(self.coupling, dtype=float)
+            if T.shape != (robot.n_active, robot.n_active):
+                raise InvalidArgument("Hardware.coupling", self.coupling, f"it must be {robot.n_active} x "
+                                      f"{robot.n_active} (one row per motor, one column per active joint of "
+                                      f"{list(robot.active_joints)})", "Pass the rotors' transmission matrix.")
+            if any(m.gear_ratio != 1.0 for m in motors):
+                raise InvalidArgument("Hardware.motors", [m.gear_ratio for m in motors], "the gear ratios must stay "
+                                      "1 with a coupling (the coupling matrix holds the gears)",
+                                      "Put the gears in Hardware.coupling.")
+            block = T.T @ np.diag(J) @ T
+        out = np.zeros((robot.nv, robot.nv))
+        out[np.ix_(robot.active_idx, robot.active_idx)] = block
         return out
 
-    def plant_robot(self, robot: Robot) -> Robot:
-        """``robot`` with the rotors' reflected inertia added to its armature (``robot`` itself when there is none).
+    def reflected_inertia(self, robot: Robot) -> np.ndarray:
+        """The armature the rotors add, per joint of ``robot`` (zero on passive joints) [kg m^2], shape (nv,): the
+        diagonal of :meth:`reflected_inertia_matrix`.
+        """
+        return np.diag(self.reflected_inertia_matrix(robot)).copy()
 
-        The engine runs on it; pass it as the controller's model too for a controller that knows the rotors.
+    def coupled_inertia(self, robot: Robot) -> np.ndarray | None:
+        """The off-diagonal part of :meth:`reflected_inertia_matrix` [kg m^2], (nv, nv), or None when it is zero."""
+        A = self.reflected_inertia_matrix(robot)
+        off = A - np.diag(np.diag(A))
+        return off if off.any() else None
+
+    def plant_robot(self, robot: Robot) -> Robot:
+        """``robot`` with the rotors' reflected inertia (its diagonal, :meth:`reflected_inertia`) added to its
+        armature (``robot`` itself when there is none).
+
+        The engine runs on it; pass it as the controller's model too for a controller that knows the rotors (a
+        coupling's off-diagonal part is the plant's only: :class:`~.coupled_plant.CoupledRotorPlant`).
         """
         extra = self.reflected_inertia(robot)
         if not extra.any():
@@ -288,5 +337,6 @@ class Hardware:
             "command_delay_periods": int(self.command_delay_periods),
             "torque_perturbation": None if p is None else (p.to_json() if hasattr(p, "to_json") else repr(p)),
             "reflected_inertia_kg_m2": self.reflected_inertia(robot).tolist(),
+            "coupling": None if self.coupling is None else [list(row) for row in self.coupling],
             "seed": int(self.seed),
         }

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..exceptions import InvalidArgument
 from ..model import Robot
+from .coupled_plant import CoupledRotorPlant
 from .delay import DelayLine
 from .hardware import Hardware
 from .plant import make_plant
@@ -159,7 +160,8 @@ def hardware_plant(hw: HardwareRun | None, engine, plant: Robot, control_dt: flo
 
     Raises:
         InvalidArgument: a :class:`~.plant.Plant` object as the engine with hardware that needs its own plant (the
-            rotors' armature) or shorter holds (a torque lag): the hardware must build the engine itself.
+            rotors' armature) or shorter holds (a torque lag): the hardware must build the engine itself; coupled
+            rotors with another engine than ``"pinocchio"``.
     """
     if hw is None:
         return make_plant(engine, plant, control_dt, substeps)
@@ -167,4 +169,11 @@ def hardware_plant(hw: HardwareRun | None, engine, plant: Robot, control_dt: flo
         raise InvalidArgument("engine", type(engine).__name__, "a Plant object is built for one robot and one control "
                               "period; a Hardware with rotor inertia or a torque lag needs an engine built on its own "
                               "plant and hold", "Pass the engine's name (e.g. engine='pinocchio').")
-    return make_plant(engine, hw.robot, hw.hold_dt, hw.substeps)
+    off = hw.hardware.coupled_inertia(plant)
+    if off is None:
+        return make_plant(engine, hw.robot, hw.hold_dt, hw.substeps)
+    if engine != "pinocchio":
+        raise InvalidArgument("engine", engine, "coupled rotors (an off-diagonal reflected inertia) are modelled by "
+                              "the 'pinocchio' engine only (CoupledRotorPlant)", "Pass engine='pinocchio', or a "
+                              "diagonal coupling.")
+    return CoupledRotorPlant(hw.robot, off, hw.hold_dt, hw.substeps, plant)
