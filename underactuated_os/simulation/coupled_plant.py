@@ -66,7 +66,7 @@ class CoupledRotorPlant:
         return pin.crba(self.robot.model, self._data, q) + self.off_diagonal
 
     def accelerations(self, q, v, u, locked: bool) -> np.ndarray:
-        """:math:`\\ddot q` under the generalized forces u (nv,), the passive joints locked or free."""
+        r""":math:`\ddot q` under the generalized forces u (nv,), the passive joints locked or free."""
         m = self.robot.model
         b = pin.nonLinearEffects(m, self._data, q, v) + self.robot.damping * v
         M = self.mass_matrix(q)

@@ -251,7 +251,8 @@ class Hardware:
 
     def is_ideal(self, robot: Robot) -> bool:
         """Whether it changes nothing of a run of ``robot`` (then ``simulate`` runs without it, bit for bit)."""
-        return (all(m.ideal for m in self.motors_for(robot)) and self.coupled_inertia(robot) is None and all(e.ideal for e in self.encoders_for(robot))
+        return (all(m.ideal for m in self.motors_for(robot)) and self.coupled_inertia(robot) is None
+                and all(e.ideal for e in self.encoders_for(robot))
                 and self.measurement_delay_periods == 0 and self.command_delay_periods == 0
                 and self.torque_perturbation is None)
 
