@@ -359,3 +359,17 @@ def test_diagonal_coupling_is_the_gear_ratios_and_the_lock_keeps_free_momentum(p
                      ).reflected_inertia_matrix(r)
     with pytest.raises(uos.InvalidArgument, match="'pinocchio' engine only"):
         uos.simulate(r, _Zero(r), q0, v0, 0.01, DT_S, hardware=hw, engine="mujoco")
+
+
+def test_mujoco_engine_runs_the_same_hardware(arai, q_start):
+    """The hardware sits outside the engines: MuJoCo (its rotor armature from the plant copy, the same holds) gives
+    the Pinocchio engine's run to round-off.
+    """
+    pytest.importorskip("mujoco")
+    hw = uos.Hardware(motors=uos.Motor(time_constant_s=0.005, gear_ratio=50, rotor_inertia_kg_m2=2e-5,
+                                       noise_std_N_m=0.05), encoders=uos.Encoder(2**12, gear_ratio=50),
+                      measurement_delay_periods=1)
+    logs = [uos.simulate(arai, cartesian_controller(arai, ["y"]), q_start, None, 0.5, reference=uos.Step([0.05]),
+                         engine=e, hardware=hw) for e in ("pinocchio", "mujoco")]
+    assert logs[1].meta["engine"] == "mujoco" and logs[1].meta["hardware"]["holds_per_period"] == 4
+    np.testing.assert_allclose(logs[1].q, logs[0].q, rtol=0, atol=1e-12)
