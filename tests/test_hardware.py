@@ -276,6 +276,11 @@ def test_log_keeps_tau_applied_through_save_and_load(rigid, tmp_path):
     (lambda: uos.Encoder(velocity="observer"), "Encoder.velocity"),
     (lambda: uos.Hardware(command_delay_periods=1.5), "Hardware.command_delay_periods"),
     (lambda: uos.Hardware(motors="fast"), "Hardware.motors"),
+    (lambda: uos.Hardware(coupling=[[1.0, 2.0]]), "Hardware.coupling"),
+    (lambda: uos.Hardware(coupling=[[1.0, np.nan], [0.0, 1.0]]), "Hardware.coupling"),
+    (lambda: uos.RandomSteps(-1.0, 0.1, 1), "RandomSteps.size_N_m"),
+    (lambda: uos.BandLimitedNoise(0.1, 0.0, 1), "BandLimitedNoise.bandwidth_Hz"),
+    (lambda: uos.simulation.DelayLine(2, fill="last"), "fill"),
 ])
 def test_bad_settings_name_the_field(make, field):
     with pytest.raises(uos.InvalidArgument) as e:
@@ -292,6 +297,9 @@ def test_settings_that_do_not_fit_the_robot(arai, q_start):
     with pytest.raises(uos.InvalidArgument, match="quantize the angles twice"):
         uos.simulate(arai, cartesian_controller(arai, ["y"]), q_start, None, 0.1, sensor=uos.Sensor(counts_per_rev=64),
                      hardware=uos.Hardware(encoders=uos.Encoder(64)), **kw)
+    with pytest.raises(uos.InvalidArgument, match="n_joints = 1"):
+        uos.simulate(arai, cartesian_controller(arai, ["y"]), q_start, None, 0.1, **kw,
+                     hardware=uos.Hardware(torque_perturbation=uos.RandomSteps(0.1, 0.1, n_joints=2)))
     plant = uos.PinocchioPlant(arai, 0.002)
     with pytest.raises(uos.InvalidArgument, match="engine's name"):
         uos.simulate(arai, cartesian_controller(arai, ["y"]), q_start, None, 0.1, engine=plant,

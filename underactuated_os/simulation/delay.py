@@ -13,7 +13,7 @@ from collections import deque
 
 import numpy as np
 
-from ..checks import check_int
+from ..checks import check_choice, check_int
 
 __all__ = ["DelayLine"]
 
@@ -30,9 +30,7 @@ class DelayLine:
     def __init__(self, periods: int, fill: str = "zero"):
         self.periods = check_int("periods", periods, low=0, fix="Pass the delay as a whole number of control "
                                                                 "periods >= 0.")
-        if fill not in ("zero", "first"):
-            raise ValueError(f"fill must be 'zero' or 'first', got {fill!r}")
-        self.fill = fill
+        self.fill = check_choice("fill", fill, ("zero", "first"), "Pass fill='zero' or fill='first'.")
         self._queue: deque = deque()
         self._first = None
 

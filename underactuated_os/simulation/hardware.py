@@ -43,8 +43,9 @@ computed that many periods earlier; zero torque before that), both through :clas
 **Perturbation**: ``torque_perturbation``, a profile ``f(t) -> (r,)`` [N m] added to the motors' torque
 (:mod:`.profiles`: band-limited noise, random steps), evaluated at the start of every hold.
 
-The run's part is :class:`~.hardware_run.HardwareRun`; ``log.meta["hardware"]`` records the settings and the
-reflected inertia, ``log.tau_applied`` the mean torque the plant got over each period.
+The run's part is :class:`~.hardware_run.HardwareRun`; ``log.meta["hardware"]`` records the settings, the
+reflected inertia and the holds per period (``log.meta["substeps"]`` then counts the engine's steps per hold),
+``log.tau_applied`` the mean torque the plant got over each period.
 """
 
 from __future__ import annotations
@@ -218,13 +219,17 @@ class Hardware:
 
     def __post_init__(self):
         if self.coupling is not None:
-            T = np.array(check_vector("Hardware.coupling", np.ravel(np.asarray(self.coupling, dtype=float)), None,
-                                      fix="Pass the rotors' transmission as a square matrix of finite numbers."))
-            n = int(round(np.sqrt(T.size)))
-            if np.asarray(self.coupling, dtype=float).shape != (n, n) or n == 0:
-                raise InvalidArgument("Hardware.coupling", self.coupling, "it must be a square matrix (r x r, r the "
-                                      "active joints)", "Pass one row per motor, one column per active joint.")
-            object.__setattr__(self, "coupling", tuple(tuple(float(x) for x in row) for row in T.reshape(n, n)))
+            fix = "Pass the rotors' transmission: one row per motor, one column per active joint, finite numbers."
+            try:
+                T = np.array(self.coupling, dtype=float)
+            except (TypeError, ValueError):
+                raise InvalidArgumentType("Hardware.coupling", self.coupling, "it must be a square matrix of "
+                                          "numbers", fix) from None
+            if T.ndim != 2 or T.shape[0] != T.shape[1] or T.size == 0:
+                raise InvalidArgument("Hardware.coupling", self.coupling, f"it must be a square matrix (r x r, r the "
+                                      f"active joints), got shape {T.shape}", fix)
+            check_vector("Hardware.coupling", T.ravel(), None, fix=fix)  # finite
+            object.__setattr__(self, "coupling", tuple(tuple(float(x) for x in row) for row in T))
         for name in ("measurement_delay_periods", "command_delay_periods"):
             check_int(f"Hardware.{name}", getattr(self, name), low=0,
                       fix="Pass the delay as a whole number of control periods >= 0.")

@@ -82,6 +82,13 @@ class HardwareRun:
         self.noise_std = np.array([m.noise_std_N_m for m in motors], dtype=float)
         self.limit = np.array([np.inf if m.torque_limit_N_m is None else m.torque_limit_N_m for m in motors])
         self.perturbation = hardware.torque_perturbation
+        if self.perturbation is not None:
+            first = np.asarray(self.perturbation(0.0), dtype=float)
+            if first.shape != (plant.n_active,) or not np.isfinite(first).all():
+                raise InvalidArgument("Hardware.torque_perturbation", f"f(0) = {first!r}", f"it must return "
+                                      f"{plant.n_active} finite torques [N m] (one per active joint "
+                                      f"{list(plant.active_joints)})", "Build the profile with n_joints = "
+                                      f"{plant.n_active}.")
         self.quantized = np.array([c is not None for c in counts])
         self.steps = encoder_steps(np.array([1.0 if c is None else c for c in counts]), plant.prismatic)
         modes = [e.velocity_estimate for e in encoders]

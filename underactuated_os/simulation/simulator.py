@@ -4,7 +4,8 @@ The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every
 held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
 period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`; the substeps
 chosen from the plant's stiffness unless given, see :mod:`.stiffness`). The loop here is the same for every engine:
-the brake schedule and its delays, the sensors, the supervisor and its singularity policies, the torque limit
+the brake schedule and its delays, the sensors, the hardware between the controller and the plant (``hardware=``:
+motors, encoders, delays, :mod:`.hardware`), the supervisor and its singularity policies, the torque limit
 (``torque_limit=``, else the URDF's effort limits), the joint-limit reports (:mod:`.limits`), the events and the
 log. When the plant's state diverges, the error names the cause (:func:`divergence_cause`).
 """
@@ -217,6 +218,8 @@ def simulate(
         limit = effort_limits(plant)
         limit_source = None if limit is None else "urdf effort"
     hw = start_hardware(hardware, plant, control_dt, substeps, sensor)  # None: ideal, the run without hardware
+    if hw is not None and hw.holds > 1:  # the engine steps through every hold of a period: its time, again
+        check_run_size(plant, len(sup.coords.names), n_steps, hw.holds * (hw.substeps or 4), limits, value=duration)
     physics = hardware_plant(hw, engine, plant, control_dt, substeps)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
