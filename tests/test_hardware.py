@@ -273,7 +273,8 @@ def test_log_keeps_tau_applied_through_save_and_load(rigid, tmp_path):
     (lambda: uos.Motor(gear_ratio=0.0), "Motor.gear_ratio"),
     (lambda: uos.Encoder(counts_per_rev=0), "Encoder.counts_per_rev"),
     (lambda: uos.Encoder(velocity="filtered"), "Encoder.filter_time_constant_s"),
-    (lambda: uos.Encoder(velocity="observer"), "Encoder.velocity"),
+    (lambda: uos.Encoder(velocity="observer"), "Encoder.filter_time_constant_s"),
+    (lambda: uos.Encoder(velocity="kalman"), "Encoder.velocity"),
     (lambda: uos.Hardware(command_delay_periods=1.5), "Hardware.command_delay_periods"),
     (lambda: uos.Hardware(motors="fast"), "Hardware.motors"),
     (lambda: uos.Hardware(coupling=[[1.0, 2.0]]), "Hardware.coupling"),
@@ -381,3 +382,27 @@ def test_mujoco_engine_runs_the_same_hardware(arai, q_start):
                          engine=e, hardware=hw) for e in ("pinocchio", "mujoco")]
     assert logs[1].meta["engine"] == "mujoco" and logs[1].meta["hardware"]["holds_per_period"] == 4
     np.testing.assert_allclose(logs[1].q, logs[0].q, rtol=0, atol=1e-12)
+
+
+def test_observer_velocity_is_its_closed_form_and_follows_a_ramp(arai):
+    """The tracking observer x_k = F x_{k-1} + G m_k (x = [theta, omega], m the reading): F = [[1 - a, (1 - a) dt],
+    [-b/dt, 1 - b]], G = [a, b/dt] with a = 1 - p^2, b = (1 - p)^2 has a double pole at p = exp(-dt/T); on a
+    sinusoid its estimate is e2^T (I - F/z)^-1 G times the reading, and it follows a ramp without steady error.
+    """
+    T, A, w = 0.01, 0.2, 2 * np.pi * 3.0
+    hw = uos.Hardware(encoders=uos.Encoder(velocity="observer", filter_time_constant_s=T))
+    p = np.exp(-DT_S / T)
+    a, b = 1 - p**2, (1 - p) ** 2
+    F = np.array([[1 - a, (1 - a) * DT_S], [-b / DT_S, 1 - b]])
+    np.testing.assert_allclose(np.linalg.eigvals(F), [p, p], rtol=0, atol=1e-6)  # a double pole (sqrt of eps)
+    run = HardwareRun(hw, arai, DT_S, None, None)
+    t = np.arange(2000) * DT_S
+    est = np.array([run.measure(arai.configuration(np.array([A * np.sin(w * s), 0.0])),
+                                np.array([A * w * np.cos(w * s), 0.0]))[1][0] for s in t])
+    z = np.exp(1j * w * DT_S)
+    H = (np.linalg.solve(np.eye(2) - F / z, np.array([a, b / DT_S])))[1]
+    np.testing.assert_allclose(est[1000:], A * np.abs(H) * np.sin(w * t[1000:] + np.angle(H)), rtol=0,
+                               atol=1e-9 * A * w)
+    ramp = HardwareRun(hw, arai, DT_S, None, None)
+    out = [ramp.measure(arai.configuration(np.array([0.3 * s, 0.0])), np.zeros(2))[1][0] for s in t[:400]]
+    assert out[0] == 0.0 and abs(out[-1] - 0.3) < 1e-12  # started at 0 rad/s (the exact velocity), then converged

@@ -32,9 +32,14 @@ no noise, no limit, exact measurements, no delay): ``Hardware()`` gives the run 
 encoder's shaft, which turns ``gear_ratio`` times per joint revolution (an encoder on the motor behind a harmonic
 drive: the drive's ratio), so the joint's resolution is :math:`2\pi / (\text{counts}\cdot n)` rad (per metre for a
 prismatic joint). The velocity is ``"exact"``, the backward ``"difference"`` of the readings (the default with
-counts, as :class:`~.sensors.Sensor`), or ``"filtered"``: that difference through the first-order low-pass
+counts, as :class:`~.sensors.Sensor`), ``"filtered"``: that difference through the first-order low-pass
 :math:`y_k = y_{k-1} + a (d_k - y_{k-1})`, :math:`a = 1 - e^{-\Delta t/T_f}` (the exact discretization of
-:math:`T_f\dot y + y = d`). The first sample's velocity is the exact one (the run starts from a known state).
+:math:`T_f\dot y + y = d`), or ``"observer"``: a second-order tracking observer of the reading m,
+:math:`\hat\theta^- = \hat\theta + \Delta t\,\hat\omega`, :math:`r = m - \hat\theta^-`,
+:math:`\hat\theta = \hat\theta^- + \alpha r`, :math:`\hat\omega \mathrel{+}= \beta r / \Delta t` with its two poles at
+:math:`p = e^{-\Delta t/T_f}` (:math:`\alpha = 1 - p^2`, :math:`\beta = (1 - p)^2`): it follows a ramp without
+steady error, where the filter lags it. The first sample's velocity is the exact one (the run starts from a known
+state); the positions the controller sees are the readings.
 
 **Delays**, in whole control periods: ``measurement_delay_periods`` (the controller sees the measurement taken
 that many periods earlier; the first one before that) and ``command_delay_periods`` (the motors get the command
@@ -62,7 +67,7 @@ from ..model import Robot
 
 __all__ = ["VELOCITY_ESTIMATES", "Encoder", "Hardware", "Motor"]
 
-VELOCITY_ESTIMATES = ("exact", "difference", "filtered")
+VELOCITY_ESTIMATES = ("exact", "difference", "filtered", "observer")
 """How an encoder's joint velocity is estimated (see the module doc)."""
 
 MAX_TORQUE_SUBSTEPS = 16
@@ -121,9 +126,10 @@ class Encoder:
             exact positions.
         gear_ratio: encoder shaft revolutions per joint revolution (> 0; the drive's ratio for an encoder on the
             motor).
-        velocity: ``"exact"``, ``"difference"`` or ``"filtered"`` (None: ``"difference"`` with counts, else
-            ``"exact"``).
-        filter_time_constant_s: the low-pass of ``"filtered"`` [s] (> 0 there).
+        velocity: ``"exact"``, ``"difference"``, ``"filtered"`` or ``"observer"`` (None: ``"difference"`` with
+            counts, else ``"exact"``).
+        filter_time_constant_s: the low-pass of ``"filtered"``, the poles' time constant of ``"observer"`` [s]
+            (> 0 there).
     """
 
     counts_per_rev: int | None = None
@@ -139,11 +145,11 @@ class Encoder:
                      fix="Pass the encoder revolutions per joint revolution (1 for an encoder on the joint).")
         if self.velocity is not None:
             check_choice("Encoder.velocity", self.velocity, VELOCITY_ESTIMATES,
-                         "Pass 'exact', 'difference' or 'filtered' (or None for the default).")
-        low_open = self.velocity == "filtered"
+                         "Pass 'exact', 'difference', 'filtered' or 'observer' (or None for the default).")
+        low_open = self.velocity in ("filtered", "observer")
         check_number("Encoder.filter_time_constant_s", self.filter_time_constant_s, low=0.0, low_open=low_open,
                      unit="s", fix="Pass the velocity filter's time constant in seconds (> 0 with "
-                                   "velocity='filtered').")
+                                   "velocity='filtered' or 'observer').")
 
     @property
     def velocity_estimate(self) -> str:

@@ -96,6 +96,9 @@ class HardwareRun:
         self.filtered = np.array([m == "filtered" for m in modes])
         Tf = np.array([e.filter_time_constant_s for e in encoders], dtype=float)
         self.alpha = np.where(self.filtered, -np.expm1(-self.control_dt / np.where(Tf > 0, Tf, 1.0)), 1.0)
+        self.observed = np.array([m == "observer" for m in modes])
+        pole = np.where(self.observed, np.exp(-self.control_dt / np.where(Tf > 0, Tf, 1.0)), 0.0)
+        self.observer_gains = (1.0 - pole**2, (1.0 - pole) ** 2)  # (alpha, beta): a double pole at p
         m = plant.model
         self.continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
         self.any_encoder = not all(e.ideal for e in encoders)
@@ -109,6 +112,7 @@ class HardwareRun:
         self.tau = np.zeros(self.plant.n_active)
         self.previous: np.ndarray | None = None
         self.velocity: np.ndarray | None = None
+        self.estimate: np.ndarray | None = None  # the observer's angles
         self.measurements.reset()
         self.commands.reset()
 
@@ -122,9 +126,17 @@ class HardwareRun:
         v = np.asarray(v, dtype=float)
         if self.previous is None:
             vm = v.copy()
+            self.estimate = ang.copy()
         else:
-            d = wrapped_difference(ang, self.previous, self.continuous) / self.control_dt
+            dt = self.control_dt
+            d = wrapped_difference(ang, self.previous, self.continuous) / dt
             y = d if self.velocity is None else self.velocity + self.alpha * (d - self.velocity)
+            if self.observed.any():
+                alpha, beta = self.observer_gains
+                predicted = self.estimate + dt * self.velocity
+                residual = wrapped_difference(ang, predicted, self.continuous)
+                self.estimate = predicted + alpha * residual
+                y = np.where(self.observed, self.velocity + beta * residual / dt, y)
             vm = np.where(self.exact_velocity, v, y)
         self.previous = ang
         self.velocity = vm.copy()
