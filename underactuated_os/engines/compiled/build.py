@@ -1,4 +1,4 @@
-"""From CasADi functions to loaded machine code: C generation, the C compiler, the on-disk cache of shared
+"""From C source to loaded machine code: the C compiler, the on-disk cache of shared
 libraries, and the CPython extension of the control law.
 
 Libraries are cached under ``$UOS_CACHE_DIR/compiled`` (default ``$XDG_CACHE_HOME/uos/compiled``, else
@@ -16,7 +16,7 @@ from pathlib import Path
 from ...exceptions import CompiledBackendError
 from .templates import EXTENSION
 
-__all__ = ["build_extension", "build_library", "cache_dir", "compiler", "generate"]
+__all__ = ["build_extension", "build_library", "cache_dir", "compiler"]
 
 
 def cache_dir() -> Path:
@@ -34,15 +34,6 @@ def compiler() -> str:
     if cc is None:
         raise CompiledBackendError("no C compiler found (cc or gcc): install gcc to use the compiled backend")
     return cc
-
-
-def generate(ca, tmp: Path, *functions) -> str:
-    """The C source of the CasADi ``functions`` (one file, no header), generated in the directory ``tmp``."""
-    cg = ca.CodeGenerator("uos_gen.c", {"with_header": False})
-    for f in functions:
-        cg.add(f)
-    cg.generate(str(tmp) + os.sep)
-    return (tmp / "uos_gen.c").read_text()
 
 
 def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence[str] = (),

@@ -19,9 +19,8 @@ from ...exceptions import CompiledBackendError
 from ...model import Robot
 from ...simulation.log import SimulationLog
 from ...simulation.run_size import check_run_size, run_periods
-from .build import build_extension, build_library, compiler, generate
-from .symbolic import casadi_module, check_no_continuous_joints, control_law, plant_period
-from .templates import LOOP_DRIVER
+from .build import build_extension, build_library, compiler
+from .model_data import check_no_continuous_joints, loop_source
 
 __all__ = ["CompiledLoop", "compile_loop"]
 
@@ -124,8 +123,9 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
     r"""Generate, compile and load the control law of ``controller`` and the dynamics of ``plant``.
 
     The log of :meth:`CompiledLoop.run` matches :func:`~underactuated_os.simulation.simulate` (same hold, same
-    RK4) up to floating-point round-off; its last row repeats the last command. The library is cached by a hash of
-    the generated code.
+    RK4) up to floating-point round-off; its last row repeats the last command. The C source is the kernel's loops
+    over joints with the robots' parameters as data (:mod:`.model_data`), so its size grows linearly with the
+    number of joints; the library is cached on disk by a hash of the source (:func:`.build.cache_dir`).
 
     Args:
         controller: an :class:`~underactuated_os.controllers.OperationalSpaceController` on Cartesian and/or joint
@@ -136,32 +136,19 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
 
     Raises:
         CompiledBackendError: unsupported joints or coordinates, or no C compiler.
-        ImportError: CasADi is not installed.
     """
-    ca = casadi_module()
     plant = controller.robot if plant is None else plant
-    model_robot = controller.robot
-    check_no_continuous_joints(model_robot, plant)
+    check_no_continuous_joints(controller.robot, plant)
     dt = controller.dt if control_dt is None else float(control_dt)
-    nv, r = model_robot.nv, model_robot.n_active
-    ctrl_f = control_law(ca, controller, dt)
-    period_f = plant_period(ca, plant, dt, substeps)
-
+    source = loop_source(controller, plant, dt, int(substeps))
     cc = compiler()
-    tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
-    gen = generate(ca, tmp, ctrl_f, period_f)
-    sizes = {}
-    for name, f in (("C", ctrl_f), ("P", period_f)):
-        sizes["IW" + name] = int(f.sz_iw())
-        sizes["W" + name] = int(f.sz_w())
-    driver = LOOP_DRIVER
-    for key, val in {"NV": nv, "NR": r, "NK": controller.coords.size, **sizes}.items():
-        driver = driver.replace(f"@{key}@", str(val))
-    source = gen + "\n" + driver
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-    lib = build_library(cc, source, f"uos_{digest}", tmp)
-    extension = build_extension(cc, source, digest, tmp)
-    shutil.rmtree(tmp, ignore_errors=True)
-    loop = CompiledLoop(lib, controller, plant, dt, substeps)
+    tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
+    try:
+        lib = build_library(cc, source, f"uos_{digest}", tmp)
+        extension = build_extension(cc, source, digest, tmp)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    loop = CompiledLoop(lib, controller, plant, dt, int(substeps))
     loop.extension = extension
     return loop

@@ -15,9 +15,8 @@ import numpy as np
 
 from ...exceptions import CompiledBackendError
 from ...model import Robot
-from .build import build_library, compiler, generate
-from .symbolic import casadi_module, check_no_continuous_joints, plant_period
-from .templates import PLANT_DRIVER
+from .build import build_library, compiler
+from .model_data import check_no_continuous_joints, plant_source
 
 __all__ = ["CompiledPlant", "compile_plant"]
 
@@ -52,8 +51,8 @@ class CompiledPlant:
 
 
 _PLANTS: dict[tuple[str, float, int], CompiledPlant] = {}
-"""Compiled plants of this process, by ``(plant.fingerprint(), control_dt, substeps)`` (building the symbolic
-model again for every run costs more than the run on large arms)."""
+"""Compiled plants of this process, by ``(plant.fingerprint(), control_dt, substeps)`` (the source is
+not generated and hashed again for every run)."""
 
 
 def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> CompiledPlant:
@@ -63,19 +62,15 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
 
     Raises:
         CompiledBackendError: continuous joints, or no C compiler.
-        ImportError: CasADi is not installed.
     """
-    ca = casadi_module()
     check_no_continuous_joints(plant)
     key = (plant.fingerprint(), float(control_dt), int(substeps))
     if key in _PLANTS:
         return _PLANTS[key]
-    period_f = plant_period(ca, plant, float(control_dt), int(substeps))
+    source = plant_source(plant, float(control_dt), int(substeps))
     cc = compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
     try:
-        driver = PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace("@WP@", str(int(period_f.sz_w())))
-        source = generate(ca, tmp, period_f) + "\n" + driver
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
         lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:

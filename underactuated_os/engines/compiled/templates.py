@@ -1,51 +1,137 @@
-"""C sources, as templates, compiled with the code CasADi generates: the drivers and the CPython extension.
+"""C sources, as templates, compiled after the kernel (:mod:`.kernel`) and the model's data (:mod:`.model_data`):
+the control law, the plant's control period, the drivers and the CPython extension.
 
-Placeholders ``@NAME@`` are replaced by the generator (:mod:`.loop`, :mod:`.plant`, :mod:`.build`): ``NV``, ``NR``,
-``NK`` (joints, active components, all components), ``IWC``/``WC`` and ``IWP``/``WP`` (the integer and real work
-sizes of the generated ``ctrl`` and ``period`` functions), ``MOD`` (the extension module's name).
+The law and the period loop over joints and components with the sizes the data defines: ``UOS_NV`` (joints),
+``UOS_NR`` (active components), ``UOS_NK`` (all components), ``UOS_NPT`` (distinct points of the Cartesian
+components); the models ``UOS_MODEL_C`` (the controller's) and ``UOS_MODEL_P`` (the plant's). Placeholder
+``@MOD@`` is the extension module's name (:mod:`.build`).
 """
 
-__all__ = ["EXTENSION", "LOOP_DRIVER", "PLANT_DRIVER"]
+__all__ = ["EXTENSION", "LAW", "LOOP_DRIVER", "PERIOD", "PLANT_DRIVER"]
+
+# one command of the controller: the square system of controllers/law.py, term for term
+LAW = r"""
+static uos_work uos_wc;
+static int ctrl(const double* q, const double* v, const double* x, const double* xd, const double* xdd,
+                const double* integral, double* tau, double* integral_out, double* p, double* measure, double* err) {
+  enum { N = UOS_NV, R = UOS_NR, K = UOS_NK };
+  double M[N * N], b[N], J[K * N], bias[K], A[N * N], rhs[N];
+  double pos[UOS_NPT + 1][3], Jp[UOS_NPT + 1][3 * N], bp[UOS_NPT + 1][3];
+  uos_kinematics(&UOS_MODEL_C, q, v, &uos_wc);
+  uos_nle(&UOS_MODEL_C, v, &uos_wc, b);
+  uos_crba(&UOS_MODEL_C, &uos_wc, M);
+  for (int i = 0; i < UOS_NPT; ++i)
+    uos_point(&UOS_MODEL_C, &uos_wc, UOS_PT_BODY[i], UOS_PT_T + 3 * i, pos[i], Jp[i], bp[i]);
+  for (int k = 0; k < K; ++k) {
+    int s = UOS_C_SRC[k], ax = UOS_C_AXIS[k];
+    if (UOS_C_KIND[k]) {  /* a joint angle */
+      p[k] = q[s];
+      for (int j = 0; j < N; ++j) J[k * N + j] = (j == s) ? 1.0 : 0.0;
+      bias[k] = 0.0;
+    } else {              /* a Cartesian component of a point */
+      p[k] = pos[s][ax];
+      memcpy(J + k * N, Jp[s] + ax * N, sizeof(double) * N);
+      bias[k] = bp[s][ax];
+    }
+  }
+  double norms = 1.0;
+  for (int i = 0; i < R; ++i) {
+    int row = UOS_ROWS[i];
+    double xdot = 0.0;
+    for (int j = 0; j < N; ++j) xdot += J[row * N + j] * v[j];
+    double e = x[i] - p[row];
+    err[i] = e;
+    integral_out[i] = integral[i] + e * UOS_DT;
+    double xdd_c = xdd[i] + UOS_KV[i] * (xd[i] - xdot) + UOS_KP[i] * e + UOS_KI[i] * integral_out[i];
+    memcpy(A + i * N, J + row * N, sizeof(double) * N);
+    rhs[i] = xdd_c - bias[row];
+  }
+  for (int i = 0; i < N - R; ++i) {
+    memcpy(A + (R + i) * N, M + UOS_IP[i] * N, sizeof(double) * N);
+    rhs[R + i] = -b[UOS_IP[i]];
+  }
+  for (int i = 0; i < N; ++i) {
+    double s = 0.0;
+    for (int j = 0; j < N; ++j) s += A[i * N + j] * A[i * N + j];
+    norms *= sqrt(s);
+  }
+  double det = uos_lu_solve(N, A, rhs);  /* rhs is now qdd */
+  *measure = (norms > 0.0) ? det / norms : 0.0;
+  if (det == 0.0) return 1;
+  for (int i = 0; i < R; ++i) {
+    const double* Mi = M + UOS_IA[i] * N;
+    double t = b[UOS_IA[i]];
+    for (int j = 0; j < N; ++j) t += Mi[j] * rhs[j];
+    tau[i] = t;
+  }
+  return 0;
+}
+"""
+
+# one control period of the plant: zero-order-hold torque, UOS_SUBSTEPS classical RK4 steps (rk4_step's stages);
+# a stage whose M is not positive definite (a non-finite state) gives NaN
+PERIOD = r"""
+static uos_work uos_wp;
+static int uos_acc(const double* q, const double* v, const double* u, double* a) {
+  double M[UOS_NV * UOS_NV];
+  uos_kinematics(&UOS_MODEL_P, q, v, &uos_wp);
+  uos_nle(&UOS_MODEL_P, v, &uos_wp, a);
+  for (int i = 0; i < UOS_NV; ++i) a[i] = u[i] - a[i];
+  uos_crba(&UOS_MODEL_P, &uos_wp, M);
+  return uos_cholesky_solve(UOS_NV, M, a);
+}
+
+static int period(const double* q0, const double* v0, const double* tau, double* q_out, double* v_out) {
+  enum { N = UOS_NV };
+  double u[N], q[N], v[N], k1[N], k2[N], k3[N], k4[N], v2[N], v3[N], v4[N], qs[N];
+  const double h = UOS_H;
+  memset(u, 0, sizeof(u));
+  for (int i = 0; i < UOS_NR_P; ++i) u[UOS_ACT_P[i]] = tau[i];
+  memcpy(q, q0, sizeof(q));
+  memcpy(v, v0, sizeof(v));
+  for (int s = 0; s < UOS_SUBSTEPS; ++s) {
+    if (uos_acc(q, v, u, k1)) goto fail;
+    for (int i = 0; i < N; ++i) { v2[i] = v[i] + 0.5 * h * k1[i]; qs[i] = q[i] + 0.5 * h * v[i]; }
+    if (uos_acc(qs, v2, u, k2)) goto fail;
+    for (int i = 0; i < N; ++i) { v3[i] = v[i] + 0.5 * h * k2[i]; qs[i] = q[i] + 0.5 * h * v2[i]; }
+    if (uos_acc(qs, v3, u, k3)) goto fail;
+    for (int i = 0; i < N; ++i) { v4[i] = v[i] + h * k3[i]; qs[i] = q[i] + h * v3[i]; }
+    if (uos_acc(qs, v4, u, k4)) goto fail;
+    for (int i = 0; i < N; ++i) {
+      q[i] = q[i] + (h / 6.0) * (v[i] + 2 * v2[i] + 2 * v3[i] + v4[i]);
+      v[i] = v[i] + (h / 6.0) * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+  }
+  memcpy(q_out, q, sizeof(q));
+  memcpy(v_out, v, sizeof(v));
+  return 0;
+fail:  /* M not positive definite: a non-finite state (NaN), which the callers report */
+  for (int i = 0; i < N; ++i) q_out[i] = v_out[i] = NAN;
+  return 0;
+}
+"""
 
 # the whole loop: ``uos_step`` (one command) and ``uos_run`` (n commands, the plant between them)
 LOOP_DRIVER = r"""
-#include <string.h>
-#include <math.h>
-int ctrl(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int ctrl_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int period(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int period_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-
-#define NV @NV@
-#define NR @NR@
-#define NK @NK@
-static casadi_int iw_c[@IWC@ + 1]; static casadi_real w_c[@WC@ + 1];
-static casadi_int iw_p[@IWP@ + 1]; static casadi_real w_p[@WP@ + 1];
-
 int uos_step(const double* q, const double* v, const double* x, const double* xd, const double* xdd,
              const double* integral, double* tau, double* integral_out, double* p, double* measure) {
-  const casadi_real* arg[6] = {q, v, x, xd, xdd, integral};
-  casadi_real* res[5] = {tau, integral_out, p, measure, 0};
-  double err[NR];
-  res[4] = err;
-  return ctrl(arg, res, iw_c, w_c, 0);
+  double err[UOS_NR + 1];
+  return ctrl(q, v, x, xd, xdd, integral, tau, integral_out, p, measure, err);
 }
 
 int uos_run(int n, const double* q0, const double* v0, const double* x, const double* xd, const double* xdd,
             double* integral, double* q, double* v, double* tau, double* p, double* err, double* meas) {
-  memcpy(q, q0, sizeof(double) * NV);
-  memcpy(v, v0, sizeof(double) * NV);
-  double integral_new[NR];
+  enum { N = UOS_NV, R = UOS_NR, K = UOS_NK };
+  memcpy(q, q0, sizeof(double) * N);
+  memcpy(v, v0, sizeof(double) * N);
+  double integral_new[R + 1];
   for (int k = 0; k < n; ++k) {
-    const casadi_real* arg[6] = {q + k * NV, v + k * NV, x + k * NR, xd + k * NR, xdd + k * NR, integral};
-    casadi_real* res[5] = {tau + k * NR, integral_new, p + k * NK, meas + k, err + k * NR};
-    if (ctrl(arg, res, iw_c, w_c, 0)) return 1;
-    memcpy(integral, integral_new, sizeof(double) * NR);
+    if (ctrl(q + k * N, v + k * N, x + k * R, xd + k * R, xdd + k * R, integral, tau + k * R, integral_new,
+             p + k * K, meas + k, err + k * R)) return 1;
+    memcpy(integral, integral_new, sizeof(double) * R);
     if (k + 1 < n) {
-      const casadi_real* parg[3] = {q + k * NV, v + k * NV, tau + k * NR};
-      casadi_real* pres[2] = {q + (k + 1) * NV, v + (k + 1) * NV};
-      if (period(parg, pres, iw_p, w_p, 0)) return 2;
-      for (int i = 0; i < NV; ++i) if (!isfinite(q[(k + 1) * NV + i]) || !isfinite(v[(k + 1) * NV + i])) return 3;
+      if (period(q + k * N, v + k * N, tau + k * R, q + (k + 1) * N, v + (k + 1) * N)) return 2;
+      for (int i = 0; i < N; ++i) if (!isfinite(q[(k + 1) * N + i]) || !isfinite(v[(k + 1) * N + i])) return 3;
     }
   }
   return 0;
@@ -74,7 +160,7 @@ static PyObject* uos_py_step(PyObject* self, PyObject* const* args, Py_ssize_t n
     return NULL;
   }
   Py_buffer b[7];
-  const Py_ssize_t sizes[7] = {NV, NV, NR, NR, NR, NR, NR};
+  const Py_ssize_t sizes[7] = {UOS_NV, UOS_NV, UOS_NR, UOS_NR, UOS_NR, UOS_NR, UOS_NR};
   int i;
   for (i = 0; i < 7; ++i) {
     if (uos_getbuf(args[i], &b[i], sizes[i], i >= 5) < 0) {
@@ -82,14 +168,12 @@ static PyObject* uos_py_step(PyObject* self, PyObject* const* args, Py_ssize_t n
       return NULL;
     }
   }
-  double integral_new[NR], p[NK], meas, err[NR];
-  const casadi_real* arg[6] = {b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf};
-  casadi_real* res[5] = {b[6].buf, integral_new, p, &meas, err};
-  int rc = ctrl(arg, res, iw_c, w_c, 0);
-  memcpy(b[5].buf, integral_new, sizeof(double) * NR);
+  double integral_new[UOS_NR + 1], p[UOS_NK], meas, err[UOS_NR + 1];
+  int rc = ctrl(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf, b[6].buf, integral_new, p, &meas, err);
+  if (!rc) memcpy(b[5].buf, integral_new, sizeof(double) * UOS_NR);
   for (i = 0; i < 7; ++i) PyBuffer_Release(&b[i]);
   if (rc) {
-    PyErr_SetString(PyExc_RuntimeError, "the compiled control law failed");
+    PyErr_SetString(PyExc_RuntimeError, "the compiled control law failed (a singular square system)");
     return NULL;
   }
   return PyFloat_FromDouble(meas);
@@ -105,11 +189,7 @@ PyMODINIT_FUNC PyInit_@MOD@(void) { return PyModule_Create(&uos_module); }
 
 # the plant's control period alone: ``uos_period``
 PLANT_DRIVER = r"""
-int period(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-static casadi_int iw_p[@IWP@ + 1]; static casadi_real w_p[@WP@ + 1];
 int uos_period(const double* q, const double* v, const double* tau, double* q_out, double* v_out) {
-  const casadi_real* arg[3] = {q, v, tau};
-  casadi_real* res[2] = {q_out, v_out};
-  return period(arg, res, iw_p, w_p, 0);
+  return period(q, v, tau, q_out, v_out);
 }
 """
