@@ -1,13 +1,15 @@
-r"""Optional compiled backend: the control law and the plant's dynamics generated to C with CasADi.
+r"""Optional compiled backend: the control law and the plant's dynamics in C, one kernel with loops over joints.
 
-The robot's dynamics are rebuilt symbolically from its Pinocchio model by the recursive Newton-Euler algorithm
-(:mod:`.symbolic`); operational coordinates (Cartesian components of a frame and joint angles) and their Jacobian
-and :math:`\dot J\dot q` follow by automatic differentiation, the control law is the square system of
-:class:`~underactuated_os.controllers.OperationalSpaceController` (:mod:`underactuated_os.controllers.law`), and
-the plant's zero-order-hold period is four classical RK4 substeps, as in
-:func:`~underactuated_os.simulation.simulate`. CasADi writes C; gcc compiles it with a small driver
-(:mod:`.templates`) that loops over a whole run (:mod:`.build` generates, compiles and caches); ``ctypes`` calls it
-once per run (or once per control step).
+The kernel (:mod:`.kernel`) is the same C for every robot: kinematics, the recursive Newton-Euler algorithm for
+:math:`b(q, \dot q)`, the composite-rigid-body algorithm for M (armature included), a Cholesky solve for the plant's
+accelerations and an LU solve for the law's square system, the Jacobian and :math:`\dot J\dot q` of frame points.
+The robot enters as data (:mod:`.model_data`: joint placements, axes, inertias, friction, gravity; the
+controller's components, active rows and gains), so the generated source grows linearly with the number of joints
+and compiles in about a second at any size. The law is the square system of
+:class:`~underactuated_os.controllers.OperationalSpaceController` (:mod:`underactuated_os.controllers.law`), term
+for term; the plant's zero-order-hold period is four classical RK4 substeps, as in
+:func:`~underactuated_os.simulation.simulate` (:mod:`.templates`). :mod:`.build` compiles and caches; ``ctypes``
+(or a CPython extension, for the law's step) calls it once per run or once per control step.
 
 Two entry points: :func:`compile_loop` (law and plant: a whole run in one C call, :mod:`.loop`) and
 :func:`compile_plant` (the plant's control period only, which ``simulate(..., engine="compiled")`` calls
@@ -15,11 +17,8 @@ from the Python loop, so brakes, launches, sensors and singularity policies all 
 
 Scope: revolute and prismatic joints (no continuous joints); for :func:`compile_loop`, Cartesian and joint
 coordinates (and stacks of them), no brakes, sensors or singularity policies (the compiled loop reports the
-singularity measure but does not stop). Requires ``pip install casadi`` and a C compiler (``cc``/``gcc``).
-
-Modules: :mod:`.symbolic` (symbolic dynamics, coordinates, the law and the plant period), :mod:`.templates` (the C
-drivers and the CPython extension), :mod:`.build` (code generation, compiler, cache), :mod:`.plant`
-(:func:`compile_plant`), :mod:`.loop` (:func:`compile_loop`).
+singularity measure but does not stop). Requires a C compiler (``cc``/``gcc``); :func:`symbolic_terms` (the
+dynamics rebuilt in CasADi, an independent check, :mod:`.symbolic`) needs ``pip install casadi``.
 """
 
 from ...exceptions import CompiledBackendError

@@ -11,7 +11,8 @@ placement times the joint's motion about or along its unit axis), a body's inert
   accelerations, no gravity), one pass from the base.
 - ``uos_nle``: :math:`b(q, \dot q) = \mathrm{RNEA}(q, \dot q, 0) + D\dot q` (gravity added to every body's
   bias acceleration as :math:`{}^oR_i^T(-g)`).
-- ``uos_crba``: the joint-space inertia (armature on the diagonal) by composite rigid bodies, O(n^2).
+- ``uos_crba``: the joint-space inertia (armature on the diagonal) by composite rigid bodies in world axes
+  (O(n) inertia moves, then 6 products per ancestor pair).
 - ``uos_cholesky_solve``, ``uos_lu``: numeric factorizations (the plant's :math:`M\ddot q = u - b`, the law's
   square system and its determinant).
 - ``uos_point``: a point of a body: its world position, the rows of its Jacobian (world axes) and its classical
@@ -158,55 +159,59 @@ static void uos_nle(const uos_model* m, const double* v, uos_work* w, double* b)
   }
 }
 
+/* the inertia (m, h, Io) of a frame moved to the frame where it sits at (R, p): (m, R h + m p, Io') */
+static void uos_inertia_move(double m, const double* h, const double* Io, const double* R, const double* p,
+                             double* h_out, double* Io_out) {
+  double hr[3], RI[9], Rt[9];
+  uos_mv(R, h, hr);
+  for (int a = 0; a < 3; ++a) for (int b = 0; b < 3; ++b) Rt[3 * a + b] = R[3 * b + a];
+  uos_mm(R, Io, RI);
+  uos_mm(RI, Rt, Io_out);
+  double d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + m * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b)
+      Io_out[3 * a + b] += -hr[a] * p[b] - p[a] * hr[b] - m * p[a] * p[b] + (a == b ? d : 0.0);
+    h_out[a] = hr[a] + m * p[a];
+  }
+}
+
+/* the joint-space inertia by composite rigid bodies in world axes at the world origin: with the motion subspace
+   S_j = (p_j x a_j, a_j) (revolute) or (a_j, 0) (prismatic) of every joint in world coordinates,
+   M_ij = S_j . (Ic_i S_i) for j an ancestor of i, no force propagation along the chain */
 static void uos_crba(const uos_model* m, uos_work* w, double* M) {
   int n = m->n;
+  double sl[UOS_NMAX][3], sa[UOS_NMAX][3];
   memset(M, 0, sizeof(double) * n * n);  /* zeros where neither joint is an ancestor of the other (trees) */
   for (int i = 0; i < n; ++i) {
     w->cm[i] = m->mass[i];
-    memcpy(w->ch[i], m->h + 3 * i, sizeof(double) * 3);
-    memcpy(w->cI[i], m->Io + 9 * i, sizeof(double) * 9);
+    uos_inertia_move(m->mass[i], m->h + 3 * i, m->Io + 9 * i, w->oR[i], w->op[i], w->ch[i], w->cI[i]);
+    double a[3];
+    uos_mv(w->oR[i], m->axis + 3 * i, a);
+    if (m->prismatic[i]) {
+      for (int k = 0; k < 3; ++k) { sl[i][k] = a[k]; sa[i][k] = 0.0; }
+    } else {
+      uos_cross(w->op[i], a, sl[i]);
+      memcpy(sa[i], a, sizeof(double) * 3);
+    }
   }
   for (int i = n - 1; i >= 0; --i) {
-    const double* s = m->axis + 3 * i;
-    double fl[3], fa[3];
-    if (m->prismatic[i]) {  /* I (s, 0) = (m s, h x s) */
-      for (int k = 0; k < 3; ++k) fl[k] = w->cm[i] * s[k];
-      uos_cross(w->ch[i], s, fa);
-    } else {                /* I (0, s) = (s x h, Io s) */
-      uos_cross(s, w->ch[i], fl);
-      uos_mv(w->cI[i], s, fa);
-    }
-    const double* f = m->prismatic[i] ? fl : fa;
-    M[i * n + i] = s[0] * f[0] + s[1] * f[1] + s[2] * f[2] + m->armature[i];
-    int j = i;
-    while (m->parent[j] >= 0) {
-      double Rf[3], Rn[3], c[3];
-      uos_mv(w->R[j], fl, Rf);
-      uos_mv(w->R[j], fa, Rn);
-      uos_cross(w->p[j], Rf, c);
-      for (int k = 0; k < 3; ++k) { fl[k] = Rf[k]; fa[k] = Rn[k] + c[k]; }
-      j = m->parent[j];
-      const double* sj = m->axis + 3 * j;
-      const double* fj = m->prismatic[j] ? fl : fa;
-      M[i * n + j] = M[j * n + i] = sj[0] * fj[0] + sj[1] * fj[1] + sj[2] * fj[2];
-    }
+    double fl[3], fa[3], c[3];
+    /* Ic S = (m l - h x a, I a + h x l) */
+    uos_cross(w->ch[i], sa[i], c);
+    for (int k = 0; k < 3; ++k) fl[k] = w->cm[i] * sl[i][k] - c[k];
+    uos_mv(w->cI[i], sa[i], fa);
+    uos_cross(w->ch[i], sl[i], c);
+    for (int k = 0; k < 3; ++k) fa[k] += c[k];
+    M[i * n + i] = sl[i][0] * fl[0] + sl[i][1] * fl[1] + sl[i][2] * fl[2] + sa[i][0] * fa[0] + sa[i][1] * fa[1]
+                   + sa[i][2] * fa[2] + m->armature[i];
+    for (int j = m->parent[i]; j >= 0; j = m->parent[j])
+      M[i * n + j] = M[j * n + i] = sl[j][0] * fl[0] + sl[j][1] * fl[1] + sl[j][2] * fl[2] + sa[j][0] * fa[0]
+                                    + sa[j][1] * fa[1] + sa[j][2] * fa[2];
     int lam = m->parent[i];
-    if (lam >= 0) {  /* composite inertia to the parent's frame */
-      const double* R = w->R[i];
-      const double* p = w->p[i];
-      double mm = w->cm[i], hr[3], RI[9], RIRt[9], Rt[9];
-      uos_mv(R, w->ch[i], hr);
-      for (int a = 0; a < 3; ++a) for (int b2 = 0; b2 < 3; ++b2) Rt[3 * a + b2] = R[3 * b2 + a];
-      uos_mm(R, w->cI[i], RI);
-      uos_mm(RI, Rt, RIRt);
-      double d = 2.0 * (hr[0] * p[0] + hr[1] * p[1] + hr[2] * p[2]) + mm * (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-      for (int a = 0; a < 3; ++a) {
-        for (int b2 = 0; b2 < 3; ++b2)
-          w->cI[lam][3 * a + b2] += RIRt[3 * a + b2] - hr[a] * p[b2] - p[a] * hr[b2] - mm * p[a] * p[b2]
-                                   + (a == b2 ? d : 0.0);
-        w->ch[lam][a] += hr[a] + mm * p[a];
-      }
-      w->cm[lam] += mm;
+    if (lam >= 0) {
+      w->cm[lam] += w->cm[i];
+      for (int k = 0; k < 3; ++k) w->ch[lam][k] += w->ch[i][k];
+      for (int k = 0; k < 9; ++k) w->cI[lam][k] += w->cI[i][k];
     }
   }
 }

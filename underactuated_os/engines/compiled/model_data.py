@@ -37,7 +37,7 @@ def _joint_axis(jm) -> tuple[bool, np.ndarray]:
         a[_AXES[short]] = 1.0
         return short.startswith("JointModelP"), a
     if short in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
-        return short == "JointModelPrismaticUnaligned", np.array(jm.axis, dtype=float).reshape(3)
+        return short == "JointModelPrismaticUnaligned", np.array(jm.extract().axis, dtype=float).reshape(3)
     raise CompiledBackendError(f"the compiled backend handles revolute and prismatic joints, not {short}")
 
 

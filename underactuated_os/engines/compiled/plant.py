@@ -37,6 +37,9 @@ class CompiledPlant:
         self._q_out, self._v_out = self._out[:nv], self._out[nv:]
         self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self._call = self.lib.uos_period
+        self.lib.uos_terms.argtypes = [P] * 4
+        self.lib.uos_terms.restype = None
+        self.nv = nv
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
@@ -48,6 +51,17 @@ class CompiledPlant:
         if not np.isfinite(self._out).all():
             return None
         return self._q_out.copy(), self._v_out.copy()
+
+
+    def terms(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """The plant's joint-space inertia M (nv, nv) (armature included) and b(q, v) (nv,) (gravity, Coriolis and
+        centrifugal terms and viscous friction) as the compiled kernel computes them: ``M qdd + b = u``.
+        """
+        P = ctypes.POINTER(ctypes.c_double)
+        q, v = (np.ascontiguousarray(x, dtype=float).reshape(self.nv) for x in (q, v))
+        M, b = np.zeros((self.nv, self.nv)), np.zeros(self.nv)
+        self.lib.uos_terms(*(a.ctypes.data_as(P) for a in (q, v, M, b)))
+        return M, b
 
 
 _PLANTS: dict[tuple[str, float, int], CompiledPlant] = {}

@@ -49,9 +49,9 @@ def _joint_axis(jm) -> tuple[str, np.ndarray]:
         a[_AXES[short][0]] = 1.0
         return ("revolute" if short.startswith("JointModelR") else "prismatic"), a
     if short == "JointModelRevoluteUnaligned":
-        return "revolute", np.array(jm.axis).reshape(3)
+        return "revolute", np.array(jm.extract().axis).reshape(3)
     if short == "JointModelPrismaticUnaligned":
-        return "prismatic", np.array(jm.axis).reshape(3)
+        return "prismatic", np.array(jm.extract().axis).reshape(3)
     raise CompiledBackendError(f"the compiled backend handles revolute and prismatic joints, not {short}")
 
 

@@ -187,9 +187,15 @@ PyMODINIT_FUNC PyInit_@MOD@(void) { return PyModule_Create(&uos_module); }
 """
 
 
-# the plant's control period alone: ``uos_period``
+# the plant's control period alone: ``uos_period``; and its dynamics terms ``uos_terms`` (M, b = nle + D v)
 PLANT_DRIVER = r"""
 int uos_period(const double* q, const double* v, const double* tau, double* q_out, double* v_out) {
   return period(q, v, tau, q_out, v_out);
+}
+
+void uos_terms(const double* q, const double* v, double* M, double* b) {
+  uos_kinematics(&UOS_MODEL_P, q, v, &uos_wp);
+  uos_nle(&UOS_MODEL_P, v, &uos_wp, b);
+  uos_crba(&UOS_MODEL_P, &uos_wp, M);
 }
 """
