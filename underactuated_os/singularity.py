@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from . import posture_batch
 from .exceptions import KinematicSingularityError
 from .sizes import SizeLimits, grid_estimate, resolve_limits
 
@@ -228,7 +229,9 @@ def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = Fa
     Where the first joint is revolute, is swept by the grid and the coordinates are :class:`Cartesian` or
     :class:`Polar`, the map uses that M does not depend on the first joint's angle and that the world-frame
     Jacobian of a point rotates with it (:math:`J(q_1, \bar q) = R_a(q_1) J(0, \bar q)`), so it evaluates the
-    dynamics once per value of the other joints; otherwise it evaluates every grid point.
+    dynamics once per value of the other joints; otherwise it evaluates every grid point, in one batched pass
+    (:mod:`underactuated_os.posture_batch`: kinematics, Jacobians and CRBA vectorized over the points) on arms of
+    one-degree-of-freedom joints, point by point on others.
     """
     from .coordinates.cartesian import Cartesian
     from .coordinates.polar import Polar
@@ -253,10 +256,15 @@ def singularity_map(robot, coords, active, grid, q_fixed=None, signed: bool = Fa
                  "(from underactuated_os.sizes) to singularity_map")
     zero = np.zeros(robot.nv)
     if not fast:
-        out = np.empty(int(np.prod(shape)))
-        for k, combo in enumerate(np.array(np.meshgrid(*values, indexing="ij")).reshape(len(values), -1).T):
-            a = base.copy()
-            a[idx] = combo
+        A = np.broadcast_to(base, (points, robot.nv)).copy()
+        A[:, idx] = np.array(np.meshgrid(*values, indexing="ij")).reshape(len(values), -1).T
+        if posture_batch.supports(robot):  # one batched pass: kinematics, Jacobians, CRBA on all points at once
+            batch = posture_batch.PostureBatch(robot, A)
+            J_x = posture_batch.stacked_jacobians(coords, batch, A)[:, rows, :]
+            M_p = batch.mass_matrix(robot.passive_idx)
+            return _batched_measures(J_x, M_p, signed).reshape(shape)
+        out = np.empty(points)
+        for k, a in enumerate(A):
             q = robot.configuration(a)
             try:
                 J_x = coords.evaluate(q, zero).jacobian[rows]
