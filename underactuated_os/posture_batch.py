@@ -56,7 +56,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _times(R: np.ndarray, B: np.ndarray) -> np.ndarray:
     """R_k B for K matrices R (K, 3, 3) and one B (3, 3), shape (K, 3, 3) (einsum: no threaded BLAS call, which
-    costs more than the product on a loaded machine)."""
+    costs more than the product on a loaded machine).
+    """
     return np.einsum("kil,lj->kij", R, B)
 
 

@@ -6,8 +6,9 @@ extra parts a caller adds (the hook for orientation components once they are val
 of active joints to fill up to r. Cartesian and polar components are never mixed (both describe the tip
 position).
 
-:class:`SetPool` evaluates the whole pool once per posture (one kinematics pass, one CRBA) and every set's
-measures from the pooled rows with :func:`~underactuated_os.singularity.batched_measures`, so the cost of a
+:class:`SetPool` evaluates the whole pool at all postures in one vectorized pass (the tip's Jacobian and the
+passive rows of M by :mod:`underactuated_os.posture_batch`; extra parts and arms of other joints one kinematics
+pass and one CRBA per posture) and every set's measures from the pooled rows with :func:`~underactuated_os.singularity.batched_measures`, so the cost of a
 posture hardly depends on the number of sets.
 """
 
@@ -19,6 +20,7 @@ from itertools import combinations
 
 import numpy as np
 
+from .. import posture_batch
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Polar, Stack
 from ..exceptions import CoordinateError, KinematicSingularityError
 from ..model import Robot
@@ -255,20 +257,31 @@ class SetPool:
         J[:, n_tip:, :] = np.eye(robot.nv)[None]
         Mp = np.empty((K, robot.n_passive, robot.nv)) if M_p is None else np.asarray(M_p, dtype=float)
         zero = np.zeros(robot.nv)
+        batched = posture_batch.supports(robot)
+        if batched:  # the tip's rows and M_p at every posture in one vectorized pass
+            batch = posture_batch.PostureBatch(robot, angles)
+            J[:, :3] = batch.point_jacobian(self.cartesian.frame_id)[1]
+            if self.polar is not None:
+                J[:, 3:5] = posture_batch.stacked_jacobians(self.polar, batch, angles)
+            if M_p is None:
+                Mp = batch.mass_matrix(robot.passive_idx)
+            if not self.extra_parts:
+                return J, Mp
         for k in range(K):
             q = robot.configuration(angles[k])
             data = robot.update_kinematics(q, zero)
-            J[k, :3] = self.cartesian.read(data, q, zero)[1]
-            if self.polar is not None:
-                try:
-                    J[k, 3:5] = self.polar.read(data, q, zero)[1]
-                except KinematicSingularityError:  # on the first joint's axis: polar rows stay 0 (measure 0)
-                    pass
+            if not batched:
+                J[k, :3] = self.cartesian.read(data, q, zero)[1]
+                if self.polar is not None:
+                    try:
+                        J[k, 3:5] = self.polar.read(data, q, zero)[1]
+                    except KinematicSingularityError:  # on the first joint's axis: polar rows stay 0 (measure 0)
+                        pass
             start = 5
             for p in self.extra_parts:
                 J[k, start:start + p.size] = p.read(data, q, zero)[1]
                 start += p.size
-            if M_p is None:
+            if M_p is None and not batched:
                 Mp[k] = robot.terms(q, zero, check=False).M_p
         return J, Mp
 
