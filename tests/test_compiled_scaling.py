@@ -9,6 +9,7 @@ import shutil
 import numpy as np
 import pinocchio as pin
 import pytest
+from support.mixed_arm import mixed_arm
 
 import underactuated_os as uos
 from underactuated_os.engines.compiled import CompiledBackendError, compile_loop, compile_plant
@@ -20,31 +21,11 @@ from underactuated_os.studies.bench import control_step_case
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None and shutil.which("gcc") is None,
                                 reason="the compiled backend needs a C compiler")
 
-_URDF = """<robot name="mixed">
-  <link name="world"/>
-  <link name="l1"><inertial><origin xyz="0.1 0.02 0.0" rpy="0.1 0.2 0.3"/><mass value="1.5"/>
-    <inertia ixx="0.02" ixy="0.001" ixz="0.0" iyy="0.03" iyz="0.002" izz="0.04"/></inertial></link>
-  <link name="l2"><inertial><origin xyz="0.2 0.0 0.05" rpy="0 0 0"/><mass value="1.0"/>
-    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
-  <link name="l3"><inertial><origin xyz="0.15 0.01 -0.02" rpy="0.3 0 0.1"/><mass value="0.7"/>
-    <inertia ixx="0.005" ixy="0.0005" ixz="0.0001" iyy="0.006" iyz="0" izz="0.004"/></inertial></link>
-  <link name="tip"/>
-  <joint name="j1" type="revolute"><parent link="world"/><child link="l1"/><origin xyz="0 0 0.1" rpy="0 0 0"/>
-    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
-  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0" rpy="0.2 0 0"/>
-    <axis xyz="1 0 0"/><limit lower="-0.5" upper="0.5" effort="50" velocity="5"/></joint>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0.25 0.05 0" rpy="0 0.4 0"/>
-    <axis xyz="0.3 0.5 0.8124"/><limit lower="-3" upper="3" effort="50" velocity="5"/></joint>
-  <joint name="jt" type="fixed"><parent link="l3"/><child link="tip"/><origin xyz="0.3 0 0.02"/></joint>
-</robot>
-"""
 
 
 @pytest.fixture(scope="module")
 def mixed_robot(tmp_path_factory):
-    path = tmp_path_factory.mktemp("urdf") / "mixed.urdf"
-    path.write_text(_URDF)
-    return uos.load_robot(str(path), passive=["j3"], tip="tip")
+    return mixed_arm(tmp_path_factory.mktemp("urdf"))
 
 
 def _robots(mixed):
