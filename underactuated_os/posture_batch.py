@@ -66,6 +66,22 @@ def _apply(R: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.einsum("kij,j->ki", R, x)
 
 
+def _rotate(A: np.ndarray, a: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """A_k R(a, q_k) for K matrices A (K, 3, 3): about a coordinate axis only two columns change; about any other
+    axis A R = A + sin q (A K) + (1 - cos q) (A K^2), K the axis' cross-product matrix (Rodrigues).
+    """
+    s, c = np.sin(angles), np.cos(angles)
+    axis = np.flatnonzero(a)
+    if len(axis) == 1 and a[axis[0]] == 1.0:
+        i, j = [(1, 2), (2, 0), (0, 1)][int(axis[0])]  # R e_i = c e_i + s e_j, R e_j = -s e_i + c e_j
+        out = A.copy()
+        out[:, :, i] = c[:, None] * A[:, :, i] + s[:, None] * A[:, :, j]
+        out[:, :, j] = c[:, None] * A[:, :, j] - s[:, None] * A[:, :, i]
+        return out
+    Kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return A + s[:, None, None] * _times(A, Kx) + (1.0 - c)[:, None, None] * _times(A, Kx @ Kx)
+
+
 class PostureBatch:
     """A robot's kinematics at K configurations: world placements of every joint frame, world joint axes.
 
@@ -98,15 +114,16 @@ class PostureBatch:
             R0, p0 = np.asarray(X.rotation), np.asarray(X.translation)
             lam = self.parents[i]
             # A = oR_parent R0 (the parent's rotation then the placement's), one (3K x 3) x (3 x 3) product
-            A = np.broadcast_to(R0, (self.K, 3, 3)) if lam < 0 else _times(self.oR[lam], R0)
+            if lam < 0:
+                A = np.broadcast_to(R0, (self.K, 3, 3))
+            else:
+                A = self.oR[lam] if np.array_equal(R0, np.eye(3)) else _times(self.oR[lam], R0)
             origin = np.broadcast_to(p0, (self.K, 3)) if lam < 0 else self.op[lam] + _apply(self.oR[lam], p0)
             if prismatic:
                 self.oR[i] = A
                 self.op[i] = origin + Q[:, i, None] * _apply(A, a)
-            else:  # A R(q) = A + sin q (A K) + (1 - cos q) (A K^2), K the axis' cross-product matrix
-                Kx = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-                s_, c_ = np.sin(Q[:, i])[:, None, None], (1.0 - np.cos(Q[:, i]))[:, None, None]
-                self.oR[i] = A + s_ * _times(A, Kx) + c_ * _times(A, Kx @ Kx)
+            else:
+                self.oR[i] = _rotate(A, a, Q[:, i])
                 self.op[i] = origin
             self.axes[i] = _apply(self.oR[i], a)
 
