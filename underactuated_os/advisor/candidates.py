@@ -8,8 +8,9 @@ position).
 
 :class:`SetPool` evaluates the whole pool at all postures in one vectorized pass (the tip's Jacobian and the
 passive rows of M by :mod:`underactuated_os.posture_batch`; extra parts and arms of other joints one kinematics
-pass and one CRBA per posture) and every set's measures from the pooled rows with :func:`~underactuated_os.singularity.batched_measures`, so the cost of a
-posture hardly depends on the number of sets.
+pass and one CRBA per posture) and every set's measures from the pooled rows with
+:func:`~underactuated_os.singularity.batched_measures`, so the cost of a posture hardly depends on the number of
+sets.
 """
 
 from __future__ import annotations

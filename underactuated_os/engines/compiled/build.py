@@ -13,6 +13,8 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from ...exceptions import CompiledBackendError
 from .templates import EXTENSION
 
@@ -46,7 +48,7 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
         src = tmp / f"{name}.c"
         src.write_text(source)
         part = lib.with_name(f"{name}.{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
+        proc = subprocess.run([cc, "-O3", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
@@ -65,7 +67,8 @@ def build_extension(cc: str, source: str, digest: str, tmp: Path):
     name = f"uos_ext_{digest}"
     try:
         path = build_library(cc, source + "\n" + EXTENSION.replace("@MOD@", name), name, tmp,
-                             flags=(f"-I{include}",), suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+                             flags=(f"-I{include}", f"-I{np.get_include()}"),
+                             suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     except CompiledBackendError:
         return None
     spec = importlib.util.spec_from_file_location(name, path)

@@ -216,30 +216,35 @@ static void uos_crba(const uos_model* m, uos_work* w, double* M) {
   }
 }
 
-/* Cholesky of the symmetric positive definite A (n x n, overwritten by L), then solve A x = b in place.
-   Returns 1 when A is not positive definite. */
+/* Cholesky of the symmetric positive definite A (n x n, overwritten by L), then solve A x = b in place (one
+   division per column: the inverse diagonal is kept). Returns 1 when A is not positive definite. */
 static int uos_cholesky_solve(int n, double* A, double* b) {
+  double inv[UOS_NMAX];
   for (int j = 0; j < n; ++j) {
-    double d = A[j * n + j];
-    for (int k = 0; k < j; ++k) d -= A[j * n + k] * A[j * n + k];
+    const double* Aj = A + j * n;
+    double d = Aj[j];
+    for (int k = 0; k < j; ++k) d -= Aj[k] * Aj[k];
     if (!(d > 0.0)) return 1;
     d = sqrt(d);
     A[j * n + j] = d;
+    inv[j] = 1.0 / d;
     for (int i = j + 1; i < n; ++i) {
-      double s = A[i * n + j];
-      for (int k = 0; k < j; ++k) s -= A[i * n + k] * A[j * n + k];
-      A[i * n + j] = s / d;
+      double* Ai = A + i * n;
+      double s = Ai[j];
+      for (int k = 0; k < j; ++k) s -= Ai[k] * Aj[k];
+      Ai[j] = s * inv[j];
     }
   }
   for (int i = 0; i < n; ++i) {
+    const double* Ai = A + i * n;
     double s = b[i];
-    for (int k = 0; k < i; ++k) s -= A[i * n + k] * b[k];
-    b[i] = s / A[i * n + i];
+    for (int k = 0; k < i; ++k) s -= Ai[k] * b[k];
+    b[i] = s * inv[i];
   }
   for (int i = n - 1; i >= 0; --i) {
     double s = b[i];
     for (int k = i + 1; k < n; ++k) s -= A[k * n + i] * b[k];
-    b[i] = s / A[i * n + i];
+    b[i] = s * inv[i];
   }
   return 0;
 }
@@ -256,10 +261,10 @@ static double uos_lu_solve(int n, double* A, double* b) {
       for (int k = 0; k < n; ++k) { double t = A[j * n + k]; A[j * n + k] = A[piv * n + k]; A[piv * n + k] = t; }
       double t = b[j]; b[j] = b[piv]; b[piv] = t;
     }
-    double d = A[j * n + j];
+    double d = A[j * n + j], inv = 1.0 / d;
     det *= d;
     for (int i = j + 1; i < n; ++i) {
-      double f = A[i * n + j] / d;
+      double f = A[i * n + j] * inv;
       if (f == 0.0) continue;
       for (int k = j + 1; k < n; ++k) A[i * n + k] -= f * A[j * n + k];
       b[i] -= f * b[j];

@@ -143,15 +143,32 @@ int uos_run(int n, const double* q0, const double* v0, const double* x, const do
 EXTENSION = r"""
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
 
-static int uos_getbuf(PyObject* o, Py_buffer* b, Py_ssize_t n, int writable) {
-  if (PyObject_GetBuffer(o, b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0)) < 0) return -1;
-  if (b->len != n * (Py_ssize_t)sizeof(double) || b->format == NULL || strcmp(b->format, "d") != 0) {
-    PyBuffer_Release(b);
-    PyErr_SetString(PyExc_ValueError, "step() takes contiguous float64 arrays of the controller's sizes");
-    return -1;
+/* the data of a contiguous float64 array of n elements (writable if asked): numpy arrays by their header (a few
+   loads), anything else through the buffer protocol (released at once: the caller holds its reference) */
+static double* uos_data(PyObject* o, Py_ssize_t n, int writable) {
+  if (PyArray_Check(o)) {
+    PyArrayObject* a = (PyArrayObject*)o;
+    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_IS_C_CONTIGUOUS(a) && PyArray_SIZE(a) == n
+        && (!writable || PyArray_ISWRITEABLE(a)))
+      return (double*)PyArray_DATA(a);
   }
-  return 0;
+  Py_buffer b;
+  if (PyObject_GetBuffer(o, &b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0)) < 0) {
+    PyErr_Clear();
+    PyErr_SetString(PyExc_ValueError, "step() takes contiguous float64 arrays of the controller's sizes");
+    return NULL;
+  }
+  int ok = b.len == n * (Py_ssize_t)sizeof(double) && b.format != NULL && strcmp(b.format, "d") == 0;
+  double* data = (double*)b.buf;
+  PyBuffer_Release(&b);
+  if (!ok) {
+    PyErr_SetString(PyExc_ValueError, "step() takes contiguous float64 arrays of the controller's sizes");
+    return NULL;
+  }
+  return data;
 }
 
 static PyObject* uos_py_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
@@ -159,23 +176,17 @@ static PyObject* uos_py_step(PyObject* self, PyObject* const* args, Py_ssize_t n
     PyErr_SetString(PyExc_TypeError, "step(q, v, x_des, xd_des, xdd_des, integral, tau_out)");
     return NULL;
   }
-  Py_buffer b[7];
   const Py_ssize_t sizes[7] = {UOS_NV, UOS_NV, UOS_NR, UOS_NR, UOS_NR, UOS_NR, UOS_NR};
-  int i;
-  for (i = 0; i < 7; ++i) {
-    if (uos_getbuf(args[i], &b[i], sizes[i], i >= 5) < 0) {
-      while (i--) PyBuffer_Release(&b[i]);
-      return NULL;
-    }
-  }
+  double* d[7];
+  for (int i = 0; i < 7; ++i)
+    if (!(d[i] = uos_data(args[i], sizes[i], i >= 5))) return NULL;
   double integral_new[UOS_NR + 1], p[UOS_NK], meas, err[UOS_NR + 1];
-  int rc = ctrl(b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf, b[5].buf, b[6].buf, integral_new, p, &meas, err);
-  if (!rc) memcpy(b[5].buf, integral_new, sizeof(double) * UOS_NR);
-  for (i = 0; i < 7; ++i) PyBuffer_Release(&b[i]);
+  int rc = ctrl(d[0], d[1], d[2], d[3], d[4], d[5], d[6], integral_new, p, &meas, err);
   if (rc) {
     PyErr_SetString(PyExc_RuntimeError, "the compiled control law failed (a singular square system)");
     return NULL;
   }
+  memcpy(d[5], integral_new, sizeof(double) * UOS_NR);
   return PyFloat_FromDouble(meas);
 }
 
@@ -183,7 +194,10 @@ static PyMethodDef uos_methods[] = {
   {"step", (PyCFunction)(void (*)(void))uos_py_step, METH_FASTCALL, "one control step, in place"},
   {NULL, NULL, 0, NULL}};
 static struct PyModuleDef uos_module = {PyModuleDef_HEAD_INIT, "@MOD@", NULL, -1, uos_methods};
-PyMODINIT_FUNC PyInit_@MOD@(void) { return PyModule_Create(&uos_module); }
+PyMODINIT_FUNC PyInit_@MOD@(void) {
+  import_array();
+  return PyModule_Create(&uos_module);
+}
 """
 
 
