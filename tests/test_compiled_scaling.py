@@ -147,3 +147,16 @@ def test_chain30_builds_fresh_and_runs_like_simulate(tmp_path, monkeypatch):
     n = len(log_p) - 1
     np.testing.assert_allclose(log_c.q[:n], log_p.q[:n], rtol=0, atol=1e-9)
     np.testing.assert_allclose(log_c.tau[:n], log_p.tau[:n], rtol=0, atol=1e-9 * np.abs(log_p.tau).max())
+
+
+def test_builds_write_only_to_the_cache(tmp_path, monkeypatch):
+    """Generating and compiling leaves nothing in the working directory; the libraries go to UOS_CACHE_DIR."""
+    work, cache = tmp_path / "work", tmp_path / "cache"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setenv("UOS_CACHE_DIR", str(cache))
+    r = planar_chain(4)
+    compile_loop(control_step_case("c4", r).controller)
+    compile_plant(r, 0.003, 3)
+    assert list(work.iterdir()) == []
+    assert len(list((cache / "compiled").glob("*.so"))) == 2

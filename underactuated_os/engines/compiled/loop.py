@@ -145,8 +145,10 @@ def compile_loop(controller, plant: Robot | None = None, control_dt: float | Non
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
     try:
-        lib = build_library(cc, source, f"uos_{digest}", tmp)
+        # one compilation: the extension module also exports uos_run / uos_step for ctypes; a plain library only
+        # where the extension cannot be built (no Python headers)
         extension = build_extension(cc, source, digest, tmp)
+        lib = Path(extension.__file__) if extension is not None else build_library(cc, source, f"uos_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     loop = CompiledLoop(lib, controller, plant, dt, int(substeps))
