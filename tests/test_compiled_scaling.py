@@ -28,26 +28,28 @@ def mixed_robot(tmp_path_factory):
     return mixed_arm(tmp_path_factory.mktemp("urdf"))
 
 
-def _robots(mixed):
-    return [planar_chain(2), planar_chain(5), planar_chain(9, passive=["joint3", "joint9"]),
-            uos.load_robot("ur5", passive=["wrist_3_joint"]), uos.load_robot("panda", passive=["panda_joint1"]), mixed]
+_ROBOTS = {"chain2": lambda: planar_chain(2), "chain5": lambda: planar_chain(5),
+           "chain9": lambda: planar_chain(9, passive=["joint3", "joint9"]),
+           "ur5": lambda: uos.load_robot("ur5", passive=["wrist_3_joint"]),
+           "panda": lambda: uos.load_robot("panda", passive=["panda_joint1"])}
 
 
-def test_kernel_terms_equal_pinocchio(mixed_robot):
+@pytest.mark.parametrize("name", [*_ROBOTS, "mixed"])
+def test_kernel_terms_equal_pinocchio(name, mixed_robot):
     """M (CRBA, armature) and b (RNEA, gravity, friction) of the kernel equal pin.crba / pin.rnea + D v to 1e-12
     on chains, spatial arms and prismatic / unaligned joints, at random states."""
     rng = np.random.default_rng(3)
-    for r in _robots(mixed_robot):
-        cp = compile_plant(r, 0.002, 4)
-        data = r.model.createData()
-        for _ in range(5):
-            q, v = rng.uniform(-1.0, 1.0, r.nv), rng.normal(size=r.nv)
-            M, b = cp.terms(q, v)
-            M_ref = pin.crba(r.model, data, q)
-            M_ref = np.triu(M_ref) + np.triu(M_ref, 1).T
-            b_ref = pin.rnea(r.model, data, q, v, np.zeros(r.nv)) + r.damping * v
-            np.testing.assert_allclose(M, M_ref, rtol=0, atol=1e-12 * np.abs(M_ref).max(), err_msg=r.name)
-            np.testing.assert_allclose(b, b_ref, rtol=0, atol=1e-12 * max(1.0, np.abs(b_ref).max()), err_msg=r.name)
+    r = mixed_robot if name == "mixed" else _ROBOTS[name]()
+    cp = compile_plant(r, 0.002, 4)
+    data = r.model.createData()
+    for _ in range(5):
+        q, v = rng.uniform(-1.0, 1.0, r.nv), rng.normal(size=r.nv)
+        M, b = cp.terms(q, v)
+        M_ref = pin.crba(r.model, data, q)
+        M_ref = np.triu(M_ref) + np.triu(M_ref, 1).T
+        b_ref = pin.rnea(r.model, data, q, v, np.zeros(r.nv)) + r.damping * v
+        np.testing.assert_allclose(M, M_ref, rtol=0, atol=1e-12 * np.abs(M_ref).max(), err_msg=r.name)
+        np.testing.assert_allclose(b, b_ref, rtol=0, atol=1e-12 * max(1.0, np.abs(b_ref).max()), err_msg=r.name)
 
 
 @pytest.mark.parametrize("n", [2, 6, 12])
