@@ -181,7 +181,8 @@ class PostureBatch:
             I_w -= outer + np.swapaxes(outer, 1, 2) + mass * p[:, :, None] * p[:, None, :]
             I_w += d[:, None, None] * np.eye(3)[None]
             cm[i], ch[i], cI[i] = mass, hr + mass * p, I_w
-        full = np.zeros((K, n, n))
+        out = np.zeros((len(rows), n, K))  # (row, column, configuration): contiguous writes, one transpose
+        where = {j: k for k, j in enumerate(rows)}
         armature = np.asarray(m.armature, dtype=float)
         for i in range(n - 1, -1, -1):
             if not need[i]:
@@ -189,14 +190,19 @@ class PostureBatch:
             fl = cm[i] * sl[i] - _cross(ch[i], sa[i])
             fa = np.einsum("kij,kj->ki", cI[i], sa[i]) + _cross(ch[i], sl[i])
             for j in self.ancestors(i):
-                full[:, i, j] = full[:, j, i] = np.einsum("ki,ki->k", sl[j], fl) + np.einsum("ki,ki->k", sa[j], fa)
-            full[:, i, i] += armature[i]
+                value = np.einsum("ki,ki->k", sl[j], fl) + np.einsum("ki,ki->k", sa[j], fa)
+                if j == i:
+                    value += armature[i]
+                if i in where:
+                    out[where[i], j] = value
+                if j in where:
+                    out[where[j], i] = value
             lam = self.parents[i]
             if lam >= 0 and need[lam]:
                 cm[lam] += cm[i]
                 ch[lam] = ch[lam] + ch[i]
                 cI[lam] = cI[lam] + cI[i]
-        return full[:, rows, :]
+        return np.ascontiguousarray(out.transpose(2, 0, 1))
 
 
 def _part_jacobian(part, batch: PostureBatch, angles: np.ndarray) -> np.ndarray:
