@@ -1,4 +1,4 @@
-"""From CasADi functions to loaded machine code: C generation, the C compiler, the on-disk cache of shared
+"""From C source to loaded machine code: the C compiler, the on-disk cache of shared
 libraries, and the CPython extension of the control law.
 
 Libraries are cached under ``$UOS_CACHE_DIR/compiled`` (default ``$XDG_CACHE_HOME/uos/compiled``, else
@@ -13,10 +13,12 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from ...exceptions import CompiledBackendError
 from .templates import EXTENSION
 
-__all__ = ["build_extension", "build_library", "cache_dir", "compiler", "generate"]
+__all__ = ["build_extension", "build_library", "cache_dir", "compiler"]
 
 
 def cache_dir() -> Path:
@@ -36,15 +38,6 @@ def compiler() -> str:
     return cc
 
 
-def generate(ca, tmp: Path, *functions) -> str:
-    """The C source of the CasADi ``functions`` (one file, no header), generated in the directory ``tmp``."""
-    cg = ca.CodeGenerator("uos_gen.c", {"with_header": False})
-    for f in functions:
-        cg.add(f)
-    cg.generate(str(tmp) + os.sep)
-    return (tmp / "uos_gen.c").read_text()
-
-
 def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence[str] = (),
                   suffix: str = ".so") -> Path:
     """Compile ``source`` to the shared library ``name + suffix`` in the cache (once: the name carries its hash);
@@ -55,7 +48,7 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
         src = tmp / f"{name}.c"
         src.write_text(source)
         part = lib.with_name(f"{name}.{os.getpid()}.tmp")
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
+        proc = subprocess.run([cc, "-O3", "-shared", "-fPIC", *flags, "-o", str(part), str(src), "-lm"],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise CompiledBackendError(f"compiling the generated code failed: {proc.stderr[-2000:]}")
@@ -74,7 +67,8 @@ def build_extension(cc: str, source: str, digest: str, tmp: Path):
     name = f"uos_ext_{digest}"
     try:
         path = build_library(cc, source + "\n" + EXTENSION.replace("@MOD@", name), name, tmp,
-                             flags=(f"-I{include}",), suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
+                             flags=(f"-I{include}", f"-I{np.get_include()}"),
+                             suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     except CompiledBackendError:
         return None
     spec = importlib.util.spec_from_file_location(name, path)
