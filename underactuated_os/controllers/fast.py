@@ -155,6 +155,14 @@ class LeanLaw:
         self.M = self.data.M  # views into the data, refreshed by computeAllTerms
         self.nle = self.data.nle
         self.p_is_translation = not self.has_joint and isinstance(self.t_axes, slice)
+        # one motor, one passive joint, a tip component active: the scalar glue of _two_joints_tip
+        self.one_tip_row = self.two_joints and rc == 1
+        if self.one_tip_row:
+            self.ia, self.ip = int(robot.active_idx[0]), int(robot.passive_idx[0])
+            self.axis = int(cart_axes[rows[0]])
+            self.x_row = rows[0]
+            self.scale00 = float(self.scale[0, 0])
+            self.M_a = self.M[self.ia:self.ia + 1]
 
     def __call__(self, ctrl, q, v, x_des, xd_des, xdd_des):
         nd, shape, f64 = np.ndarray, self.x_shape, _F64
@@ -162,22 +170,29 @@ class LeanLaw:
                 and x_des.dtype is f64 and q.shape == self.q_shape and v.shape == self.v_shape
                 and x_des.shape == shape and self.robot.model is self.model):
             return None
-        # non-finite inputs (and overflowing ones) go to the general path, which names them
-        finite = q @ q + v @ v + x_des @ x_des
+        # non-finite inputs (and overflowing ones: the sum of squares) go to the general path, which names them
+        values = q.tolist()
+        values += v.tolist()
+        values += x_des.tolist()
         if xd_des is None:
             xd_des = self.zeros
         elif type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == shape:
-            finite += xd_des @ xd_des
+            values += xd_des.tolist()
         else:
             return None
         if xdd_des is not None:
             if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == shape):
                 return None
-            finite += xdd_des @ xdd_des
+            values += xdd_des.tolist()
+        finite = 0.0
+        for x in values:
+            finite += x * x
         if not math.isfinite(finite):
             return None
         if self.continuous and not pin.isNormalized(self.model, q, 1e-9):
             return None
+        if self.one_tip_row:
+            return self._two_joints_tip(ctrl, q, v, x_des, xd_des, xdd_des)
         m, d, A, M, z = self.model, self.data, self.A, self.M, self.z
         active, passive = self.active, self.passive
         pin.computeAllTerms(m, d, q, v)
@@ -237,6 +252,56 @@ class LeanLaw:
         tau += b[active]
         ctrl.pid.integral[:] = z_i  # the command is issued: the integral advances
         return tau, qdd, xdd, p, z_e.copy(), measure
+
+    def _two_joints_tip(self, ctrl, q, v, x_des, xd_des, xdd_des):
+        """The law for one motor, one passive joint and one tip component active (the paper's arm): the same
+        operations as the general case, in the same order, with the element-wise ones on Python floats (the same
+        IEEE operations, without a numpy call each). The products of two or more terms stay numpy and LAPACK calls
+        (OpenBLAS fuses their multiply-adds, so Python floats would round them differently).
+        """
+        m, d, A, z = self.model, self.data, self.A, self.z
+        ia, ip, axis = self.ia, self.ip, self.axis
+        pin.computeAllTerms(m, d, q, v)
+        damping = self.robot.damping.tolist()  # read each step: the damping may be reassigned
+        nle, vs = self.nle.tolist(), v.tolist()
+        b_a = nle[ia] + damping[ia] * vs[ia]
+        b_p = nle[ip] + damping[ip] * vs[ip]
+        fid = self.fid
+        J = pin.getFrameJacobian(m, d, fid, _LWA)
+        bias = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear[axis]
+        tip = pin.updateFramePlacement(m, d, fid).translation
+        A[0] = J[axis]
+        A[1] = self.M[ip]
+        if self.p_is_translation:
+            p = tip[self.t_axes]
+        else:
+            p = np.empty(self.k)
+            p[self.p_cart] = tip[self.t_axes]
+        # PID, eq. (9): z = [e, ed, integral + e dt]
+        e = x_des[0] - p[self.x_row]
+        z[0] = e
+        z[1] = xd_des[0] - (self.A_x @ v)[0]
+        pid = ctrl.pid
+        z_i = e * ctrl.dt + pid.integral[0]
+        z[2] = z_i
+        xdd = self.K @ z
+        if xdd_des is not None:
+            xdd += xdd_des
+        rhs = self.rhs
+        rhs[0] = xdd[0] - bias
+        rhs[1] = -b_p
+        lu, _, qdd, _ = _dgesv(A, rhs)
+        jj, mm = float(A[0] @ A[0]), float(A[1] @ A[1])
+        d0, d1 = lu.diagonal().tolist()
+        measure = abs(d0 * d1) / math.sqrt(jj * mm) if jj * mm > 0.0 else 0.0
+        kinematic = math.sqrt(jj) * self.scale00
+        if not (measure >= ctrl.singularity_threshold and measure >= MEASURE_FLOOR
+                and kinematic >= ctrl.kinematic_threshold and kinematic >= MEASURE_FLOOR):
+            return None
+        tau = self.M_a @ qdd
+        tau += b_a
+        pid.integral[0] = z_i  # the command is issued: the integral advances
+        return tau, qdd, xdd, p, np.array([e]), measure
 
     def measures(self, kinematic_threshold: float) -> tuple[float, float]:
         """(a lower bound of the kinematic measure that reaches ``kinematic_threshold`` exactly when the measure

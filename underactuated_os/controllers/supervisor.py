@@ -54,6 +54,16 @@ class StepOutput:
     """Events to record (each with ``kind``; the simulator adds ``t``)."""
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _flat(a) -> np.ndarray:
+    """``np.asarray(a, dtype=float).reshape(-1)``, without the calls when ``a`` is already a 1-D float64 array."""
+    if type(a) is np.ndarray and a.dtype is _F64 and a.ndim == 1:
+        return a
+    return np.asarray(a, dtype=float).reshape(-1)
+
+
 class Supervisor:
     """Protocol of a supervisor: ``robot``, ``coords``, ``active``, ``reset()`` and ``step(...)``."""
 
@@ -215,7 +225,7 @@ class TrackingSupervisor(Supervisor):
     def step(self, t, q, v, brake_engaged):
         ctrl = self.controller
         rows = ctrl.active_rows
-        x_des, xd_des, xdd_des = (np.asarray(a, dtype=float).reshape(-1) for a in self.reference(t))
+        x_des, xd_des, xdd_des = (_flat(a) for a in self.reference(t))
         events: list[dict] = []
         if brake_engaged or self._braked_for_good:
             if self.launch is not None and not self._braked_for_good:
@@ -232,7 +242,8 @@ class TrackingSupervisor(Supervisor):
                 events.append({"kind": "mode", "mode": "operational", "reason": "brakes released"})
             out = self._operational(t, q, v, x_des, xd_des, xdd_des, events)
         self._was_braked = brake_engaged
-        out.events = events + out.events
+        if events:
+            out.events = events + out.events
         if self.stop_when is not None:
             out.stop = self.stop_when(t, q, v, out)
         return out

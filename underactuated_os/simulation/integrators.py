@@ -9,6 +9,8 @@ selecting the passive joints.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -138,10 +140,12 @@ class FreeRK4:
             a4[:] = aba(m, data, yq, yv, yu)
             dot(final, S, out=out)
             qv[:] = out
-        if not np.isfinite(out).all():
+        # a finite sum means every entry is finite; a non-finite one (or an overflowing sum) is decided per entry
+        if not math.isfinite(sum(out.tolist())) and not np.isfinite(out).all():
             return None
+        state = out.copy()
         n = self.n
-        return out[:n].copy(), out[n:].copy()
+        return state[:n], state[n:]
 
 
 def lock_impact(robot: Robot, q, v) -> np.ndarray:

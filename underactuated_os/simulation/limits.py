@@ -9,6 +9,11 @@ The URDF's ``<limit effort= velocity= lower= upper=>`` reach Pinocchio's ``model
   means no limit), unless ``torque_limit=`` is given, which takes precedence;
 - the velocity and position limits do not change the motion; :class:`LimitMonitor` records an event
   (``kind: "limit"``) the first time each joint crosses each of its limits, and counts the samples beyond any.
+
+Both run once per control period, so their common case (every torque within its limit, every joint within its
+limits) is decided in Python floats for arms of up to :data:`SCALAR_JOINTS` joints, without numpy calls (each
+costs about a microsecond whatever the size); any sample that is not clearly inside (beyond a limit, NaN) takes the
+array path, which decides and records exactly as before.
 """
 
 from __future__ import annotations
@@ -17,7 +22,10 @@ import numpy as np
 
 from ..model import Robot
 
-__all__ = ["LimitMonitor", "effort_limits"]
+__all__ = ["SCALAR_JOINTS", "LimitMonitor", "TorqueLimit", "effort_limits"]
+
+SCALAR_JOINTS = 8
+"""Up to this many joints (or motors) the per-period checks run on Python floats first."""
 
 
 def _finite_positive(x: np.ndarray) -> np.ndarray:
@@ -31,6 +39,34 @@ def effort_limits(robot: Robot) -> np.ndarray | None:
     """
     limits = _finite_positive(np.asarray(robot.model.effortLimit, dtype=float)[robot.active_idx])
     return limits if np.isfinite(limits).any() else None
+
+
+class TorqueLimit:
+    """The symmetric torque limit of a run: ``apply(tau)`` clips the active torques to ``[-limit, limit]``.
+
+    Args:
+        limit: the limit per active joint [N m or N], shape (r,), ``inf`` where none.
+    """
+
+    def __init__(self, limit):
+        self.limit = np.asarray(limit, dtype=float)
+        self._bounds = self.limit.tolist() if self.limit.ndim == 1 and self.limit.size <= SCALAR_JOINTS else None
+
+    def apply(self, tau: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(the clipped torque, whether the limit clipped it): ``np.clip(tau, -limit, limit)`` and whether that
+        changed an entry (NaN counts as changed). A torque within the limit is returned as it is.
+        """
+        bounds = self._bounds
+        if bounds is not None and type(tau) is np.ndarray and tau.ndim == 1:
+            values = tau.tolist()
+            if len(values) == len(bounds):
+                for x, lim in zip(values, bounds, strict=True):
+                    if not -lim <= x <= lim:  # beyond the limit, or NaN: the array path decides
+                        break
+                else:
+                    return tau, False
+        clipped = np.clip(tau, -self.limit, self.limit)
+        return clipped, bool(np.any(clipped != tau))
 
 
 class LimitMonitor:
@@ -62,6 +98,11 @@ class LimitMonitor:
         self.idx_q, self.idx_v = np.array(idx_q, dtype=int), np.array(idx_v, dtype=int)
         self.lower, self.upper = np.array(lower), np.array(upper)
         self.active = bool(np.isfinite(self.v_limit).any() or len(self.idx_q))
+        # the common case in Python floats: (velocity limits, (q index, lower, upper) per position-limited joint)
+        self._scalar = None
+        self._nq = m.nq
+        if self.active and m.nv <= SCALAR_JOINTS:
+            self._scalar = (self.v_limit.tolist(), list(zip(self.idx_q.tolist(), lower, upper, strict=True)))
         self.events: list[dict] = []
         self.samples = {"velocity": 0, "position": 0}
         self._seen: set[tuple[str, str, int]] = set()
@@ -69,6 +110,8 @@ class LimitMonitor:
     def check(self, t: float, q: np.ndarray, v: np.ndarray) -> list[dict]:
         """Check one sample (configuration q (nq,), velocities v (nv,)); returns the new events (also kept)."""
         if not self.active:
+            return []
+        if self._scalar is not None and self._inside(q, v):
             return []
         new: list[dict] = []
         over = np.abs(v) > self.v_limit
@@ -86,6 +129,25 @@ class LimitMonitor:
                     new += self._event(t, self.idx_v[k], "position", float(x[k]), float(bound))
         self.events += new
         return new
+
+    def _inside(self, q: np.ndarray, v: np.ndarray) -> bool:
+        """Whether every joint is clearly within its limits (False also for NaN and odd inputs: the array path
+        then decides).
+        """
+        v_limits, positions = self._scalar
+        try:
+            vs, qs = v.tolist(), q.tolist()
+        except AttributeError:
+            return False
+        if len(vs) != len(v_limits) or len(qs) != self._nq:
+            return False
+        for x, lim in zip(vs, v_limits, strict=True):
+            if not -lim <= x <= lim:
+                return False
+        for i, lo, hi in positions:
+            if not lo <= qs[i] <= hi:
+                return False
+        return True
 
     def _event(self, t: float, iv: int, kind: str, value: float, limit: float) -> list[dict]:
         key = (self.names[iv], kind, int(np.sign(limit)))

@@ -30,7 +30,7 @@ from ..kinematics import Launch
 from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
-from .limits import LimitMonitor, effort_limits
+from .limits import LimitMonitor, TorqueLimit, effort_limits
 from .log import SimulationLog
 from .plant import Plant, make_plant
 from .run_size import check_run_size
@@ -115,8 +115,8 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
-    """One supervisor step on the measured state, the torque limited (``limit``: shape (r,), inf where none, or
-    None), its events and row logged (all engines).
+    """One supervisor step on the measured state, the torque limited (``limit``: a :class:`~.limits.TorqueLimit`,
+    an array of shape (r,), inf where none, or None), its events and row logged (all engines).
 
     Returns:
         (the supervisor's output, the applied torque).
@@ -125,9 +125,7 @@ def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas
     tau = np.asarray(out.tau, dtype=float)
     saturated = False
     if limit is not None:
-        clipped = np.clip(tau, -limit, limit)
-        saturated = bool(np.any(clipped != tau))
-        tau = clipped
+        tau, saturated = (limit if isinstance(limit, TorqueLimit) else TorqueLimit(limit)).apply(tau)
     for e in out.events:
         log.events.append({"t": t, **e})
     log.record(i, t, q, v, tau, out, engaged, saturated)
@@ -225,6 +223,7 @@ def simulate(
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
         **physics.meta})
     monitor = LimitMonitor(plant)
+    clip = None if limit is None else TorqueLimit(limit)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
@@ -273,7 +272,7 @@ def simulate(
             log.events += monitor.check(t, q, v)
             q_m, v_m = sensor_state.measure(q, v)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
-            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
+            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, clip)
             if out.brake_command and not physics.has_brakes:
                 raise SimulationError(
                     f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has no "
