@@ -404,9 +404,19 @@ def compare_dynamics(
 
 
 # ---------------------------------------------------------------------------------------------------- the plant
+_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL", "mjWARN_INERTIA")
+
+
 def _mujoco_warnings(mujoco, data) -> list[str]:
-    names = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL", "mjWARN_INERTIA")
-    return [n for n in names if data.warning[getattr(mujoco.mjtWarning, n)].number > 0]
+    return [n for n in _WARNINGS if data.warning[getattr(mujoco.mjtWarning, n)].number > 0]
+
+
+def _sane(values: list[float]) -> bool:
+    """Whether every entry is finite and below :data:`_HUGE` in magnitude (False for NaN)."""
+    for x in values:
+        if not -_HUGE < x < _HUGE:
+            return False
+    return True
 
 
 class MujocoPlant:
@@ -434,6 +444,8 @@ class MujocoPlant:
         self.step = StepControl(robot, control_dt, substeps, engine=self.engine)
         self.model, self.jmap = build_mujoco_model(robot, timestep=self.step.h)
         self.data = self._mujoco.MjData(self.model)
+        # live views of the warning counters a period checks (read once per substep: no lookups by name)
+        self._warning_stats = [self.data.warning[int(getattr(self._mujoco.mjtWarning, n))] for n in _WARNINGS]
 
     @property
     def substeps(self) -> int:
@@ -460,16 +472,18 @@ class MujocoPlant:
 
     def _period(self, messages: list[str]) -> bool:
         """``substeps`` MuJoCo steps; False when the state diverged or MuJoCo warned (its words into ``messages``)."""
-        mujoco, model, data = self._mujoco, self.model, self.data
+        mujoco, model, data, stats = self._mujoco, self.model, self.data, self._warning_stats
+        step = mujoco.mj_step
         with mujoco_warnings_captured() as said:
             try:
                 for _ in range(self.step.substeps):
-                    mujoco.mj_step(model, data)
-                    # Stop before MuJoCo's own check (|x| > 1e10) resets the state.
-                    if not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE)):
+                    step(model, data)
+                    # Stop before MuJoCo's own check (|x| > 1e10) resets the state (Python floats: a few joints).
+                    if not (_sane(data.qpos.tolist()) and _sane(data.qvel.tolist())):
                         return False
-                    if _mujoco_warnings(mujoco, data):
-                        return False
+                    for w in stats:
+                        if w.number > 0:
+                            return False
                 return True
             finally:
                 messages[:] = list(said)

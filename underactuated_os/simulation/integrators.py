@@ -119,6 +119,8 @@ class FreeRK4:
         self.Y = np.zeros(3 * n)
         self.args = (self.Y[:n], self.Y[n:2 * n], self.Y[2 * n:])
         self.out = np.zeros(2 * n)
+        self.stage_dots = [W.dot for W in self.stages]
+        self.final_dot = self.final.dot
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
@@ -126,19 +128,20 @@ class FreeRK4:
         self.q[:] = q
         self.v[:] = v
         self.tau[:] = tau
-        aba, dot = pin.aba, np.dot
+        aba = pin.aba
         yq, yv, yu = self.args
-        (W1, W2, W3, W4), (a1, a2, a3, a4), final = self.stages, self.acc, self.final
+        # the bound ``W.dot(S, out)``: the same BLAS product as ``np.dot(W, S, out=out)``, with less dispatch
+        (w1, w2, w3, w4), (a1, a2, a3, a4), final = self.stage_dots, self.acc, self.final_dot
         for _ in range(self.substeps):
-            dot(W1, S, out=Y)
+            w1(S, Y)
             a1[:] = aba(m, data, yq, yv, yu)
-            dot(W2, S, out=Y)
+            w2(S, Y)
             a2[:] = aba(m, data, yq, yv, yu)
-            dot(W3, S, out=Y)
+            w3(S, Y)
             a3[:] = aba(m, data, yq, yv, yu)
-            dot(W4, S, out=Y)
+            w4(S, Y)
             a4[:] = aba(m, data, yq, yv, yu)
-            dot(final, S, out=out)
+            final(S, out)
             qv[:] = out
         # a finite sum means every entry is finite; a non-finite one (or an overflowing sum) is decided per entry
         if not math.isfinite(sum(out.tolist())) and not np.isfinite(out).all():
