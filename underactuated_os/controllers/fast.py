@@ -156,7 +156,7 @@ class LeanLaw:
         self.nle = self.data.nle
         self.p_is_translation = not self.has_joint and isinstance(self.t_axes, slice)
         # one motor, one passive joint, a tip component active: the scalar glue of _two_joints_tip
-        self.one_tip_row = self.two_joints and rc == 1
+        self.one_tip_row = self.two_joints and rc == 1 and not self.continuous
         if self.one_tip_row:
             self.ia, self.ip = int(robot.active_idx[0]), int(robot.passive_idx[0])
             self.axis = int(cart_axes[rows[0]])
@@ -165,6 +165,8 @@ class LeanLaw:
             self.M_a = self.M[self.ia:self.ia + 1]
 
     def __call__(self, ctrl, q, v, x_des, xd_des, xdd_des):
+        if self.one_tip_row:
+            return self._two_joints_tip(ctrl, q, v, x_des, xd_des, xdd_des)
         nd, shape, f64 = np.ndarray, self.x_shape, _F64
         if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
                 and x_des.dtype is f64 and q.shape == self.q_shape and v.shape == self.v_shape
@@ -191,8 +193,6 @@ class LeanLaw:
             return None
         if self.continuous and not pin.isNormalized(self.model, q, 1e-9):
             return None
-        if self.one_tip_row:
-            return self._two_joints_tip(ctrl, q, v, x_des, xd_des, xdd_des)
         m, d, A, M, z = self.model, self.data, self.A, self.M, self.z
         active, passive = self.active, self.passive
         pin.computeAllTerms(m, d, q, v)
@@ -259,11 +259,35 @@ class LeanLaw:
         IEEE operations, without a numpy call each). The products of two or more terms stay numpy and LAPACK calls
         (OpenBLAS fuses their multiply-adds, so Python floats would round them differently).
         """
+        nd, f64 = np.ndarray, _F64
+        # the checks of __call__, on floats: types, shapes, finiteness (the sum of squares: overflow goes too)
+        if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
+                and x_des.dtype is f64 and q.shape == (2,) and v.shape == (2,) and x_des.shape == (1,)
+                and self.robot.model is self.model):
+            return None
+        q0, q1 = q.tolist()
+        vs = v.tolist()
+        v0, v1 = vs
+        (x0,) = x_des.tolist()
+        finite = q0 * q0 + q1 * q1 + v0 * v0 + v1 * v1 + x0 * x0
+        if xd_des is None:
+            xd_des = self.zeros
+        elif not (type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == (1,)):
+            return None
+        (xd0,) = xd_des.tolist()
+        finite += xd0 * xd0
+        if xdd_des is not None:
+            if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == (1,)):
+                return None
+            (xdd0,) = xdd_des.tolist()
+            finite += xdd0 * xdd0
+        if not math.isfinite(finite):
+            return None
         m, d, A, z = self.model, self.data, self.A, self.z
         ia, ip, axis = self.ia, self.ip, self.axis
         pin.computeAllTerms(m, d, q, v)
         damping = self.robot.damping.tolist()  # read each step: the damping may be reassigned
-        nle, vs = self.nle.tolist(), v.tolist()
+        nle = self.nle.tolist()
         b_a = nle[ia] + damping[ia] * vs[ia]
         b_p = nle[ip] + damping[ip] * vs[ip]
         fid = self.fid
@@ -278,9 +302,9 @@ class LeanLaw:
             p = np.empty(self.k)
             p[self.p_cart] = tip[self.t_axes]
         # PID, eq. (9): z = [e, ed, integral + e dt]
-        e = x_des[0] - p[self.x_row]
+        e = x0 - p[self.x_row]
         z[0] = e
-        z[1] = xd_des[0] - (self.A_x @ v)[0]
+        z[1] = xd0 - (self.A_x @ v)[0]
         pid = ctrl.pid
         z_i = e * ctrl.dt + pid.integral[0]
         z[2] = z_i

@@ -45,11 +45,12 @@ class Step:
         if self.initial.shape != self.target.shape:
             raise InvalidArgument("initial", initial, f"it must have the shape of target {self.target.shape}")
         self.t_step = check_number("t_step", t_step, unit="s")
+        self._zero = np.zeros(self.target.shape)
 
     def __call__(self, t: float):
         x = self.target if t >= self.t_step else self.initial
-        z = np.zeros_like(x)
-        return x.copy(), z, z.copy()
+        z = self._zero if self._zero.shape == x.shape else np.zeros(x.shape)  # (a target reassigned since)
+        return x.copy(), z.copy(), z.copy()
 
 
 class Ramp:

@@ -1,8 +1,11 @@
 """Speed measurements: the control step, the simulator and the singularity map, as ratios to a same-run baseline.
 
-Absolute times drift on shared machines, so every number is reported as a ratio to a bare
-``pin.computeAllTerms(model, data, q, v)`` on the same robot, timed in the same run (median of repeated batches).
-Used by ``benchmarks/`` (pytest-benchmark) and by ``uos bench``, which regenerates the README's table.
+Absolute times drift on shared machines, so every number is reported as a ratio to a baseline timed in the same
+run, interleaved with the measured code round by round (:func:`~.baselines.interleaved`), the median over rounds: a
+bare ``pin.computeAllTerms(model, data, q, v)`` on the same robot for the control step, a tight rewrite of the law
+(:class:`~.baselines.TightLaw`), the calls a control period cannot avoid (:func:`~.baselines.period_floor`) and the
+peers a user would pick instead (:mod:`.peers`: the same controller on a bare MuJoCo loop and in Drake) for the
+simulator. Used by ``benchmarks/`` (pytest-benchmark) and by ``uos bench``, which regenerates the README's table.
 """
 
 from __future__ import annotations
@@ -22,6 +25,11 @@ from ..model import Robot, load_robot
 
 __all__ = [
     "BENCH_ROBOTS",
+    "SIM_PEER_TARGETS",
+    "control_step_tight",
+    "machine_load",
+    "simulator_peers",
+    "speed_markdown",
     "StepCase",
     "control_step_case",
     "markdown",
@@ -43,8 +51,12 @@ BENCH_ROBOTS: dict[str, tuple[str, list[str] | None]] = {
 }
 """The robots of the speed targets: (source, passive joints)."""
 
-CONTROL_STEP_TARGET = 3.5
-"""Target of the control step, as a multiple of ``pin.computeAllTerms`` on the same robot."""
+SIM_PEER_TARGETS = {"mujoco loop": 1.2, "drake": 2.0}
+"""How many times faster than each peer ``simulate`` should run the Fig. 6(a) step (issue 17)."""
+TIGHT_TARGET = 1.1
+"""The control step's time may be at most this multiple of the tight rewrite's (:class:`~.baselines.TightLaw`)."""
+MUJOCO_CHECKS_TARGET = 0.10
+"""The MuJoCo engine's own checks may cost at most this fraction of its run time."""
 
 
 def median_time(f: Callable[[], object], *, batch: int = 200, repeats: int = 15) -> float:
@@ -126,14 +138,122 @@ def ratio_table(chains: range = range(2, 13)) -> list[dict]:
     cases = [control_step_case(label, load_robot(src, passive=p)) for label, (src, p) in BENCH_ROBOTS.items()]
     for n in chains:
         cases.append(control_step_case(f"chain{n} (1 passive)", planar_chain(n, passive=[f"joint{n}"])))
+    from .baselines import interleaved, ratio
+
     rows = []
     for c in cases:
-        base = median_time(c.baseline)
-        step = median_time(c.step)
-        floor = median_time(c.floor)
-        rows.append({"robot": c.label, "nv": c.robot.nv, "r": c.robot.n_active, "baseline_us": base * 1e6,
-                     "step_us": step * 1e6, "ratio": step / base, "floor_ratio": floor / base})
+        t = interleaved({"base": c.baseline, "step": c.step, "floor": c.floor}, rounds=15)
+        rows.append({"robot": c.label, "nv": c.robot.nv, "r": c.robot.n_active,
+                     "baseline_us": t["base"]["median_s"] * 1e6, "step_us": t["step"]["median_s"] * 1e6,
+                     "ratio": ratio(t, "step", "base"), "floor_ratio": ratio(t, "floor", "base")})
     return rows
+
+
+def machine_load() -> str:
+    """The 1-, 5- and 15-minute load averages and the number of cores, for the table."""
+    import os
+
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} / {five:.2f} / {fifteen:.2f} on {os.cpu_count()} cores"
+
+
+def control_step_tight(rounds: int = 15) -> dict:
+    """The control step on arai2dof (x active) against a tight rewrite of its law with the same checks and calls
+    (bitwise the same) and a scalar path (Python floats, not bitwise), interleaved with ``computeAllTerms``:
+    ``{name: time [us]}`` and the ratios ``command / tight``, ``command / scalar``, each to computeAllTerms.
+    """
+    from .baselines import ScalarLaw, TightLaw, interleaved, ratio
+
+    case = control_step_case("arai2dof", load_robot("arai2dof"))
+    ctrl, q, v, x = case.controller, case.q, case.v, np.ascontiguousarray(case.x_des, dtype=float)
+    zero = np.zeros(1)
+    tight, scalar = TightLaw(ctrl).step, ScalarLaw(ctrl).step
+    t = interleaved({"computeAllTerms": case.baseline, "command": lambda: ctrl.command(q, v, x, zero, zero),
+                     "tight": lambda: tight(q, v, x, zero, zero), "scalar": lambda: scalar(q, v, x, zero, zero)},
+                    rounds=rounds)
+    out = {f"{k}_us": t[k]["median_s"] * 1e6 for k in t}
+    out.update({"command_over_tight": ratio(t, "command", "tight"),
+                "command_over_scalar": ratio(t, "command", "scalar"),
+                **{f"{k}_over_cat": ratio(t, k, "computeAllTerms") for k in ("command", "tight", "scalar")}})
+    return out
+
+
+def simulator_peers(rounds: int = 5) -> dict:
+    """``simulate`` on the Fig. 6(a) step against its peers and baselines, interleaved round by round: the bare
+    MuJoCo loop and Drake (when installed) with the same controller (:mod:`.peers`), the MuJoCo engine with and
+    without its own checks, and the call floor of 1500 periods (:func:`~.baselines.period_floor`).
+
+    Returns:
+        ``{"real_time_factor": {name: simulated s per wall s}, "faster_than": {peer: peer time / simulate time},
+        "mujoco_checks_fraction": the checks' share of the MuJoCo engine's time, "load": machine_load()}``.
+    """
+    from ..engines.mujoco import MujocoPlant
+    from .baselines import interleaved, period_floor, ratio
+    from .paper.experiments import setup_experiment
+    from .peers import DrakeLoop, MujocoLoop, drake_available
+
+    s = setup_experiment("fig6a")
+    duration = s.experiment.duration_s
+    n_periods = int(round(duration / s.controller.dt))
+    floor = period_floor(s)
+
+    def floor_run():
+        for _ in range(n_periods):
+            floor()
+
+    import mujoco
+
+    class UncheckedMujoco(MujocoPlant):  # the MuJoCo engine without its per-substep checks
+        def _period(self, messages):
+            mujoco.mj_step(self.model, self.data, self.step.substeps)
+            return True
+
+    unchecked = UncheckedMujoco(s.plant, s.controller.dt, None)
+    fns = {"simulate": s.simulate, "call floor": floor_run, "mujoco loop": MujocoLoop(s).run,
+           "mujoco engine": lambda: s.simulate(engine="mujoco"),
+           "mujoco engine, no checks": lambda: s.simulate(engine=unchecked)}
+    if drake_available():
+        fns["drake"] = DrakeLoop(s).run
+    load_before = machine_load()
+    t = interleaved(fns, rounds=rounds)
+    return {"real_time_factor": {k: duration / t[k]["median_s"] for k in t},
+            "faster_than": {k: ratio(t, k, "simulate") for k in ("mujoco loop", "drake") if k in t},
+            "floor_share": ratio(t, "call floor", "simulate"),
+            "mujoco_checks_fraction": 1.0 - ratio(t, "mujoco engine, no checks", "mujoco engine"),
+            "load": f"{load_before} before, {machine_load()} after", "rounds": rounds}
+
+
+def speed_markdown(peers: dict, tight: dict) -> str:
+    """The simulator's and the control step's lines of the README's speed table."""
+    rtf = peers["real_time_factor"]
+    lines = ["| Fig. 6(a) run (3 s, 2 ms hold, 0.5 ms steps) | x real time | simulate is faster by (target) |",
+             "|---|---|---|"]
+    for name, label in (("simulate", "`simulate` (Python plant, every check on)"),
+                        ("call floor", "its call floor (the Pinocchio/BLAS calls of 1500 periods, nothing else)"),
+                        ("mujoco loop", "same controller, bare MuJoCo loop (RK4 0.5 ms)"),
+                        ("drake", "same controller as a Drake LeafSystem, MultibodyPlant (RK3 0.5 ms)"),
+                        ("mujoco engine", "`simulate(engine=\"mujoco\")`"),
+                        ("mujoco engine, no checks", "the same without its per-substep checks")):
+        if name not in rtf:
+            continue
+        f = peers["faster_than"].get(name)
+        target = SIM_PEER_TARGETS.get(name)
+        cell = f"{f:.2f} (>= {target})" if f is not None else "-"
+        lines.append(f"| {label} | {rtf[name]:.1f} | {cell} |")
+    if "drake" not in rtf:
+        lines.append("| Drake | not installed (`pip install \".[peers]\"`) | - |")
+    lines += ["", f"The MuJoCo engine's own checks: {100 * peers['mujoco_checks_fraction']:.1f} % of its run time "
+              f"(target <= {100 * MUJOCO_CHECKS_TARGET:.0f} %). The call floor takes "
+              f"{100 * peers['floor_share']:.0f} % of `simulate`'s time.",
+              "",
+              f"Control step on arai2dof (x active): `command` {tight['command_us']:.2f} us = "
+              f"{tight['command_over_tight']:.2f} x a tight rewrite with the same checks and calls (target <= "
+              f"{TIGHT_TARGET}; {tight['tight_us']:.2f} us, the same bits), {tight['command_over_scalar']:.2f} x the "
+              f"scalar path on Python floats ({tight['scalar_us']:.2f} us, not the same bits: OpenBLAS fuses the "
+              f"multiply-adds); computeAllTerms {tight['computeAllTerms_us']:.2f} us.",
+              "",
+              f"Medians over {peers['rounds']} interleaved rounds; {peers['load']}."]
+    return "\n".join(lines)
 
 
 def simulator_speed(repeats: int = 5, engine: str = "pinocchio") -> dict:
@@ -207,7 +327,7 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
              compiled_sim: float | None = None, compiled_plant_sim: dict | None = None) -> str:
     """The README's speed table."""
     compiled = compiled or {}
-    lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio (target <= 3.5) | "
+    lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio | "
              "call floor | compiled ratio |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         comp = f"{compiled[r['robot']]:.1f}" if r["robot"] in compiled else "-"
