@@ -163,10 +163,12 @@ class LeanLaw:
             self.x_row = rows[0]
             self.scale00 = float(self.scale[0, 0])
             self.M_a = self.M[self.ia:self.ia + 1]
+        self.tip_step = self._tip_law() if self.one_tip_row else None
+        """The closure of :meth:`_tip_law` for the paper's case, or None."""
 
     def __call__(self, ctrl, q, v, x_des, xd_des, xdd_des):
-        if self.one_tip_row:
-            return self._two_joints_tip(ctrl, q, v, x_des, xd_des, xdd_des)
+        if self.tip_step is not None:
+            return self.tip_step(ctrl, q, v, x_des, xd_des, xdd_des)
         nd, shape, f64 = np.ndarray, self.x_shape, _F64
         if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
                 and x_des.dtype is f64 and q.shape == self.q_shape and v.shape == self.v_shape
@@ -253,79 +255,87 @@ class LeanLaw:
         ctrl.pid.integral[:] = z_i  # the command is issued: the integral advances
         return tau, qdd, xdd, p, z_e.copy(), measure
 
-    def _two_joints_tip(self, ctrl, q, v, x_des, xd_des, xdd_des):
-        """The law for one motor, one passive joint and one tip component active (the paper's arm): the same
-        operations as the general case, in the same order, with the element-wise ones on Python floats (the same
-        IEEE operations, without a numpy call each). The products of two or more terms stay numpy and LAPACK calls
+    def _tip_law(self):
+        """The law for one motor, one passive joint and one tip component active (the paper's arm), as a closure
+        ``step(ctrl, q, v, x_des, xd_des, xdd_des)`` over this object's buffers: the checks of :meth:`__call__` and
+        the operations of the general case in the same order, the element-wise ones on Python floats (the same IEEE
+        operations without a numpy call each). The products of two or more terms stay numpy and LAPACK calls
         (OpenBLAS fuses their multiply-adds, so Python floats would round them differently).
         """
-        nd, f64 = np.ndarray, _F64
-        # the checks of __call__, on floats: types, shapes, finiteness (the sum of squares: overflow goes too)
-        if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
-                and x_des.dtype is f64 and q.shape == (2,) and v.shape == (2,) and x_des.shape == (1,)
-                and self.robot.model is self.model):
-            return None
-        q0, q1 = q.tolist()
-        vs = v.tolist()
-        v0, v1 = vs
-        (x0,) = x_des.tolist()
-        finite = q0 * q0 + q1 * q1 + v0 * v0 + v1 * v1 + x0 * x0
-        if xd_des is None:
-            xd_des = self.zeros
-        elif not (type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == (1,)):
-            return None
-        (xd0,) = xd_des.tolist()
-        finite += xd0 * xd0
-        if xdd_des is not None:
-            if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == (1,)):
+        robot, m, d, A, z, rhs = self.robot, self.model, self.data, self.A, self.z, self.rhs
+        K, zeros = self.K, self.zeros
+        ia, ip, axis, fid, row, scale00 = self.ia, self.ip, self.axis, self.fid, self.x_row, self.scale00
+        M, nle, A_x, M_a, A0, A1 = self.M, self.nle, self.A_x, self.M_a, self.A[0], self.A[1]
+        translation, t_axes, k, p_cart = self.p_is_translation, self.t_axes, self.k, self.p_cart
+        nd, f64, isfinite, sqrt, floor, array, empty = np.ndarray, _F64, math.isfinite, math.sqrt, MEASURE_FLOOR, \
+            np.array, np.empty
+        all_terms, jacobian, classical = pin.computeAllTerms, pin.getFrameJacobian, pin.getFrameClassicalAcceleration
+        placement, lwa, dgesv = pin.updateFramePlacement, _LWA, _dgesv
+
+        def step(ctrl, q, v, x_des, xd_des, xdd_des):
+            # types, shapes, finiteness (the sum of squares: an overflowing input goes to the general path too)
+            if not (type(q) is nd and type(v) is nd and type(x_des) is nd and q.dtype is f64 and v.dtype is f64
+                    and x_des.dtype is f64 and q.shape == (2,) and v.shape == (2,) and x_des.shape == (1,)
+                    and robot.model is m):
                 return None
-            (xdd0,) = xdd_des.tolist()
-            finite += xdd0 * xdd0
-        if not math.isfinite(finite):
-            return None
-        m, d, A, z = self.model, self.data, self.A, self.z
-        ia, ip, axis = self.ia, self.ip, self.axis
-        pin.computeAllTerms(m, d, q, v)
-        damping = self.robot.damping.tolist()  # read each step: the damping may be reassigned
-        nle = self.nle.tolist()
-        b_a = nle[ia] + damping[ia] * vs[ia]
-        b_p = nle[ip] + damping[ip] * vs[ip]
-        fid = self.fid
-        J = pin.getFrameJacobian(m, d, fid, _LWA)
-        bias = pin.getFrameClassicalAcceleration(m, d, fid, _LWA).linear[axis]
-        tip = pin.updateFramePlacement(m, d, fid).translation
-        A[0] = J[axis]
-        A[1] = self.M[ip]
-        if self.p_is_translation:
-            p = tip[self.t_axes]
-        else:
-            p = np.empty(self.k)
-            p[self.p_cart] = tip[self.t_axes]
-        # PID, eq. (9): z = [e, ed, integral + e dt]
-        e = x0 - p[self.x_row]
-        z[0] = e
-        z[1] = xd0 - (self.A_x @ v)[0]
-        pid = ctrl.pid
-        z_i = e * ctrl.dt + pid.integral[0]
-        z[2] = z_i
-        xdd = self.K @ z
-        if xdd_des is not None:
-            xdd += xdd_des
-        rhs = self.rhs
-        rhs[0] = xdd[0] - bias
-        rhs[1] = -b_p
-        lu, _, qdd, _ = _dgesv(A, rhs)
-        jj, mm = float(A[0] @ A[0]), float(A[1] @ A[1])
-        d0, d1 = lu.diagonal().tolist()
-        measure = abs(d0 * d1) / math.sqrt(jj * mm) if jj * mm > 0.0 else 0.0
-        kinematic = math.sqrt(jj) * self.scale00
-        if not (measure >= ctrl.singularity_threshold and measure >= MEASURE_FLOOR
-                and kinematic >= ctrl.kinematic_threshold and kinematic >= MEASURE_FLOOR):
-            return None
-        tau = self.M_a @ qdd
-        tau += b_a
-        pid.integral[0] = z_i  # the command is issued: the integral advances
-        return tau, qdd, xdd, p, np.array([e]), measure
+            q0, q1 = q.tolist()
+            vs = v.tolist()
+            v0, v1 = vs
+            (x0,) = x_des.tolist()
+            finite = q0 * q0 + q1 * q1 + v0 * v0 + v1 * v1 + x0 * x0
+            if xd_des is None:
+                xd_des = zeros
+            elif not (type(xd_des) is nd and xd_des.dtype is f64 and xd_des.shape == (1,)):
+                return None
+            (xd0,) = xd_des.tolist()
+            finite += xd0 * xd0
+            if xdd_des is not None:
+                if not (type(xdd_des) is nd and xdd_des.dtype is f64 and xdd_des.shape == (1,)):
+                    return None
+                (xdd0,) = xdd_des.tolist()
+                finite += xdd0 * xdd0
+            if not isfinite(finite):
+                return None
+            all_terms(m, d, q, v)
+            damping = robot.damping.tolist()  # read each step: the damping may be reassigned
+            b = nle.tolist()
+            b_a = b[ia] + damping[ia] * vs[ia]
+            b_p = b[ip] + damping[ip] * vs[ip]
+            A[0] = jacobian(m, d, fid, lwa)[axis]
+            bias = classical(m, d, fid, lwa).linear[axis]
+            tip = placement(m, d, fid).translation
+            A[1] = M[ip]
+            if translation:
+                p = tip[t_axes]
+            else:
+                p = empty(k)
+                p[p_cart] = tip[t_axes]
+            # PID, eq. (9): z = [e, ed, integral + e dt]
+            e = x0 - p[row]
+            z[0] = e
+            z[1] = xd0 - (A_x @ v)[0]
+            integral = ctrl.pid.integral
+            z_i = e * ctrl.dt + integral[0]
+            z[2] = z_i
+            xdd = K @ z
+            if xdd_des is not None:
+                xdd += xdd_des
+            rhs[0] = xdd[0] - bias
+            rhs[1] = -b_p
+            lu, _, qdd, _ = dgesv(A, rhs)
+            jj, mm = float(A0 @ A0), float(A1 @ A1)
+            d0, d1 = lu.diagonal().tolist()
+            measure = abs(d0 * d1) / sqrt(jj * mm) if jj * mm > 0.0 else 0.0
+            kinematic = sqrt(jj) * scale00
+            if not (measure >= ctrl.singularity_threshold and measure >= floor
+                    and kinematic >= ctrl.kinematic_threshold and kinematic >= floor):
+                return None
+            tau = M_a @ qdd
+            tau += b_a
+            integral[0] = z_i  # the command is issued: the integral advances
+            return tau, qdd, xdd, p, array([e]), measure
+
+        return step
 
     def measures(self, kinematic_threshold: float) -> tuple[float, float]:
         """(a lower bound of the kinematic measure that reaches ``kinematic_threshold`` exactly when the measure

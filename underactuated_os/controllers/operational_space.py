@@ -51,6 +51,9 @@ DEFAULT_POLE_RAD_S = 20.0
 """Default triple pole of the active components' error dynamics [rad/s]."""
 
 
+_NEW_TUPLE = tuple.__new__
+
+
 class ControlCommand(NamedTuple):
     """One control step's result."""
 
@@ -211,10 +214,15 @@ class OperationalSpaceController:
         Raises:
             DynamicSingularityError: the measure is below ``singularity_threshold``.
         """
-        if self.fast is not None:
-            lean = self.fast(self, q, v, x_des, xd_des, xdd_des)
+        fast = self.fast
+        if fast is not None:
+            step = fast.tip_step  # the paper's case as one closure (see LeanLaw), else the lean law
+            if step is None:
+                lean = fast(self, q, v, x_des, xd_des, xdd_des)
+            else:
+                lean = step(self, q, v, x_des, xd_des, xdd_des)
             if lean is not None:
-                return ControlCommand(*lean)
+                return _NEW_TUPLE(ControlCommand, lean)  # ControlCommand(*lean), without its __new__ call
         return self._command(q, v, x_des, xd_des, xdd_des, t)
 
     def _command(self, q, v, x_des, xd_des, xdd_des, t) -> ControlCommand:
