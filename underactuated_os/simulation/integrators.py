@@ -145,6 +145,7 @@ class FreeRK4:
             qv[:] = out
         # a finite sum means every entry is finite; a non-finite one (or an overflowing sum) is decided per entry
         if not math.isfinite(sum(out.tolist())) and not np.isfinite(out).all():
+            S[:] = 0.0  # the stale non-finite stages would poison the next period's products (0 * NaN)
             return None
         state = out.copy()
         n = self.n
