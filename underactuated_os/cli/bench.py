@@ -30,6 +30,7 @@ def _cmd_bench(args) -> int:
         except ImportError:
             compiled, compiled_sim, plant_sim = {}, None, None
         text = bench.markdown(rows, sim, maps, compiled, compiled_sim, plant_sim)
+        text += "\n\n" + bench.speed_markdown(bench.simulator_peers(), bench.control_step_tight())
         print(text)
         if args.readme:
             bench.update_readme(args.readme, text)

@@ -258,19 +258,17 @@ def speed_markdown(peers: dict, tight: dict) -> str:
 
 def simulator_speed(repeats: int = 5, engine: str = "pinocchio") -> dict:
     """Real-time factor of ``simulate`` on arai2dof (2 ms hold, RK4 at 0.5 ms) for the Fig. 6(a) step: simulated
-    seconds per wall-clock second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded),
-    the best of ``repeats`` runs, with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
+    seconds per second of the ``simulate`` call (the setup, URDF parsing and inverse kinematics, excluded), the
+    median over ``repeats`` runs of the process's CPU time (:func:`~.baselines.interleaved`; the warm-up run
+    compiles the plant), with the plant in Python (``"pinocchio"``) or compiled (``"compiled"``).
     """
+    from .baselines import interleaved
     from .paper.experiments import setup_experiment
 
     s = setup_experiment("fig6a")
-    walls = []
-    for _ in range(repeats + 1):  # the first is a warm-up (and compiles the plant)
-        t0 = time.perf_counter()
-        log = s.simulate(engine=engine)
-        walls.append(time.perf_counter() - t0)
-    wall = min(walls[1:])
-    return {"simulated_s": float(log.t[-1]), "wall_s": wall, "real_time_factor": float(log.t[-1]) / wall}
+    log = s.simulate(engine=engine)
+    t = interleaved({"simulate": lambda: s.simulate(engine=engine)}, rounds=repeats)["simulate"]["median_s"]
+    return {"simulated_s": float(log.t[-1]), "wall_s": t, "real_time_factor": float(log.t[-1]) / t}
 
 
 def singularity_map_time(source: str, passive: list[str] | None = None, n: int = 200) -> float:
