@@ -471,22 +471,29 @@ class MujocoPlant:
         raise SimulationError("the MuJoCo engine has no brakes")
 
     def _period(self, messages: list[str]) -> bool:
-        """``substeps`` MuJoCo steps; False when the state diverged or MuJoCo warned (its words into ``messages``)."""
-        mujoco, model, data, stats = self._mujoco, self.model, self.data, self._warning_stats
-        step = mujoco.mj_step
-        with mujoco_warnings_captured() as said:
-            try:
-                for _ in range(self.step.substeps):
-                    step(model, data)
-                    # Stop before MuJoCo's own check (|x| > 1e10) resets the state (Python floats: a few joints).
-                    if not (_sane(data.qpos.tolist()) and _sane(data.qvel.tolist())):
-                        return False
-                    for w in stats:
-                        if w.number > 0:
-                            return False
-                return True
-            finally:
-                messages[:] = list(said)
+        """``substeps`` MuJoCo steps in one call; False when the state diverged or MuJoCo warned (its words into
+        ``messages``).
+
+        A state that diverges within the period either is still beyond :data:`_HUGE` (or NaN) at its end, or went
+        beyond MuJoCo's own limit (1e10) or NaN, where MuJoCo resets it and sets a warning counter: both are read at
+        the end, on Python floats, so a diverged period is never accepted (the energy guard then checks the rest).
+        Its warnings' text is collected as by :func:`mujoco_warnings_captured`, with the handler swapped inline.
+        """
+        mujoco, data = self._mujoco, self.data
+        said: list[str] = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(said.append)
+        try:
+            mujoco.mj_step(self.model, data, self.step.substeps)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+            messages[:] = said
+        if not (_sane(data.qpos.tolist()) and _sane(data.qvel.tolist())):
+            return False
+        for w in self._warning_stats:
+            if w.number > 0:
+                return False
+        return True
 
     def advance(self, tau: np.ndarray, engaged: bool) -> None:
         if engaged:  # pragma: no cover - simulate refuses brakes for this engine
