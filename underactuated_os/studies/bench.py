@@ -233,7 +233,7 @@ def speed_markdown(peers: dict, tight: dict) -> str:
                         ("mujoco loop", "same controller, bare MuJoCo loop (RK4 0.5 ms)"),
                         ("drake", "same controller as a Drake LeafSystem, MultibodyPlant (RK3 0.5 ms)"),
                         ("mujoco engine", "`simulate(engine=\"mujoco\")`"),
-                        ("mujoco engine, no checks", "the same without its per-substep checks")):
+                        ("mujoco engine, no checks", "the same without its divergence checks and warning capture")):
         if name not in rtf:
             continue
         f = peers["faster_than"].get(name)
