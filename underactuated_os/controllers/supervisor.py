@@ -225,7 +225,8 @@ class TrackingSupervisor(Supervisor):
     def step(self, t, q, v, brake_engaged):
         ctrl = self.controller
         rows = ctrl.active_rows
-        x_des, xd_des, xdd_des = (_flat(a) for a in self.reference(t))
+        x_des, xd_des, xdd_des = self.reference(t)
+        x_des, xd_des, xdd_des = _flat(x_des), _flat(xd_des), _flat(xdd_des)
         events: list[dict] = []
         if brake_engaged or self._braked_for_good:
             if self.launch is not None and not self._braked_for_good:

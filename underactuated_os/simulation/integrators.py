@@ -124,7 +124,7 @@ class FreeRK4:
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
-        m, data, S, Y, out, qv = self.model, self.data, self.S, self.Y, self.out, self.qv
+        m, data, S, Y, qv = self.model, self.data, self.S, self.Y, self.qv
         self.q[:] = q
         self.v[:] = v
         self.tau[:] = tau
@@ -141,13 +141,12 @@ class FreeRK4:
             a3[:] = aba(m, data, yq, yv, yu)
             w4(S, Y)
             a4[:] = aba(m, data, yq, yv, yu)
-            final(S, out)
-            qv[:] = out
+            final(S, qv)  # into S itself: numpy buffers an output that overlaps an input (the same product)
         # a finite sum means every entry is finite; a non-finite one (or an overflowing sum) is decided per entry
-        if not math.isfinite(sum(out.tolist())) and not np.isfinite(out).all():
+        if not math.isfinite(sum(qv.tolist())) and not np.isfinite(qv).all():
             S[:] = 0.0  # the stale non-finite stages would poison the next period's products (0 * NaN)
             return None
-        state = out.copy()
+        state = qv.copy()
         n = self.n
         return state[:n], state[n:]
 

@@ -9,8 +9,9 @@ The baselines of the Fig. 6(a) run (arai2dof: one motor, one passive joint, the 
 
 * :func:`period_floor`: the calls one control period of ``simulate`` cannot avoid from Python, and nothing else:
   the plant's 16 ABA calls and 20 matrix-vector products (4 RK4 steps of :class:`~underactuated_os.simulation.
-  integrators.FreeRK4`) with the copies of the accelerations, the energy guard's ``computeMechanicalEnergy``, and the
-  law's ``computeAllTerms``, three frame queries, five small products and one LAPACK solve;
+  integrators.FreeRK4`) with the copies of the accelerations into the products' operand, the energy guard's
+  ``computeMechanicalEnergy``, and the law's ``computeAllTerms``, three frame queries, five small products and one
+  LAPACK solve;
 * :class:`TightLaw`: the law of :class:`~underactuated_os.controllers.fast.LeanLaw` for this case written as one
   function with the same checks (input types, finiteness, the singularity measures against the thresholds) and the
   same calls in the same order, so the same bits (the tests hold it to the controller bitwise);
@@ -218,7 +219,7 @@ def period_floor(setup, substeps: int = 4) -> Callable[[], None]:
     m, d, d2 = robot.model, robot.model.createData(), robot.model.createData()
     q, v = np.array(setup.q0, dtype=float), np.zeros(robot.nv)
     yq, yv, yu = rk.args
-    dots, accs, final, S, Y, out, qv = rk.stage_dots, rk.acc, rk.final_dot, rk.S, rk.Y, rk.out, rk.qv
+    dots, accs, final, S, Y, qv = rk.stage_dots, rk.acc, rk.final_dot, rk.S, rk.Y, rk.qv
     aba, cat, energy = pin.aba, pin.computeAllTerms, pin.computeMechanicalEnergy
     jac, acc, place, fid = pin.getFrameJacobian, pin.getFrameClassicalAcceleration, pin.updateFramePlacement, lean.fid
     A, rhs, K, z = np.eye(2) + 0.1, np.ones(2), lean.K, np.zeros(3)
@@ -229,8 +230,7 @@ def period_floor(setup, substeps: int = 4) -> Callable[[], None]:
             for w, a in zip(dots, accs, strict=True):
                 w(S, Y)
                 a[:] = aba(m, d, yq, yv, yu)
-            final(S, out)
-            qv[:] = out
+            final(S, qv)
         energy(m, d2, q, v)
         cat(m, d2, q, v)
         jac(m, d2, fid, _LWA)

@@ -157,7 +157,7 @@ def machine_load() -> str:
     return f"load average {one:.2f} / {five:.2f} / {fifteen:.2f} on {os.cpu_count()} cores"
 
 
-def control_step_tight(rounds: int = 15) -> dict:
+def control_step_tight(rounds: int = 31) -> dict:
     """The control step on arai2dof (x active) against a tight rewrite of its law with the same checks and calls
     (bitwise the same) and a scalar path (Python floats, not bitwise), interleaved with ``computeAllTerms``:
     ``{name: time [us]}`` and the ratios ``command / tight``, ``command / scalar``, each to computeAllTerms.
@@ -208,9 +208,10 @@ def simulator_peers(rounds: int = 5) -> dict:
             mujoco.mj_step(self.model, self.data, self.step.substeps)
             return True
 
-    unchecked = UncheckedMujoco(s.plant, s.controller.dt, None)
+    # both engines built once (a run by name would build its MuJoCo model inside the timing)
+    checked, unchecked = MujocoPlant(s.plant, s.controller.dt, None), UncheckedMujoco(s.plant, s.controller.dt, None)
     fns = {"simulate": s.simulate, "call floor": floor_run, "mujoco loop": MujocoLoop(s).run,
-           "mujoco engine": lambda: s.simulate(engine="mujoco"),
+           "mujoco engine": lambda: s.simulate(engine=checked),
            "mujoco engine, no checks": lambda: s.simulate(engine=unchecked)}
     if drake_available():
         fns["drake"] = DrakeLoop(s).run
