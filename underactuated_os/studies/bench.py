@@ -178,7 +178,7 @@ def control_step_tight(rounds: int = 31) -> dict:
     return out
 
 
-def simulator_peers(rounds: int = 5) -> dict:
+def simulator_peers(rounds: int = 7) -> dict:
     """``simulate`` on the Fig. 6(a) step against its peers and baselines, interleaved round by round: the bare
     MuJoCo loop and Drake (when installed) with the same controller (:mod:`.peers`), the MuJoCo engine with and
     without its own checks, and the call floor of 1500 periods (:func:`~.baselines.period_floor`).
