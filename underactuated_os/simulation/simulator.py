@@ -34,7 +34,7 @@ from .arguments import check_brakes, check_run
 from .disturbance import Disturbance
 from .hardware import Hardware
 from .hardware_run import hardware_plant, start_hardware
-from .limits import LimitMonitor, effort_limits
+from .limits import LimitMonitor, TorqueLimit, effort_limits
 from .log import SimulationLog
 from .plant import Plant
 from .run_size import check_run_size
@@ -119,8 +119,8 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
-    """One supervisor step on the measured state, the torque limited (``limit``: shape (r,), inf where none, or
-    None), its events and row logged (all engines).
+    """One supervisor step on the measured state, the torque limited (``limit``: a :class:`~.limits.TorqueLimit`,
+    an array of shape (r,), inf where none, or None), its events and row logged (all engines).
 
     Returns:
         (the supervisor's output, the applied torque).
@@ -129,9 +129,7 @@ def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas
     tau = np.asarray(out.tau, dtype=float)
     saturated = False
     if limit is not None:
-        clipped = np.clip(tau, -limit, limit)
-        saturated = bool(np.any(clipped != tau))
-        tau = clipped
+        tau, saturated = (limit if isinstance(limit, TorqueLimit) else TorqueLimit(limit)).apply(tau)
     for e in out.events:
         log.events.append({"t": t, **e})
     log.record(i, t, q, v, tau, out, engaged, saturated)
@@ -247,6 +245,7 @@ def simulate(
         log.meta["hardware"] = hw.meta()
         log.tau_applied = np.full((N, plant.n_active), np.nan)
     monitor = LimitMonitor(plant)
+    clip = None if limit is None else TorqueLimit(limit)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
@@ -297,7 +296,7 @@ def simulate(
             if hw is not None:
                 q_m, v_m = hw.measure(q_m, v_m)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
-            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
+            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, clip)
             if out.brake_command and not physics.has_brakes:
                 raise SimulationError(
                     f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has no "
