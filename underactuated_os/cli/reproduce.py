@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..progress import progress_bar, set_quiet
 from .common import output_dir, positive
 
 __all__ = ["add_reproduce_command"]
@@ -24,7 +25,14 @@ def _cmd_reproduce(args) -> int:
     t0 = time.perf_counter()
     print(f"reproducing Arai, Tanie & Tachi (1993) Sec. V on arai2dof into {args.out}/ "
           f"(triple pole at -{args.pole:g} rad/s)")
-    reproduce(args.out, pole_rad_s=args.pole, keys=keys)
+    set_quiet(args.quiet)
+    todo = keys or all_keys()
+    with progress_bar(len(todo), "experiments") as bar:
+        def done(line: str) -> None:  # reproduce prints one line per experiment when it is done
+            bar.print(line)
+            bar.advance()
+
+        reproduce(args.out, pole_rad_s=args.pole, keys=keys, progress=done)
     print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'} "
           f"in {time.perf_counter() - t0:.1f} s")
     return 0
@@ -37,4 +45,5 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--out", default="results", help="output directory (default: results)")
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
     s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar on stderr (it is drawn only on a terminal)")
     s.set_defaults(func=_cmd_reproduce)

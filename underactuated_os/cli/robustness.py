@@ -7,10 +7,12 @@
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Sequence
 
 from ..exceptions import CampaignError, InvalidArgument, PerturbationError
 from ..model import Payload, load_robot
+from ..progress import progress_bar, set_quiet
 from ..studies.robustness import (
     AXES,
     SCENARIOS,
@@ -76,10 +78,12 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         executor = SerialExecutor() if args.workers <= 1 else process_pool(args.workers)
     print(f"robustness of '{args.scenario}' on {robot.name}: {len(perts)} perturbations, n = {args.n}, "
           f"seed {args.seed}; results in {results}/")
+    set_quiet(args.quiet)
     try:
-        res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
-                                  chunk_size=args.chunk_size, progress=None if args.quiet else print,
-                                  limits=limits_from_args(args))
+        with progress_bar(0, "campaign chunks") as bar:
+            res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
+                                      chunk_size=args.chunk_size, progress=None if args.quiet else _chunk_done(bar),
+                                      limits=limits_from_args(args))
     finally:
         if executor is not None and client is None:
             executor.shutdown(wait=True)
@@ -102,6 +106,18 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     print(f"{t['runs_executed']} runs executed, {t['runs_resumed']} resumed, in {t['wall_s']:.1f} s "
           f"({workers}); wrote {paths['scores']}, {paths['markdown']}, {paths['plot']}")
     return 0
+
+
+def _chunk_done(bar):
+    """The campaign's per-chunk callback: the line above the bar, and the bar moved to ``chunk k/N``."""
+
+    def done(line: str) -> None:
+        bar.print(line)
+        m = re.match(r"chunk (\d+)/(\d+)", line)
+        if m:
+            bar.update(int(m.group(1)), int(m.group(2)))
+
+    return done
 
 
 def add_robustness_command(subparsers) -> argparse.ArgumentParser:
@@ -133,7 +149,7 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
                    help="run on a Dask cluster at this scheduler address (needs dask.distributed)")
     s.add_argument("--out", default="results/robustness", help="output directory (default results/robustness)")
     s.add_argument("--results", default=None, help="resumable results directory (default OUT/runs)")
-    s.add_argument("--quiet", action="store_true", help="no progress line per chunk")
+    s.add_argument("--quiet", action="store_true", help="no progress line per chunk, no progress bar")
     add_limits_arg(s)
     s.set_defaults(func=_cmd_robustness)
     return s

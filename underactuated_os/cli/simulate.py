@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
+
+import numpy as np
 
 from .common import add_limits_arg, add_robot_args, limits_from_args, load_from_args, output_dir, positive, positive_int
 
@@ -15,7 +16,11 @@ def _cmd_simulate(args) -> int:
     from ..studies.tip_move import simulate_tip_move
     from ..viz import plot_response
 
-    output_dir(args.out)
+    from ..progress import set_quiet
+    from ..simulation.report import component_unit, event_lines, run_name
+
+    set_quiet(args.quiet)
+    out = output_dir(args.out if args.out is not None else DEFAULT_OUT)
     robot = load_from_args(args)
     if args.policy == "switch" and not args.switch_to:
         print("uos: error: --policy switch needs --switch-to COMPONENT ... (the components to make active)",
@@ -27,14 +32,32 @@ def _cmd_simulate(args) -> int:
                              limits=limits_from_args(args),
                              on_advice=lambda a: print(a.describe(args.robot)))
     log = move.log
-    out = Path(args.out)
-    log.save(out / "simulate")
-    plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {move.active[0]} moves {args.step}")
-    for e in log.events_of("singularity"):
-        print(f"near a dynamic singularity at t = {e['t']:.4f} s (measure {e['measure']:.3e}): policy "
-              f"{e['policy']!r} {'engaged the brakes' if e['policy'] == 'brake' else 'switched the components'}")
-    print(f"{move.summary(args.duration)}; wrote {out / 'simulate.npz'}, .csv, .png")
+    # --out DIR: one stable name, DIR/simulate.*; by default every run its own name (never overwritten)
+    stem = out / ("simulate" if args.out is not None else run_name("simulate", robot.name, robot.passive_joints))
+    log.save(stem)
+    unit = component_unit(move.active[0])
+    step = f"{args.step * 1e3:g} mm" if unit == "mm" else f"{args.step:g} {unit or ''}".rstrip()
+    plot_response(log, stem.with_suffix(".png"), title=f"{robot.name} ({args.engine}): {move.active[0]} moves {step}")
+    for line in event_lines(log, EVENT_KINDS):
+        print(line)
+    errors = ", ".join(_error_text(n, e, component_unit(n)) for n, e in zip(move.active, log.error[-1], strict=False))
+    print(f"{robot.name} on {move.engine}: passive {list(robot.passive_joints)}, active components "
+          f"{list(move.active)}; final error {errors} after {args.duration:g} s ({log.meta['substeps']} integration "
+          f"substeps per period, {log.meta['substeps_mode']}); peak torque {np.abs(log.tau).max():.3g} N m")
+    print(f"wrote {stem.with_suffix('.npz')}, .csv, .png; replay it in 3-D: uos view {stem.with_suffix('.npz')} "
+          f"(--html OUT.html for a file)")
     return 0
+
+
+EVENT_KINDS = ("singularity", "brake", "switch", "switch_back", "fallback", "stop", "limit", "error")
+"""The events ``uos simulate`` prints, one line each (every event stays in the log's ``events``)."""
+DEFAULT_OUT = "results/simulate"
+"""Where ``uos simulate`` writes without ``--out``: files named after the run."""
+
+
+def _error_text(name: str, error: float, unit: str) -> str:
+    scale = 1e3 if unit == "mm" else 1.0
+    return f"{name} {abs(float(error)) * scale:.3g} {unit}".rstrip() if np.isfinite(error) else f"{name} {error}"
 
 
 def add_simulate_command(sub) -> None:
@@ -65,6 +88,10 @@ def add_simulate_command(sub) -> None:
     s.add_argument("--substeps", type=positive_int, default=None,
                    help="integration steps per 2 ms control period (default: chosen from the plant's stiffness, at "
                         "least 4)")
-    s.add_argument("--out", default="results/simulate", help="output directory")
+    s.add_argument("--out", default=None,
+                   help="output directory; files DIR/simulate.npz, .csv, .png (one stable name). Default: "
+                        f"{DEFAULT_OUT}/ with files named after the run, "
+                        "simulate-ROBOT-passive-JOINTS-YYYYMMDDTHHMMSS.*")
+    s.add_argument("--quiet", action="store_true", help="no progress line on stderr (the first compile)")
     add_limits_arg(s)
     s.set_defaults(func=_cmd_simulate)

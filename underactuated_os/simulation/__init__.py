@@ -7,6 +7,7 @@ from .integrators import lock_impact
 from .log import SimulationLog
 from .lookahead import LookAhead, SingularityWarning, look_ahead
 from .plant import Plant, engine_names, register_engine
+from .report import component_unit, event_lines, run_name
 from .run_size import check_run_size, run_periods
 from .sensors import Sensor
 from .simulator import Brakes, simulate
@@ -27,12 +28,15 @@ __all__ = [
     "Stiffness",
     "closed_loop_pole",
     "check_run_size",
+    "component_unit",
     "engine_names",
+    "event_lines",
     "linearized_dynamics",
     "lock_impact",
     "look_ahead",
     "register_engine",
     "rk4_amplification",
+    "run_name",
     "run_periods",
     "simulate",
     "stiffness",

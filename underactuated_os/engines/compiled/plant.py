@@ -15,6 +15,7 @@ import numpy as np
 
 from ...exceptions import CompiledBackendError
 from ...model import Robot
+from ...progress import status
 from .build import build_library, compiler, generate
 from .symbolic import casadi_module, check_no_continuous_joints, plant_period
 from .templates import PLANT_DRIVER
@@ -70,14 +71,17 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
     key = (plant.fingerprint(), float(control_dt), int(substeps))
     if key in _PLANTS:
         return _PLANTS[key]
-    period_f = plant_period(ca, plant, float(control_dt), int(substeps))
     cc = compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
     try:
-        driver = PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace("@WP@", str(int(period_f.sz_w())))
-        source = generate(ca, tmp, period_f) + "\n" + driver
-        digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-        lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+        with status(f"generating and compiling the plant of {plant.name} to C (CasADi + {Path(cc).name}; "
+                    "cached on disk after the first time) ..."):
+            period_f = plant_period(ca, plant, float(control_dt), int(substeps))
+            driver = PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace(
+                "@WP@", str(int(period_f.sz_w())))
+            source = generate(ca, tmp, period_f) + "\n" + driver
+            digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+            lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)

@@ -295,7 +295,7 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
         }
         summary["experiments"][key] = entry
         progress(
-            f"{key:<10} {exp.active} active: steady error {metrics['steady_error_m']:.3g} m "
+            f"{key:<10} {exp.active} active: steady error {_fmt_mm(metrics['steady_error_m'])} "
             f"(paper {_fmt_mm(exp.paper_steady_error_m)}), settling {metrics['settling_time_s']:.3f} s, "
             f"peak torque {metrics['peak_torque_Nm']:.1f} N m  [{time.perf_counter() - t0:.2f} s]"
         )
@@ -310,8 +310,8 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
         t0 = time.perf_counter()
         entry, _ = point_to_point(out, model)
         summary["experiments"]["p2p"] = entry
-        progress(f"{'p2p':<10} out and back: final tip error {entry['final_tip_error_m']:.3g} m, at the first "
-                 f"target {entry['first_target_tip_error_m']:.3g} m, final speed "
+        progress(f"{'p2p':<10} out and back: final tip error {_fmt_mm(entry['final_tip_error_m'])}, at the first "
+                 f"target {_fmt_mm(entry['first_target_tip_error_m'])}, final speed "
                  f"{entry['final_max_speed_rad_s']:.1e} rad/s  [{time.perf_counter() - t0:.2f} s]")
     from .paths import PATH_EXPERIMENTS, run_path_experiments
 

@@ -165,8 +165,8 @@ def run_path_experiments(out: Path, *, pole_rad_s: float = 10.0, progress: Calla
         entries.update(_vertical(out, paths["vertical_line"], pole_rad_s))
         e = entries["vertical2_above"]
         progress(f"{'vertical2':<10} minimum initial speed {e['predicted_minimum_speed_m_s']:.3f} m/s: at -5 % the "
-                 f"motion reverses at s = {entries['vertical2_below']['max_s_m']:.4f} m (predicted "
-                 f"{entries['vertical2_below']['predicted_reversal_s_m']:.4f} m), at +5 % it reaches the end  "
+                 f"motion reverses at s = {entries['vertical2_below']['max_s_m'] * 1e3:.1f} mm (predicted "
+                 f"{entries['vertical2_below']['predicted_reversal_s_m'] * 1e3:.1f} mm), at +5 % it reaches the end  "
                  f"[{time.perf_counter() - t0:.2f} s]")
     return entries
 
