@@ -16,7 +16,7 @@ from support.chromium import needs_chromium, orange_pixels, project, screenshot,
 from support.meshcat import ORANGE, by_path, clips, decode_html, frame_samples, object_colour  # noqa: E402
 
 from underactuated_os.cli.view import add_view_command  # noqa: E402
-from underactuated_os.viz import VisualizationError, default_camera, record_html  # noqa: E402
+from underactuated_os.viz import VisualizationError, record_html, scene_camera  # noqa: E402
 
 
 def test_record_html_is_self_contained_and_animated(tmp_path, fig6a):
@@ -69,7 +69,7 @@ def test_record_overwrites_atomically(tmp_path, fig6a):
 @needs_chromium
 def test_chromium_renders_the_arm(tmp_path, fig6a):
     plant, log = fig6a
-    page = record_html(plant, log, tmp_path / "fig6a.html", rate=3.0)  # the animation ends after 1 s
+    page = record_html(plant, log, tmp_path / "fig6a.html", rate=3.0, loop=False)  # it ends after 1 s
     img = screenshot(page.as_uri(), tmp_path, "--virtual-time-budget=5000")
     h, w, _ = img.shape
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
@@ -79,7 +79,7 @@ def test_chromium_renders_the_arm(tmp_path, fig6a):
     drawn = np.abs(img - background).max(axis=2) > 0.08
     assert orange.sum() > 300, "no passive (orange) link in the picture"
     # where the arm is at the end of the run: base -> elbow (active, grey) -> tip (passive, orange)
-    centre, position = default_camera(plant)
+    centre, position, _ = scene_camera(plant, log)  # the camera frames the run's motion (issue 18)
     eye = position - centre
     q = log.q[-1]
     base, elbow, tip = np.zeros(3), plant.frame_position(q, "link2"), plant.frame_position(q)

@@ -23,7 +23,7 @@ from support.meshcat import (  # noqa: E402 - after the skips
 
 import underactuated_os as uos  # noqa: E402
 from underactuated_os.studies.paper.experiments import run_experiment  # noqa: E402
-from underactuated_os.viz import Actor, VisualizationError, record_html, scene_commands  # noqa: E402
+from underactuated_os.viz import Actor, VisualizationError, record_html, scene_camera, scene_commands  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +68,16 @@ def test_several_robots_with_prefixes_and_offsets(arai, planar3):
     assert y_p - y_a > 2 * max(arai.reach(), planar3.reach())  # side by side, not overlapping
     objects = by_path(commands, "set_object")
     assert "/meshcat/uos/planar3/visuals/link3_0" in objects and "/meshcat/uos/arai2dof/visuals/link2_0" in objects
-    # explicit prefixes and offsets, the same arm twice; the scene is centred on the origin for the camera
-    commands = unpack(scene_commands([Actor(arai, log_a, prefix="left", offset=(0.0, -1.0, 0.0)),
-                                      Actor(arai, log_a, prefix="right", offset=(0.0, 1.0, 0.0))], fps=10))
+    # explicit prefixes and offsets, the same arm twice; the scene is shifted so that the camera's centre (the
+    # middle of what the runs sweep, issue 18) is at the origin
+    actors = [Actor(arai, log_a, prefix="left", offset=(0.0, -1.0, 0.0)),
+              Actor(arai, log_a, prefix="right", offset=(0.0, 1.0, 0.0))]
+    commands = unpack(scene_commands(actors, fps=10))
     transforms = by_path(commands, "set_transform")
     assert matrix(transforms["/meshcat/uos/left"])[1, 3] == pytest.approx(-1.0)
     assert matrix(transforms["/meshcat/uos/right"])[1, 3] == pytest.approx(1.0)
-    assert np.allclose(matrix(transforms["/meshcat/uos"]), np.eye(4))
+    centre, _, _ = scene_camera(actors, fps=10)
+    np.testing.assert_allclose(matrix(transforms["/meshcat/uos"])[:3, 3], -centre, atol=1e-12)
 
 
 def test_reduced_model_geometry_matches_the_full_urdf(panda):

@@ -32,7 +32,9 @@ def add_view_command(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--html", metavar="OUT", help="write a self-contained HTML animation to OUT instead of serving")
     p.add_argument("--open", action="store_true", help="open the viewer in the default web browser")
     p.add_argument("--no-wait", action="store_true", help="play at once, without waiting for a browser")
-    p.add_argument("--loop", action="store_true", help="replay until Ctrl-C (HTML: loop the animation)")
+    p.add_argument("--once", action="store_true",
+                   help="play once (default: replay in a loop until Ctrl-C; the HTML animation loops too)")
+    p.add_argument("--loop", action="store_true", help=argparse.SUPPRESS)  # the default now; kept for old scripts
     add_limits_arg(p)
     p.set_defaults(func=_cmd_view)
     return p
@@ -49,10 +51,13 @@ def _cmd_view(args) -> int:
     if args.html:
         output_file(args.html, "--html")
     robot = robot_for_log(log, args.robot, args.passive)
+    loop = not args.once
     if args.html:
-        out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=args.loop,
+        out = record_html(robot, log, args.html, rate=args.rate, fps=args.fps, loop=loop,
                           limits=limits_from_args(args))
-        print(f"wrote {out}")
+        print(f"wrote {out}: open it in a browser (no network needed); it plays "
+              f"{'in a loop' if loop else 'once'}, Open Controls -> Animations pauses, replays (reset, play) and "
+              "scrubs it")
         return 0
     check_rate_fps(args.rate, args.fps)
     vis, url = start_viewer(open_browser=args.open)
@@ -61,10 +66,12 @@ def _cmd_view(args) -> int:
         if not args.no_wait:
             print("waiting for a browser to open it (Ctrl-C to quit) ...")
         limits = limits_from_args(args)
+        if loop:
+            print("playing in a loop (Ctrl-C to quit; --once to play once, --rate to change the speed)")
         play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, wait_for_browser=not args.no_wait, limits=limits)
-        while args.loop:
+        while loop:
             play(robot, log, rate=args.rate, fps=args.fps, viewer=vis, camera=False, limits=limits)
-        print("done; the viewer stays up until Ctrl-C")
+        print(f"done; the viewer stays up until Ctrl-C (replay: uos view {args.log}, or --html OUT.html for a file)")
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:

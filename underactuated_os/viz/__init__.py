@@ -2,7 +2,8 @@
 
 - :mod:`.scene`: what a meshcat scene of a run holds (actors, colours, each robot's content), :mod:`.camera`: how
   it is framed;
-- :mod:`.playback`: live playback in a meshcat window; :mod:`.html`: the self-contained HTML export;
+- :mod:`.playback`: live playback in a meshcat window; :mod:`.html`: the self-contained HTML export; :mod:`.page`:
+  what both pages add to meshcat's (the controls open, a time readout, how to replay);
 - :mod:`.server`: the local-only meshcat server in a child process;
 - :mod:`.plots`: matplotlib plots of logs.
 
@@ -10,7 +11,7 @@ Meshcat is imported lazily: ``import underactuated_os.viz`` works without it.
 """
 
 from ..exceptions import ViewerServerError, VisualizationError
-from .camera import default_camera, set_camera
+from .camera import default_camera, run_camera, scene_camera, set_camera
 from .html import record_experiment_html, record_html, scene_commands
 from .playback import play
 from .plots import plot_modes, plot_path_run, plot_response, plot_singularity_curves, plot_stick_diagram
@@ -32,6 +33,8 @@ __all__ = [
     "record_experiment_html",
     "record_html",
     "robot_for_log",
+    "run_camera",
+    "scene_camera",
     "scene_commands",
     "set_camera",
     "start_viewer",

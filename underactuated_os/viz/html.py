@@ -2,7 +2,8 @@
 
 The commands that draw the scene (:mod:`.scene`) are recorded in memory (a stand-in for meshcat's window) and
 replayed by meshcat's viewer script, inlined in the page, with the animation (a meshcat ``Animation``) at the end.
-The page opens from disk with no network.
+The page opens from disk with no network. It plays in a loop by default, with meshcat's controls open on its
+"Animations" panel, a time readout and a line on how to replay (:mod:`.page`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from ..simulation.log import SimulationLog
 from ..sizes import SizeLimits
 from ._lazy import INSTALL_HINT, import_meshcat
 from .camera import _frame_scene
+from .page import CLOCK_PATH, HTML_REPLAY_HELP, PAGE_SCRIPT, PAGE_STYLE, overlay_html
 from .scene import (
     DEFAULT_FPS,
     PASSIVE_RGBA,
@@ -64,14 +66,16 @@ def scene_commands(
     frame: str | None = None,
     fps: float = DEFAULT_FPS,
     camera: bool = True,
-    loop: bool = False,
+    loop: bool = True,
     passive_rgba: Sequence[float] = PASSIVE_RGBA,
     limits: SizeLimits | None = None,
 ) -> list[bytes]:
     """The meshcat commands (msgpack-encoded, in order) that draw the scene and set its animation.
 
-    The arguments are those of :func:`play`; ``loop`` repeats the animation forever instead of once. The frames
-    (``fps``) are checked against ``limits`` first (:func:`~underactuated_os.viz.scene.check_frames`).
+    The arguments are those of :func:`play`; ``loop`` (default) repeats the animation forever, ``loop=False``
+    plays it once. The frames (``fps``) are checked against ``limits`` first
+    (:func:`~underactuated_os.viz.scene.check_frames`). The animation also moves the clock node
+    (:data:`~underactuated_os.viz.page.CLOCK_PATH`) that the page's time readout reads.
     """
     check_rate_fps(rate, fps)
     mc = import_meshcat()
@@ -110,6 +114,11 @@ def _animation(vis, scenes: list[_ActorScene], fps: float, rate: float):
                 "visible", "boolean", [keys[k] for k in change], [bool(flags[k]) for k in change])
         for node, node_tracks in tracks.items():  # one clip per node: a second clip would replace the first
             anim.clips[root[node].path] = AnimationClip(tracks=node_tracks, fps=fps * rate)
+    # the clock: its x is the simulated time shown [s] (linear between the first and the last frame), y the duration
+    duration = max(float(s.frames.times[-1]) for s in scenes)
+    clock = AnimationTrack("position", "vector3", [0.0, duration * fps], [[0.0, duration, 0.0],
+                                                                         [duration, duration, 0.0]])
+    anim.clips[vis[CLOCK_PATH].path] = AnimationClip(tracks={"position": clock}, fps=fps * rate)
     return anim
 
 
@@ -124,7 +133,9 @@ def _viewer_js() -> str:
 
 
 def _html_document(commands: list[bytes], title: str, legend: str, controls_open: bool) -> str:
-    """A standalone page: meshcat's viewer script inline, then the commands replayed in order (no network)."""
+    """A standalone page: meshcat's viewer script inline, then the commands replayed in order (no network), then
+    the page's script (:data:`~underactuated_os.viz.page.PAGE_SCRIPT`: the controls opened, the time readout).
+    """
     payload = json.dumps([base64.b64encode(c).decode("ascii") for c in commands])
     close = "" if controls_open else "viewer.gui.close();\n"
     return f"""<!DOCTYPE html>
@@ -137,10 +148,12 @@ body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
 #uos-legend {{ position: fixed; left: 8px; bottom: 8px; font: 12px sans-serif; color: #222;
   background: rgba(255, 255, 255, 0.75); padding: 4px 6px; border-radius: 4px; pointer-events: none; }}
+{PAGE_STYLE}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
+{overlay_html(html.escape(title), HTML_REPLAY_HELP)}
 <div id="uos-legend">{legend}</div>
 <script>
 {_viewer_js()}
@@ -154,6 +167,9 @@ uosCommands.forEach(function (b64) {{
   for (var i = 0; i < bin.length; i++) {{ bytes[i] = bin.charCodeAt(i); }}
   viewer.handle_command_bytearray(bytes);
 }});
+</script>
+<script>
+{PAGE_SCRIPT}
 {close}</script>
 </body>
 </html>
@@ -181,7 +197,7 @@ def record_html(
     frame: str | None = None,
     fps: float = DEFAULT_FPS,
     title: str | None = None,
-    loop: bool = False,
+    loop: bool = True,
     controls_open: bool = True,
     passive_rgba: Sequence[float] = PASSIVE_RGBA,
     limits: SizeLimits | None = None,
@@ -189,9 +205,11 @@ def record_html(
     """Write a self-contained HTML file that plays the run in a browser, atomically.
 
     The page holds meshcat's viewer script (read from the installed meshcat package) and the scene's commands
-    inline: it opens from disk with no network and no server. The animation starts on load and plays once at
-    ``rate`` times real time (``loop=True``: forever); meshcat's "Animations" panel pauses, replays and scrubs it.
-    No server is started: the commands are recorded in memory.
+    inline: it opens from disk with no network and no server. The animation starts on load and plays in a loop at
+    ``rate`` times real time (``loop=False``: once); meshcat's controls are open on its "Animations" panel, which
+    pauses, replays (reset, play) and scrubs it (time) and sets its speed (timeScale). A readout at the top left
+    shows the simulated time, with a line on how to replay. No server is started: the commands are recorded in
+    memory.
 
     Args:
         robot: the robot, or a list of :class:`Actor` / ``(robot, log[, offset])`` with ``log=None``.
@@ -199,8 +217,8 @@ def record_html(
         path: the HTML file to write.
         rate, path_points, prefix, offset, frame, fps, passive_rgba: as in :func:`play`.
         title: the page's title (default: the log's ``meta["title"]`` or the robot's name).
-        loop: repeat the animation forever.
-        controls_open: show meshcat's control panel open (else collapsed).
+        loop: repeat the animation forever (default); False: play it once.
+        controls_open: show meshcat's control panel open on "Animations" (default; else collapsed).
         limits: the most memory and time the frames may need (default 2 GB and a day;
             :data:`~underactuated_os.sizes.UNLIMITED` lifts them), see
             :func:`~underactuated_os.viz.scene.check_frames`.

@@ -1,7 +1,8 @@
 """Live playback of a run (or several side by side) in a meshcat window, at a chosen speed against the wall clock.
 
 The scene (:mod:`.scene`) is drawn once, then each display frame's placements are sent when the wall clock reaches
-it; frames that fall behind are skipped. By default the viewer is the package's local server (:mod:`.server`).
+it; frames that fall behind are skipped. By default the viewer is the package's local server (:mod:`.server`),
+whose page opens meshcat's controls and shows the simulated time (:mod:`.page`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from ..model import Robot
 from ..simulation.log import SimulationLog
 from ..sizes import SizeLimits
 from .camera import _frame_scene
+from .page import CLOCK_PATH, clock_transform
 from .scene import (
     DEFAULT_FPS,
     PASSIVE_RGBA,
@@ -112,6 +114,8 @@ def play(
             _wait_for_browser(viewer, server)
         last = [None] * len(scenes)
         n_frames = [len(s.frames.times) for s in scenes]
+        duration = max(float(s.frames.times[-1]) for s in scenes)
+        clock = viewer[CLOCK_PATH]
         start = time.perf_counter()
         while True:
             sim = (time.perf_counter() - start) * rate
@@ -121,6 +125,7 @@ def play(
                 if k != last[i]:
                     _send_frame(viewer, s, k, last[i])
                     last[i] = k
+            clock.set_transform(clock_transform(min(k_all / fps, duration), duration))  # the page's time readout
             if all(last[i] == n_frames[i] - 1 for i in range(len(scenes))):
                 break
             wake = start + (k_all + 1) / fps / rate

@@ -8,7 +8,8 @@ world by ``offset`` [m]):
   passive (the links a passive joint turns directly) are drawn in orange, the others in their URDF colours;
 - the brake state: a sphere at each passive joint, red while the log's ``brake`` is engaged, green when released;
 - the tip's trace: a line through every logged tip position (drawn whole from the start);
-- the desired path, when ``path_points`` (M, 3) [m] are given: a purple line;
+- the desired path: ``path_points`` (M, 3) [m] when given, else the reference point's own path (below) when it
+  moves: a purple line;
 - a ghost of the reference: a translucent blue sphere at the reference point. For Cartesian components (named
   ``x``, ``y``, ``z``) the point takes the log's ``x_des`` for the active components and the measured tip position
   for the others; active joint coordinates (named after a joint) are first substituted into the measured ``q``
@@ -468,6 +469,10 @@ def _prepare(actor: Actor, fps: float, passive_rgba) -> _ActorScene:
         frames.visible["ghost"] = ok
     step = max(1, int(np.ceil(len(tips) / 4000)))
     trace = np.vstack([tips[::step], tips[-1:]])
+    if path is None and has_ghost:  # no desired path given: the reference's own, where it moves
+        wanted = ref[np.all(np.isfinite(ref), axis=1)][::step]
+        if len(wanted) >= 2 and np.ptp(wanted, axis=0).max() > 1e-6:
+            path = wanted
     return _ActorScene(actor, shown, frames, trace, path, _marker_radius(robot, 0.07, 0.02, 0.08),
                        _marker_radius(robot, 0.05, 0.015, 0.06), has_ghost)
 

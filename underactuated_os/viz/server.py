@@ -85,11 +85,23 @@ def _server_main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover
     import zmq
     from meshcat.servers import zmqserver
 
+    import tornado.web
+
+    class LivePage(tornado.web.RequestHandler):
+        """The live viewer's page (:func:`live_page`), instead of meshcat's bare one."""
+
+        def get(self):
+            self.set_header("Content-Type", "text/html; charset=utf-8")
+            self.set_header("Cache-Control", "no-store")
+            self.write(live_page())
+
     class LocalBridge(zmqserver.ZMQWebSocketBridge):
         """Meshcat's bridge with its web server bound to 127.0.0.1 (the stock one listens on every interface)."""
 
         def make_app(self):
             app = super().make_app()
+            # our page at meshcat's address (/static/): meshcat's viewer, its controls open, the time readout
+            app.add_handlers(r".*", [(r"/static/", LivePage)])
 
             def listen(port, address=None, **kwargs):
                 server = tornado.httpserver.HTTPServer(app, **kwargs)
@@ -129,6 +141,39 @@ def _server_main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover
     os.dup2(devnull, 1)  # nobody reads our stdout any more: never block on a full pipe
     sys.stdout = open(os.devnull, "w")  # noqa: SIM115
     bridge.run()
+
+
+def live_page() -> str:
+    """The live viewer's page: meshcat's viewer connected to this server's websocket, with the page's additions
+    (:mod:`.page`: the controls open, the time readout of the playback, how to replay).
+    """
+    from .page import LIVE_REPLAY_HELP, PAGE_SCRIPT, PAGE_STYLE, overlay_html
+
+    return f"""<!DOCTYPE html>
+<html>
+<head>
+<meta charset="utf-8">
+<title>MeshCat: underactuated_os live viewer</title>
+<style>
+body {{ margin: 0; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+{PAGE_STYLE}
+</style>
+</head>
+<body>
+<div id="meshcat-pane"></div>
+{overlay_html("underactuated_os live viewer", LIVE_REPLAY_HELP)}
+<script type="text/javascript" src="main.min.js"></script>
+<script>
+var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+try {{ viewer.connect(); }} catch (e) {{ console.info("Not connected to MeshCat websocket server: ", e); }}
+</script>
+<script>
+{PAGE_SCRIPT}
+</script>
+</body>
+</html>
+"""
 
 
 class MeshcatServer:
