@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 OUT ?= results
 JOBS ?= 2
 
-.PHONY: test demo bench arms lint install clean
+.PHONY: test demo bench arms docs tutorial lint install clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -33,9 +33,20 @@ bench: $(STAMP)
 arms: $(STAMP)
 	$(PY) -m underactuated_os arms --all --jobs $(JOBS) --out docs/arms.md
 
+# The documentation: the pages in docs/ and the API reference from the docstrings (mkdocs + mkdocstrings), offline,
+# warnings as errors, into site/.
+docs: $(STAMP)
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
+# The tutorial (docs/tutorial.py, a jupytext script) as a notebook, executed by nbmake.
+tutorial: $(STAMP)
+	mkdir -p build/tutorial
+	$(VENV)/bin/jupytext --to ipynb --output build/tutorial/tutorial.ipynb docs/tutorial.py
+	cd build/tutorial && ../../$(PY) -m pytest --nbmake -p no:cacheprovider -o addopts="" tutorial.ipynb
+
 lint: $(STAMP)
 	$(PY) -m ruff check underactuated_os tests benchmarks examples
 	$(VENV)/bin/lint-imports --no-cache
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .benchmarks *.egg-info
+	rm -rf $(VENV) $(OUT) .pytest_cache .benchmarks *.egg-info site build

@@ -35,7 +35,7 @@ def _cmd_bench(args) -> int:
             bench.update_readme(args.readme, text)
             print("updated", args.readme)
     if not (args.table or args.plot or args.readme or args.timing):
-        print("nothing to do: pass --table, --plot PATH, --timing or --readme README.md", file=sys.stderr)
+        print("nothing to do: pass --table, --plot PATH, --timing or --readme docs/speed.md", file=sys.stderr)
         return 2
     return 0
 
@@ -46,5 +46,5 @@ def add_bench_command(sub) -> None:
     s.add_argument("--table", action="store_true", help="print the multiplication-count table (n = 2..12)")
     s.add_argument("--plot", metavar="PNG", help="plot ours and the paper's count against n")
     s.add_argument("--timing", action="store_true", help="time the control step, simulator and maps")
-    s.add_argument("--readme", metavar="README", help="time them and rewrite the README's speed table")
+    s.add_argument("--readme", metavar="README", help="time them and rewrite the speed table between the bench markers of this file (docs/speed.md)")
     s.set_defaults(func=_cmd_bench)

@@ -205,9 +205,9 @@ def compiled_simulator_speed() -> float:
 
 def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict[str, float] | None = None,
              compiled_sim: float | None = None, compiled_plant_sim: dict | None = None) -> str:
-    """The README's speed table."""
+    """The speed table (in docs/speed.md, between :data:`README_MARKERS`)."""
     compiled = compiled or {}
-    lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio (target <= 3.5) | "
+    lines = ["| robot | joints | motors | computeAllTerms [us] | control step [us] | ratio to computeAllTerms | "
              "call floor | compiled ratio |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         comp = f"{compiled[r['robot']]:.1f}" if r["robot"] in compiled else "-"
@@ -216,7 +216,7 @@ def markdown(rows: list[dict], sim: dict, maps: dict[str, float], compiled: dict
     plant = (f", {compiled_plant_sim['real_time_factor']:.1f} x with the compiled plant (`engine=\"compiled\"`"
              ": the control loop, brakes and logs in Python)" if compiled_plant_sim else "")
     lines += ["", f"Simulator (arai2dof, Fig. 6(a), 2 ms hold, RK4 at 0.5 ms, the `simulate` call): "
-              f"{sim['real_time_factor']:.1f} x real time in Python (target >= 50){plant}"
+              f"{sim['real_time_factor']:.1f} x real time in Python{plant}"
               + (f", {compiled_sim:.0f} x real time compiled (the whole run in one C call)." if compiled_sim else "."),
               "",
               "200 x 200 singularity maps: " + ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in maps.items())
