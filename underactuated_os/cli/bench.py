@@ -46,5 +46,6 @@ def add_bench_command(sub) -> None:
     s.add_argument("--table", action="store_true", help="print the multiplication-count table (n = 2..12)")
     s.add_argument("--plot", metavar="PNG", help="plot ours and the paper's count against n")
     s.add_argument("--timing", action="store_true", help="time the control step, simulator and maps")
-    s.add_argument("--readme", metavar="README", help="time them and rewrite the speed table between the bench markers of this file (docs/speed.md)")
+    s.add_argument("--readme", metavar="FILE",
+                   help="time them and rewrite the speed table between the bench markers of FILE (docs/speed.md)")
     s.set_defaults(func=_cmd_bench)

@@ -12,12 +12,11 @@ __all__ = ["add_simulate_command"]
 
 
 def _cmd_simulate(args) -> int:
+    from ..progress import set_quiet
+    from ..simulation.report import component_unit, event_lines, run_name
     from ..studies.arms import ARM_SCENARIOS
     from ..studies.tip_move import simulate_tip_move
     from ..viz import plot_response
-
-    from ..progress import set_quiet
-    from ..simulation.report import component_unit, event_lines, run_name
 
     set_quiet(args.quiet)
     out = output_dir(args.out if args.out is not None else DEFAULT_OUT)

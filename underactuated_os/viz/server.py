@@ -81,11 +81,10 @@ def _server_main(argv: Sequence[str] | None = None) -> None:  # pragma: no cover
 
     import tornado.httpserver
     import tornado.netutil
+    import tornado.web
     import tornado.websocket
     import zmq
     from meshcat.servers import zmqserver
-
-    import tornado.web
 
     class LivePage(tornado.web.RequestHandler):
         """The live viewer's page (:func:`live_page`), instead of meshcat's bare one."""
