@@ -13,14 +13,14 @@ import urllib.request
 import numpy as np
 import pinocchio as pin
 import pytest
-from support.chromium import CHROMIUM, REAPER, needs_chromium, project
+from support.chromium import CHROMIUM, REAPER, needs_chromium, orange_pixels, project, screenshot
 from support.meshcat import by_path, clips, decode_html, matrix, unpack
 
 pytest.importorskip("meshcat")
 
-from underactuated_os.viz import record_html, scene_camera, scene_commands  # noqa: E402
+from underactuated_os.viz import play, record_html, scene_camera, scene_commands  # noqa: E402
 from underactuated_os.viz.camera import CAMERA_FOV_DEG  # noqa: E402
-from underactuated_os.viz.page import CLOCK_PATH, PAGE_SCRIPT  # noqa: E402
+from underactuated_os.viz.page import ANIMATIONS_SCRIPT, CLOCK_PATH, PAGE_SCRIPT  # noqa: E402
 
 
 def _set_animation(commands: list[dict]) -> dict:
@@ -38,11 +38,11 @@ def test_html_loops_with_the_controls_open_and_a_clock(tmp_path, fig6a):
     once = decode_html(record_html(plant, log, tmp_path / "once.html", fps=10, loop=False).read_text())
     assert _set_animation(once)["options"]["repetitions"] == 1
     # the page opens the controls after meshcat closed them, and has the readout and the replay help
-    assert PAGE_SCRIPT.strip() in text and 'id="uos-time"' in text
-    assert "gui.open()" in text and "viewer.gui.close();" not in text.split(PAGE_SCRIPT.strip())[1]
+    assert PAGE_SCRIPT.strip() in text and ANIMATIONS_SCRIPT.strip() in text and 'id="uos-time"' in text
+    assert "gui.open()" in text and "viewer.gui.close();" not in text.split(ANIMATIONS_SCRIPT.strip())[1]
     assert "Animations" in text and "reset" in text and "loop" in text
     closed = record_html(plant, log, tmp_path / "closed.html", fps=10, controls_open=False).read_text()
-    assert "viewer.gui.close();" in closed.split(PAGE_SCRIPT.strip())[1]
+    assert "viewer.gui.close();" in closed.split(ANIMATIONS_SCRIPT.strip())[1]
     # the clock's x is the simulated time: 0 at the first frame, the log's duration at the last
     clock = clips(commands)[CLOCK_PATH]["position"]
     keys = clock["keys"]
@@ -125,8 +125,27 @@ def test_live_viewer_page_has_the_readout_and_opens_the_controls(server):
         page = r.read().decode()
     assert "MeshCat.Viewer" in page and 'src="main.min.js"' in page and "viewer.connect()" in page
     assert PAGE_SCRIPT.strip() in page and 'id="uos-time"' in page and "uos view" in page
+    assert ANIMATIONS_SCRIPT.strip() not in page  # no animation there: an open, empty folder stops the rendering
     with opener.open(server.web_url + "main.min.js", timeout=10) as r:  # meshcat's script is still served
         assert r.status == 200 and len(r.read()) > 100_000
+
+
+@needs_chromium
+def test_chromium_shows_the_live_scene_framed(tmp_path, server, fig6a):
+    """The live page (with its script) still applies every command: the arm fills the frame (it was ~1200 orange
+    pixels with meshcat's default framing, ~5000 with the run's), as in the HTML export."""
+    plant, log = fig6a
+    vis = server.visualizer()
+    vis.delete()
+    play(plant, log, viewer=vis, rate=100.0)
+    counts = []
+    for i, wait_ms in enumerate((3000, 8000, 20000)):  # a loaded machine may need longer for the websocket
+        run_dir = tmp_path / f"try{i}"
+        run_dir.mkdir()
+        counts.append(int(orange_pixels(screenshot(server.web_url, run_dir, f"--timeout={wait_ms}")).sum()))
+        if counts[-1] > 3000:
+            break
+    assert counts[-1] > 3000, f"the live viewer does not frame the arm (orange pixels per try: {counts})"
 
 
 def test_view_says_how_to_replay(tmp_path, fig6a, capsys):

@@ -24,7 +24,7 @@ from ..simulation.log import SimulationLog
 from ..sizes import SizeLimits
 from ._lazy import INSTALL_HINT, import_meshcat
 from .camera import _frame_scene
-from .page import CLOCK_PATH, HTML_REPLAY_HELP, PAGE_SCRIPT, PAGE_STYLE, overlay_html
+from .page import ANIMATIONS_SCRIPT, CLOCK_PATH, HTML_REPLAY_HELP, PAGE_SCRIPT, PAGE_STYLE, overlay_html
 from .scene import (
     DEFAULT_FPS,
     PASSIVE_RGBA,
@@ -170,6 +170,7 @@ uosCommands.forEach(function (b64) {{
 </script>
 <script>
 {PAGE_SCRIPT}
+{ANIMATIONS_SCRIPT}
 {close}</script>
 </body>
 </html>

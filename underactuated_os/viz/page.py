@@ -1,8 +1,9 @@
 """What the viewer's page adds to meshcat's: the controls open, a time readout, and how to replay, in words.
 
 Meshcat's viewer closes its control panel when it starts (``viewer.gui.close()`` in its constructor), so a page
-that wants it open has to open it after the viewer exists: :data:`PAGE_SCRIPT` does, closes the long "Scene" tree
-and opens "Animations" (play, pause, reset, the time scrubber, the speed ``timeScale``). The same script draws the
+that wants it open has to open it after the viewer exists: :data:`PAGE_SCRIPT` does and closes the long "Scene"
+tree; in the HTML export :data:`ANIMATIONS_SCRIPT` then opens "Animations" (play, pause, reset, the time scrubber,
+the speed ``timeScale``). The same script draws the
 time readout: the playback moves an empty scene node, :data:`CLOCK_PATH`, to (t, T, 0) where t is the simulated
 time shown [s] and T the run's duration [s] (an animation track in the HTML export, a transform per frame in the live
 viewer), and the page prints ``t = 1.234 s / 3.000 s`` from it on every rendered frame.
@@ -15,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CLOCK_PATH", "HTML_REPLAY_HELP", "LIVE_REPLAY_HELP", "PAGE_SCRIPT", "PAGE_STYLE", "clock_transform",
-           "overlay_html"]
+__all__ = ["ANIMATIONS_SCRIPT", "CLOCK_PATH", "HTML_REPLAY_HELP", "LIVE_REPLAY_HELP", "PAGE_SCRIPT", "PAGE_STYLE",
+           "clock_transform", "overlay_html"]
 
 CLOCK_PATH = "/meshcat/uos_clock"
 """The empty scene node whose position is (simulated time [s], the run's duration [s], 0)."""
@@ -37,34 +38,45 @@ PAGE_STYLE = """
 """
 """CSS of the overlay (time readout and replay help, top left)."""
 
+ANIMATIONS_SCRIPT = """
+(function () {
+  var anim = (viewer.gui.__folders || {})["Animations"];
+  if (anim) {
+    anim.open();
+    var sub = anim.__folders || {};
+    if (sub["default"]) { sub["default"].open(); }
+  }
+})();
+"""
+"""Opens meshcat's "Animations" folder (the HTML export, after its animation is loaded). Not on the live page:
+there is no animation there (the frames are streamed), and an open "Animations" folder without one stops
+meshcat 0.3.2's rendering of the commands that arrive afterwards."""
+
 PAGE_SCRIPT = """
 (function () {
-  function openControls() {
-    var gui = viewer.gui;
-    gui.open();
-    var folders = gui.__folders || {};
-    if (folders["Scene"]) { folders["Scene"].close(); }
-    var anim = folders["Animations"];
-    if (anim) {
-      anim.open();
-      var sub = anim.__folders || {};
-      if (sub["default"]) { sub["default"].open(); }
-    }
-  }
-  openControls();
+  viewer.gui.open();
+  var folders = viewer.gui.__folders || {};
+  if (folders["Scene"]) { folders["Scene"].close(); }
   var readout = document.getElementById("uos-time");
-  var clock = viewer.scene_tree.find(["meshcat", "uos_clock"]).object;
   var last = "";
+  function clockNode() {  // looked up, never created: the scene's commands create it (live: when they arrive)
+    var meshcat = viewer.scene_tree.children["meshcat"];
+    return meshcat ? meshcat.children["uos_clock"] : undefined;
+  }
   function tick() {
-    var t = clock.position.x, total = clock.position.y;
-    var text = total > 0 ? "t = " + t.toFixed(3) + " s / " + total.toFixed(3) + " s" : "t = " + t.toFixed(3) + " s";
-    if (text !== last && readout) { readout.textContent = text; last = text; }
+    var node = clockNode();
+    if (node && readout) {
+      var t = node.object.position.x, total = node.object.position.y;
+      var text = "t = " + t.toFixed(3) + " s" + (total > 0 ? " / " + total.toFixed(3) + " s" : "");
+      if (text !== last) { readout.textContent = text; last = text; }
+    }
     window.requestAnimationFrame(tick);
   }
   window.requestAnimationFrame(tick);
 })();
 """
-"""Opens meshcat's controls (Animations) after the viewer started, and updates the time readout every frame.
+"""Opens meshcat's controls after the viewer started (the long "Scene" tree closed), and updates the time readout
+every frame from the clock node.
 
 It expects a global ``viewer`` (``new MeshCat.Viewer(...)``) and an element ``#uos-time``."""
 
