@@ -7,9 +7,13 @@ back to the brakes when no set is regular). Every decision is an event of the lo
 Run: python examples/singularity_policy.py
 """
 
+import argparse
+
 import numpy as np
 
 import underactuated_os as uos
+
+argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()  # --help; the run writes no file
 
 robot = uos.load_robot("arai2dof")
 coords = uos.Cartesian(robot, axes="xy")
