@@ -65,7 +65,7 @@ class AdvisedChoice:
                                                                f", though it ends {self.closest:.2e} from "
                                                                "the target"))
         return (f"advisor's choice #{self.rank} (no --active/--q0): active {list(c.components)} at q0 = "
-                f"[{', '.join(f'{a:.4f}' for a in c.angles)}] (coupling measure {c.measure:.3f}, margin "
+                f"[{', '.join(f'{a:.4f}' for a in c.angles)}] rad (coupling measure {c.measure:.3f}, margin "
                 f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}; see `uos advise {robot_name}`)")
 
 
