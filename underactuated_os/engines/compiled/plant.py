@@ -15,6 +15,7 @@ import numpy as np
 
 from ...exceptions import CompiledBackendError
 from ...model import Robot
+from ...progress import status
 from .build import build_library, compiler
 from .model_data import check_no_continuous_joints, plant_source
 
@@ -86,7 +87,9 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
     try:
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-        lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+        with status(f"compiling the plant of {plant.name} to C ({Path(cc).name}; cached on disk after the first "
+                    "time) ..."):
+            lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
