@@ -460,3 +460,7 @@ class NoRegularChoice(UnderactuatedError, ValueError):
         for _, kind, _ in self.tried:
             out[kind] = out.get(kind, 0) + 1
         return out
+
+
+class VirtualArmError(UnderactuatedError, RuntimeError):
+    """The virtual arm (``uos virtual-arm``) did not start, did not answer, or serves another robot."""

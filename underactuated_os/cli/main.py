@@ -11,12 +11,14 @@ from .advise import add_advise_command
 from .arms import add_arms_command
 from .bench import add_bench_command
 from .info import add_info_commands
+from .loop import add_loop_command
 from .models import add_models_command
 from .opcount import add_opcount_command
 from .reproduce import add_reproduce_command
 from .robustness import add_robustness_command
 from .simulate import add_simulate_command
 from .view import add_view_command
+from .virtual_arm import add_virtual_arm_command
 
 __all__ = ["build_parser", "main"]
 
@@ -40,6 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_opcount_command(sub)
     add_robustness_command(sub)
     add_view_command(sub)
+    add_loop_command(sub)
+    add_virtual_arm_command(sub)
     return p
 
 

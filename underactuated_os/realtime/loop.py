@@ -34,7 +34,7 @@ from ..simulation.log import SimulationLog
 from ..simulation.simulator import control_step, prepare_run
 from .clock import MonotonicClock
 from .interface import ArmInterface
-from .safety import SensorWatchdog, StopSignals, limit_reason
+from .safety import SensorWatchdog, StopSignals, limit_reason, realtime_priority
 from .timing import TimingStats
 
 __all__ = ["COMPLETED", "ControlLoop", "LoopResult"]
@@ -80,7 +80,11 @@ class ControlLoop:
         torque_limit: symmetric limit on each active torque [N m] (default: the URDF's effort limits).
         saturate: clip a torque beyond the limit (as ``simulate`` does) instead of stopping.
         watchdog_s: the longest time without a new sample [s] (default: 10 periods, at least 20 ms).
-        max_overruns: overruns allowed before the loop stops.
+        max_overruns: overruns in a row allowed before the loop stops (a period that ends after the next deadline
+            is one; a period on time resets the count).
+        max_total_overruns: overruns allowed in the whole run (None: no limit).
+        priority: run the loop's thread under the real-time scheduler ``SCHED_FIFO`` at this priority (1-99; Linux,
+            root or ``CAP_SYS_NICE``), restored at the end; None (default): the normal scheduler.
         law: ``"python"`` (the supervisor's own step) or ``"compiled"`` (:class:`~.compiled_law.CompiledTracking`).
         release_brakes: release the brakes at start when they hold.
         log_path: where the log is written at the end (``.npz`` and ``.csv``), atomically; None: not written.
@@ -90,8 +94,8 @@ class ControlLoop:
 
     def __init__(self, arm: ArmInterface, controller, *, duration_s: float, period_s: float = 0.002,
                  reference: Callable | None = None, policy: str = "raise", switch_to=None, stop_when=None,
-                 torque_limit=None, saturate: bool = False, watchdog_s: float | None = None, max_overruns: int = 50,
-                 law: str = "python", release_brakes: bool = True, log_path: str | os.PathLike | None = None,
+                 torque_limit=None, saturate: bool = False, watchdog_s: float | None = None, max_overruns: int = 10,
+                 max_total_overruns: int | None = None, priority: int | None = None, law: str = "python", release_brakes: bool = True, log_path: str | os.PathLike | None = None,
                  handle_signals: bool = True, clock=None):
         self.arm = arm
         self.period_s = check_number("period_s", period_s, low=0.0, low_open=True, unit=" s",
@@ -99,6 +103,9 @@ class ControlLoop:
         self.watchdog_s = (max(10 * self.period_s, 0.02) if watchdog_s is None else
                            check_number("watchdog_s", watchdog_s, low=0.0, low_open=True, unit=" s"))
         self.max_overruns = check_int("max_overruns", max_overruns, low=0)
+        self.max_total_overruns = (None if max_total_overruns is None else
+                                   check_int("max_total_overruns", max_total_overruns, low=0))
+        self.priority = None if priority is None else check_int("priority", priority, low=1, high=99)
         self.law = check_choice("law", law, ("python", "compiled"), "Pass law='python' or law='compiled'.")
         self.saturate = bool(saturate)
         self.release_brakes = bool(release_brakes)
@@ -141,7 +148,8 @@ class ControlLoop:
         log = SimulationLog.empty(robot, sup, n_steps + 1, {
             "control_dt_s": dt, "duration_s": float(self._run_args["duration"]), "engine": "realtime loop",
             "arm": arm.name, "law": self.law, "clock": type(clock).__name__, "watchdog_s": self.watchdog_s,
-            "max_overruns": self.max_overruns, "torque_limit_source": source,
+            "max_overruns": self.max_overruns, "max_total_overruns": self.max_total_overruns,
+            "priority": self.priority, "torque_limit_source": source,
             "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
             **dict(getattr(arm, "meta", {}) or {})})
         timing = TimingStats(n_steps + 1, dt)
@@ -149,7 +157,8 @@ class ControlLoop:
         monitor = LimitMonitor(robot)
         sup.reset()
         rows, reason, fault = 0, COMPLETED, False
-        with StopSignals(self.handle_signals) as signals:
+        with StopSignals(self.handle_signals) as signals, realtime_priority(self.priority) as granted:
+            log.meta["priority_granted"] = granted
             try:
                 rows, reason, fault = self._periods(sup, log, timing, watchdog, monitor, signals, limit, n_steps)
             except BaseException as e:  # KeyboardInterrupt outside the main thread, or an arm that failed
@@ -157,11 +166,13 @@ class ControlLoop:
                 log.events.append({"t": rows * dt, "kind": "error", "error": type(e).__name__, "message": str(e)})
                 safe = self._safe_state(log, rows, reason)
                 self._finish(log, rows, timing, watchdog, reason, safe)
+                self._close(log)
                 raise
             finally:
                 if not log.events_of("safe_stop"):
                     safe = self._safe_state(log, rows, reason)
         self._finish(log, rows, timing, watchdog, reason, safe)
+        self._close(log)
         path = None
         if self.log_path is not None:
             path = log.save(self.log_path)[0]
@@ -174,7 +185,7 @@ class ControlLoop:
             arm.command_brakes(False)
             log.events.append({"t": 0.0, "kind": "brake_command", "engage": False, "source": "loop start"})
         t0 = clock.now()
-        k = row = 0
+        k = row = in_a_row = 0
         while k <= n_steps:
             deadline = t0 + k * dt
             clock.sleep_until(deadline)
@@ -221,15 +232,22 @@ class ControlLoop:
                 return row, COMPLETED, False
             k += 1
             now = clock.now()
-            if now > t0 + k * dt + 1e-12 * dt:  # this period's work ran past the next deadline
-                timing.overruns += 1
-                late = int(np.floor((now - t0) / dt)) + 1
-                timing.skipped += late - k
-                log.events.append({"t": t, "kind": "overrun", "skipped": late - k})
-                k = late
-                if timing.overruns > self.max_overruns:
-                    return row, (f"too many overruns: {timing.overruns} periods ran past their deadline "
-                                 f"(max_overruns {self.max_overruns}, period {dt * 1e3:.3g} ms)"), True
+            if now <= t0 + k * dt + 1e-12 * dt:
+                in_a_row = 0
+                continue
+            # this period's work ran past the next deadline: the deadlines missed are skipped
+            timing.overruns += 1
+            in_a_row += 1
+            late = int(np.floor((now - t0) / dt)) + 1
+            timing.skipped += late - k
+            log.events.append({"t": t, "kind": "overrun", "skipped": late - k})
+            k = late
+            if in_a_row > self.max_overruns:
+                return row, (f"too many overruns: {in_a_row} periods in a row ran past their deadline "
+                             f"(max_overruns {self.max_overruns}, period {dt * 1e3:.3g} ms)"), True
+            if self.max_total_overruns is not None and timing.overruns > self.max_total_overruns:
+                return row, (f"too many overruns: {timing.overruns} periods ran past their deadline "
+                             f"(max_total_overruns {self.max_total_overruns}, period {dt * 1e3:.3g} ms)"), True
         return row, COMPLETED, False
 
     def _safe_state(self, log: SimulationLog, rows: int, reason: str) -> bool:
@@ -250,11 +268,14 @@ class ControlLoop:
                 log.events.append({"t": t, "kind": "error", "error": type(e).__name__, "message": f"brakes: {e}"})
         log.events.append({"t": max(rows - 1, 0) * self.period_s, "kind": "safe_stop", "reason": reason, "torque": "zero",
                            "brakes": "engaged" if arm.has_brakes else "not modeled", "commands_ok": ok})
-        try:
-            arm.close()
-        except Exception as e:  # noqa: BLE001
-            log.events.append({"t": t, "kind": "error", "error": type(e).__name__, "message": f"close: {e}"})
         return ok
+
+    def _close(self, log: SimulationLog) -> None:
+        try:
+            self.arm.close()
+        except Exception as e:  # noqa: BLE001 - the safe state was commanded already
+            log.events.append({"t": self.clock.now(), "kind": "error", "error": type(e).__name__,
+                               "message": f"close: {e}"})
 
     def _finish(self, log, rows, timing, watchdog, reason, safe) -> None:
         log.truncated(rows)

@@ -8,6 +8,7 @@ loop then commands the safe state (:meth:`~underactuated_os.realtime.loop.Contro
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 
@@ -16,7 +17,7 @@ import numpy as np
 from ..simulation.limits import LimitMonitor
 from .interface import Measurement
 
-__all__ = ["SensorWatchdog", "StopSignals", "limit_reason"]
+__all__ = ["SensorWatchdog", "StopSignals", "limit_reason", "realtime_priority"]
 
 
 class SensorWatchdog:
@@ -97,3 +98,24 @@ class StopSignals:
         if self.received is None:
             return None
         return f"signal {signal.Signals(self.received).name} received: stop requested"
+
+
+@contextlib.contextmanager
+def realtime_priority(priority: int | None):
+    """Run the calling thread under ``SCHED_FIFO`` at ``priority`` inside the block (where the platform and the
+    process's rights allow it), the previous policy restored after; yields whether it was granted.
+    """
+    if priority is None or not hasattr(os, "sched_setscheduler"):
+        yield False
+        return
+    try:
+        old_policy, old_param = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+    except OSError:  # no rights (not root, no CAP_SYS_NICE): the normal scheduler
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        with contextlib.suppress(OSError):
+            os.sched_setscheduler(0, old_policy, old_param)
