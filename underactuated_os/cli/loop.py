@@ -1,5 +1,6 @@
 """``uos loop ROBOT``: the real-time control loop against the in-process simulated arm, MuJoCo, or the virtual arm
-over UDP (started here, or already running with ``--port``), with its timing and safe stop."""
+over UDP (started here, or already running with ``--port``), with its timing and safe stop.
+"""
 
 from __future__ import annotations
 

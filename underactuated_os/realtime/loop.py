@@ -95,7 +95,8 @@ class ControlLoop:
     def __init__(self, arm: ArmInterface, controller, *, duration_s: float, period_s: float = 0.002,
                  reference: Callable | None = None, policy: str = "raise", switch_to=None, stop_when=None,
                  torque_limit=None, saturate: bool = False, watchdog_s: float | None = None, max_overruns: int = 10,
-                 max_total_overruns: int | None = None, priority: int | None = None, law: str = "python", release_brakes: bool = True, log_path: str | os.PathLike | None = None,
+                 max_total_overruns: int | None = None, priority: int | None = None, law: str = "python",
+                 release_brakes: bool = True, log_path: str | os.PathLike | None = None,
                  handle_signals: bool = True, clock=None):
         self.arm = arm
         self.period_s = check_number("period_s", period_s, low=0.0, low_open=True, unit=" s",
@@ -266,8 +267,9 @@ class ControlLoop:
             except Exception as e:  # noqa: BLE001
                 ok = False
                 log.events.append({"t": t, "kind": "error", "error": type(e).__name__, "message": f"brakes: {e}"})
-        log.events.append({"t": max(rows - 1, 0) * self.period_s, "kind": "safe_stop", "reason": reason, "torque": "zero",
-                           "brakes": "engaged" if arm.has_brakes else "not modeled", "commands_ok": ok})
+        log.events.append({"t": max(rows - 1, 0) * self.period_s, "kind": "safe_stop", "reason": reason,
+                           "torque": "zero", "brakes": "engaged" if arm.has_brakes else "not modeled",
+                           "commands_ok": ok})
         return ok
 
     def _close(self, log: SimulationLog) -> None:

@@ -44,8 +44,8 @@ FLAG_BRAKES = 1
 FLAG_TORQUE_TIMEOUT = 2
 FLAG_FAULT = 4
 
-STATUS_FIELDS = ("received", "dropped_malformed", "dropped_unknown", "dropped_stale", "sent", "lost_simulated", "reordered_simulated",
-                 "torque_timeouts", "periods", "overruns")
+STATUS_FIELDS = ("received", "dropped_malformed", "dropped_unknown", "dropped_stale", "sent", "lost_simulated",
+                 "reordered_simulated", "torque_timeouts", "periods", "overruns")
 """The virtual arm's counters in a STATUS message."""
 
 

@@ -151,7 +151,7 @@ class VirtualArmClient:
         return {k: int(x) for k, x in zip(P.STATUS_FIELDS, m.values, strict=True)}
 
     def counters(self) -> dict:
-        """This client's counters and the arm's (``arm_...``), for the log."""
+        """The client's counters and the arm's (``arm_...``), for the log."""
         out = dict(self.stats)
         try:
             out.update({f"arm_{k}": v for k, v in self.status().items()})
