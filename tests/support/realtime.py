@@ -39,6 +39,8 @@ class RecordingArm:
         self.reads = 0
         self._frozen = None
         self.closed = False
+        if hasattr(inner, "counters"):
+            self.counters = inner.counters
 
     def open(self):
         self.inner.open()
@@ -79,8 +81,9 @@ class RecordingArm:
 class FaultySupervisor:
     """Wraps a supervisor: raises ``error`` from ``raise_at_s`` on, or sleeps ``stall_s`` in every step."""
 
-    def __init__(self, sup, *, raise_at_s=None, error=RuntimeError("injected controller bug"), stall_s=0.0):
-        self.sup, self.raise_at_s, self.error, self.stall_s = sup, raise_at_s, error, stall_s
+    def __init__(self, sup, *, raise_at_s=None, error=None, stall_s=0.0):
+        self.sup, self.raise_at_s, self.stall_s = sup, raise_at_s, stall_s
+        self.error = RuntimeError("injected controller bug") if error is None else error
         self.robot, self.coords, self.active = sup.robot, sup.coords, sup.active
 
     def reset(self):
@@ -108,17 +111,24 @@ def assert_safe(result, arm: RecordingArm, reason: str):
     assert reason in result.reason
     assert result.safe
     assert np.array_equal(arm.torques[-1], np.zeros(arm.robot.n_active))
-    assert arm.brakes[-1] is True and arm.brakes_engaged()
+    assert arm.brakes[-1] is True
+    counters = result.log.meta.get("arm_counters")
+    if counters is not None:  # the virtual arm said, after the safe state's commands, that its brakes hold
+        assert counters["arm_brakes_engaged"] == 1, counters
+    else:
+        assert arm.brakes_engaged()
     stops = result.log.events_of("safe_stop")
     assert len(stops) == 1 and reason in stops[0]["reason"] and stops[0]["torque"] == "zero"
     assert reason in result.log.meta["stop_reason"]
     assert arm.closed
 
 
-def children() -> list[psutil.Process]:
-    """This process's living descendants (zombies reaped first)."""
+def children(ignore=()) -> list[psutil.Process]:
+    """This process's living descendants but those of pids ``ignore`` (a module's shared virtual arm)."""
     out = []
     for c in psutil.Process().children(recursive=True):
+        if c.pid in ignore:
+            continue
         try:
             if c.status() != psutil.STATUS_ZOMBIE:
                 out.append(c)

@@ -54,6 +54,8 @@ def _cmd_loop(args) -> int:
         loop = ControlLoop(arm, ctrl, reference=reference, duration_s=args.duration, period_s=args.period,
                            law=args.law, torque_limit=args.torque_limit, watchdog_s=args.watchdog,
                            max_overruns=args.max_overruns, priority=args.priority, log_path=Path(out) / "loop")
+        print(f"running the loop on the {arm.name} for {args.duration:g} s (SIGINT or SIGTERM stops it safely)",
+              flush=True)
         result = loop.run()
     finally:
         if child is not None:

@@ -139,45 +139,48 @@ class ControlLoop:
             InvalidArgument: a setting out of its domain (checked before any torque is written).
         """
         arm, clock, dt = self.arm, self.clock, self.period_s
-        arm.open()
-        try:
-            sup, limit, source, n_steps = self._prepare(arm.read())
-        except BaseException:
-            arm.close()
-            raise
-        robot = arm.robot
-        log = SimulationLog.empty(robot, sup, n_steps + 1, {
-            "control_dt_s": dt, "duration_s": float(self._run_args["duration"]), "engine": "realtime loop",
-            "arm": arm.name, "law": self.law, "clock": type(clock).__name__, "watchdog_s": self.watchdog_s,
-            "max_overruns": self.max_overruns, "max_total_overruns": self.max_total_overruns,
-            "priority": self.priority, "torque_limit_source": source,
-            "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
-            **dict(getattr(arm, "meta", {}) or {})})
-        timing = TimingStats(n_steps + 1, dt)
-        watchdog = SensorWatchdog(self.watchdog_s)
-        monitor = LimitMonitor(robot)
-        sup.reset()
-        rows, reason, fault = 0, COMPLETED, False
-        with StopSignals(self.handle_signals) as signals, realtime_priority(self.priority) as granted:
-            log.meta["priority_granted"] = granted
+        with StopSignals(self.handle_signals) as signals:  # a signal from here on ends in the safe state
+            arm.open()
             try:
-                rows, reason, fault = self._periods(sup, log, timing, watchdog, monitor, signals, limit, n_steps)
-            except BaseException as e:  # KeyboardInterrupt outside the main thread, or an arm that failed
-                reason, fault = f"loop interrupted: {type(e).__name__}: {e}", True
-                log.events.append({"t": rows * dt, "kind": "error", "error": type(e).__name__, "message": str(e)})
-                safe = self._safe_state(log, rows, reason)
-                self._finish(log, rows, timing, watchdog, reason, safe)
-                self._close(log)
+                sup, limit, source, n_steps = self._prepare(arm.read())
+            except BaseException:
+                arm.close()
                 raise
-            finally:
-                if not log.events_of("safe_stop"):
-                    safe = self._safe_state(log, rows, reason)
+            robot = arm.robot
+            log = SimulationLog.empty(robot, sup, n_steps + 1, {
+                "control_dt_s": dt, "duration_s": float(self._run_args["duration"]), "engine": "realtime loop",
+                "arm": arm.name, "law": self.law, "clock": type(clock).__name__, "watchdog_s": self.watchdog_s,
+                "max_overruns": self.max_overruns, "max_total_overruns": self.max_total_overruns,
+                "priority": self.priority, "torque_limit_source": source,
+                "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
+                **dict(getattr(arm, "meta", {}) or {})})
+            timing = TimingStats(n_steps + 1, dt)
+            watchdog = SensorWatchdog(self.watchdog_s)
+            monitor = LimitMonitor(robot)
+            sup.reset()
+            rows, reason, fault = 0, COMPLETED, False
+            with realtime_priority(self.priority) as granted:
+                log.meta["priority_granted"] = granted
+                try:
+                    rows, reason, fault = self._periods(sup, log, timing, watchdog, monitor, signals, limit,
+                                                        n_steps)
+                except BaseException as e:  # KeyboardInterrupt outside the main thread, or an arm that failed
+                    reason, fault = f"loop interrupted: {type(e).__name__}: {e}", True
+                    log.events.append({"t": rows * dt, "kind": "error", "error": type(e).__name__,
+                                       "message": str(e)})
+                    self._end(log, rows, timing, watchdog, reason, self._safe_state(log, rows, reason))
+                    raise
+                finally:
+                    if not log.events_of("safe_stop"):
+                        safe = self._safe_state(log, rows, reason)
+            path = self._end(log, rows, timing, watchdog, reason, safe)
+        return LoopResult(log, reason, fault, safe, path)
+
+    def _end(self, log, rows, timing, watchdog, reason, safe) -> Path | None:
+        """After the safe state: the log's last meta, the arm closed, the log written (atomically)."""
         self._finish(log, rows, timing, watchdog, reason, safe)
         self._close(log)
-        path = None
-        if self.log_path is not None:
-            path = log.save(self.log_path)[0]
-        return LoopResult(log, reason, fault, safe, path)
+        return None if self.log_path is None else log.save(self.log_path)[0]
 
     def _periods(self, sup, log, timing, watchdog, monitor, signals, limit, n_steps) -> tuple[int, str, bool]:
         """The periods of the run; returns (rows logged, reason, fault)."""

@@ -13,8 +13,10 @@ STATE      from arm  q (nq), v (nv) as measured; flags: bit 0 brakes engaged, bi
 TORQUE     to arm    tau (r) [N m], held until the next one (zero after the arm's torque timeout)
 BRAKE      to arm    none; flags bit 0: engage (1) or release (0)
 STATUS_REQ to arm    none; the arm answers STATUS
-STATUS     from arm  the arm's counters, in the order of :data:`STATUS_FIELDS`
+STATUS     from arm  the arm's counters, in the order of :data:`STATUS_FIELDS`; flags bit 0 brakes engaged
 BYE        to arm    none; the arm stops streaming and ends
+FAULTS     to arm    loss, reorder, delay [s], stop after [s], freeze after [s] (negative: never): the fault
+                     injection of :class:`~.virtual_arm.VirtualArmServer`, set while it runs (rehearsals, tests)
 ========== ========= =================================================================================
 
 :func:`decode` returns None for anything else (wrong magic, version or type, short, wrong length, a count that
@@ -36,9 +38,9 @@ HEADER = struct.Struct("<4sBBBBId")
 """magic, version, type, flags, count, seq, timestamp [s]."""
 MAX_VALUES = 255
 
-HELLO, INFO, RESET, STATE, TORQUE, BRAKE, STATUS_REQ, STATUS, BYE = range(1, 10)
+HELLO, INFO, RESET, STATE, TORQUE, BRAKE, STATUS_REQ, STATUS, BYE, FAULTS = range(1, 11)
 TYPES = {HELLO: "HELLO", INFO: "INFO", RESET: "RESET", STATE: "STATE", TORQUE: "TORQUE", BRAKE: "BRAKE",
-         STATUS_REQ: "STATUS_REQ", STATUS: "STATUS", BYE: "BYE"}
+         STATUS_REQ: "STATUS_REQ", STATUS: "STATUS", BYE: "BYE", FAULTS: "FAULTS"}
 
 FLAG_BRAKES = 1
 FLAG_TORQUE_TIMEOUT = 2

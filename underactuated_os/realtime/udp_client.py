@@ -148,7 +148,9 @@ class VirtualArmClient:
             VirtualArmError: no answer within ``timeout_s`` [s].
         """
         m = self._wait_for("STATUS", P.STATUS, lambda: self._send(P.STATUS_REQ), timeout_s)
-        return {k: int(x) for k, x in zip(P.STATUS_FIELDS, m.values, strict=True)}
+        out = {k: int(x) for k, x in zip(P.STATUS_FIELDS, m.values, strict=True)}
+        out["brakes_engaged"] = int(bool(m.flags & P.FLAG_BRAKES))
+        return out
 
     def counters(self) -> dict:
         """The client's counters and the arm's (``arm_...``), for the log."""
@@ -158,6 +160,26 @@ class VirtualArmClient:
         except VirtualArmError as e:
             out["arm_status_error"] = str(e)
         return out
+
+    def inject_faults(self, loss: float = 0.0, reorder: float = 0.0, delay_s: float = 0.0,
+                      stop_after_s: float | None = None, freeze_after_s: float | None = None) -> None:
+        """Set the virtual arm's fault injection (:meth:`.virtual_arm.VirtualArmServer.set_faults`; times after
+        the next RESET, which :meth:`open` sends); works before :meth:`open` too (a socket of its own).
+        """
+        values = [loss, reorder, delay_s, -1.0 if stop_after_s is None else stop_after_s,
+                  -1.0 if freeze_after_s is None else freeze_after_s]
+        own = self.sock is None
+        if own:
+            self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.sock.bind((HOST, 0))
+            self.sock.setblocking(False)
+        try:
+            self._send(P.FAULTS, values)
+            if own:  # a STATUS round trip: the FAULTS message was handled
+                self.status()
+        finally:
+            if own:
+                self.close()
 
     def shutdown(self) -> None:
         """Ask the virtual arm to end (BYE)."""

@@ -7,8 +7,9 @@ received (zero after ``torque_timeout_s`` without one, as a drive's watchdog doe
 deadlines it reads and answers what arrives; a packet it cannot decode is dropped and counted, never raised.
 
 Fault injection for rehearsals and tests: ``loss`` (each STATE dropped with this probability), ``reorder`` (held
-back and sent after the next one), ``delay_s`` (every STATE sent this late), ``stop_after_s`` (no STATE after
-this time: a dead link), ``freeze_after_s`` (the STATE's timestamp and values stop changing: a frozen encoder).
+back and sent after the next one), ``delay_s`` (every STATE sent this late), ``stop_after_s`` (no STATE from
+this long after the start or the last RESET: a dead link), ``freeze_after_s`` (from then, the STATE's timestamp
+and values stop changing: a frozen encoder); given at start or changed while it runs (a FAULTS message).
 It runs in its own process (``uos virtual-arm ROBOT``, :mod:`.process`).
 """
 
@@ -46,7 +47,8 @@ class VirtualArmServer:
         sensor: encoder quantization and noise of the STATE messages.
         brakes_engaged: whether the passive brakes hold at start (as a powered-down arm's do).
         loss, reorder: probabilities in [0, 1); delay_s: the STATE's delay [s].
-        stop_after_s, freeze_after_s: times [s] after which the STATE stops, or freezes (None: never).
+        stop_after_s, freeze_after_s: times [s] after the start or the last RESET from which the STATE stops, or
+            freezes (None: never).
         torque_timeout_s: the torque falls to zero after this long without a TORQUE message [s].
         port: the UDP port (0: any free one, see :attr:`port`); seed: of the loss and noise generators.
     """
@@ -57,11 +59,7 @@ class VirtualArmServer:
                  freeze_after_s: float | None = None, torque_timeout_s: float = 0.05, port: int = 0, seed: int = 0):
         self.robot = robot
         self.period_s = check_number("period_s", period_s, low=0.0, low_open=True, unit=" s")
-        for name, p in (("loss", loss), ("reorder", reorder)):
-            check_number(name, p, low=0.0, high=1.0, high_open=True, fix="Pass a probability in [0, 1).")
-        self.loss, self.reorder = float(loss), float(reorder)
-        self.delay_s = check_number("delay_s", delay_s, low=0.0, unit=" s")
-        self.stop_after_s, self.freeze_after_s = stop_after_s, freeze_after_s
+        self.set_faults(loss, reorder, delay_s, stop_after_s, freeze_after_s)
         self.torque_timeout_s = check_number("torque_timeout_s", torque_timeout_s, low=0.0, low_open=True)
         self.plant = make_plant(engine, robot, self.period_s, substeps)
         self.has_brakes = bool(self.plant.has_brakes) and robot.n_passive > 0
@@ -75,7 +73,7 @@ class VirtualArmServer:
         self.counters = dict.fromkeys(P.STATUS_FIELDS, 0)
         self.client: tuple[str, int] | None = None
         self._expect = {P.TORQUE: robot.n_active, P.RESET: robot.nq + robot.nv, P.HELLO: 0, P.BRAKE: 0,
-                        P.STATUS_REQ: 0, P.BYE: 0}
+                        P.STATUS_REQ: 0, P.BYE: 0, P.FAULTS: 5}
         self._seq = 0
         self._torque_seq = -1
         self._tau = np.zeros(robot.n_active)
@@ -86,9 +84,24 @@ class VirtualArmServer:
         self._queue: list[tuple[float, int, bytes]] = []  # (send time, seq, bytes): the delayed STATEs
         self._frozen: tuple | None = None  # (stamp, values, flags) of the last STATE
         self._t0 = time.monotonic()
+        self._reset_at = 0.0  # the stamp of the last RESET [s]
         self._done = False
         self._reset(np.asarray(robot.neutral() if q0 is None else robot.check_q(q0, "q0"), float),
                     np.zeros(robot.nv))
+
+    def set_faults(self, loss: float = 0.0, reorder: float = 0.0, delay_s: float = 0.0,
+                   stop_after_s: float | None = None, freeze_after_s: float | None = None) -> None:
+        """The fault injection (see the class): loss and reorder probabilities, delay [s], stop and freeze times
+        [s] after the start or the last RESET (None: never).
+        """
+        for name, p in (("loss", loss), ("reorder", reorder)):
+            check_number(name, p, low=0.0, high=1.0, high_open=True, fix="Pass a probability in [0, 1).")
+        self.loss, self.reorder = float(loss), float(reorder)
+        self.delay_s = check_number("delay_s", delay_s, low=0.0, high=1.0, unit=" s")
+        self.stop_after_s = None if stop_after_s is None else check_number("stop_after_s", stop_after_s, low=0.0)
+        self.freeze_after_s = None if freeze_after_s is None else check_number("freeze_after_s", freeze_after_s,
+                                                                               low=0.0)
+        self._frozen = None
 
     def _reset(self, q, v) -> None:
         v = np.array(v, dtype=float)
@@ -116,6 +129,8 @@ class VirtualArmServer:
             self.engaged = bool(m.flags & P.FLAG_BRAKES) and self.has_brakes
             self._reset(m.values[: self.robot.nq], m.values[self.robot.nq:])
             self._torque_seq = -1
+            self._reset_at = self._stamp(now)
+            self._frozen = None
         elif m.kind == P.TORQUE:
             if m.seq <= self._torque_seq:
                 self.counters["dropped_stale"] += 1
@@ -130,10 +145,16 @@ class VirtualArmServer:
                 self.plant.lock()
             self.engaged = engage
         elif m.kind == P.STATUS_REQ:
-            self._send(P.encode(P.STATUS, self._seq, self._stamp(now),
-                                [self.counters[k] for k in P.STATUS_FIELDS]), addr)
+            self._send(P.encode(P.STATUS, self._seq, self._stamp(now), [self.counters[k] for k in P.STATUS_FIELDS],
+                                P.FLAG_BRAKES if self.engaged else 0), addr)
         elif m.kind == P.BYE:
             self._done = True
+        elif m.kind == P.FAULTS:
+            loss, reorder, delay, stop, freeze = m.values
+            try:
+                self.set_faults(loss, reorder, delay, None if stop < 0 else stop, None if freeze < 0 else freeze)
+            except ValueError:  # out of range: dropped like any malformed message
+                self.counters["dropped_malformed"] += 1
         else:
             self.counters["dropped_unknown"] += 1
 
@@ -173,9 +194,10 @@ class VirtualArmServer:
             self._send(data, self.client)
 
     def _publish(self, now: float, stamp: float) -> None:
-        if self.client is None or (self.stop_after_s is not None and stamp > self.stop_after_s):
+        since = stamp - self._reset_at
+        if self.client is None or (self.stop_after_s is not None and since > self.stop_after_s):
             return
-        if self.freeze_after_s is not None and stamp > self.freeze_after_s and self._frozen is not None:
+        if self.freeze_after_s is not None and since > self.freeze_after_s and self._frozen is not None:
             stamp, values, flags = self._frozen  # a frozen encoder: the same sample, under new sequence numbers
         else:
             q, v = self.plant.state()
