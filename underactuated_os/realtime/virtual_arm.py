@@ -15,6 +15,7 @@ It runs in its own process (``uos virtual-arm ROBOT``, :mod:`.process`).
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 import select
 import socket
@@ -33,8 +34,9 @@ __all__ = ["CATCH_UP_PERIODS", "HOST", "VirtualArmServer"]
 
 HOST = "127.0.0.1"
 """The only address the virtual arm listens on."""
-CATCH_UP_PERIODS = 5
-"""Plant periods a late server advances at once to keep up with the clock; more are skipped (counted)."""
+CATCH_UP_PERIODS = 250
+"""Plant periods a late server advances at once to keep up with the wall clock (half a second at 2 ms); more are
+skipped (counted: the plant then lags the wall clock)."""
 
 
 class VirtualArmServer:
@@ -67,6 +69,8 @@ class VirtualArmServer:
         self._sensor_model = sensor
         self._rng = np.random.default_rng(seed)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        with contextlib.suppress(OSError):  # room for a burst (a flood is drained, dropped and counted)
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind((HOST, int(port)))
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
