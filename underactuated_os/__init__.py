@@ -57,6 +57,7 @@ from .exceptions import (
     UnderactuatedError,
     UnsupportedJoint,
     URDFError,
+    VirtualArmError,
 )
 from .kinematics import Launch, inverse_kinematics, plan_launch
 from .model import Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
@@ -87,6 +88,7 @@ from .singularity import (
     scaled_jacobian,
     singularity_map,
 )
+from .realtime import ArmInterface, ControlLoop, LoopResult, SimulatedArm, VirtualArmClient, VirtualArmProcess
 from .sizes import UNLIMITED, SizeLimits
 
 __version__ = "0.1.0"
@@ -95,6 +97,7 @@ __all__ = [
     "ActuationError",
     "Advice",
     "ArcPath",
+    "ArmInterface",
     "BrakedJointControl",
     "Brakes",
     "Cartesian",
@@ -103,6 +106,7 @@ __all__ = [
     "CompositePath",
     "Constant",
     "ControlCommand",
+    "ControlLoop",
     "CoordinateError",
     "CoordinateState",
     "CurvePath",
@@ -122,6 +126,7 @@ __all__ = [
     "LinePath",
     "LogFileError",
     "LookAhead",
+    "LoopResult",
     "MinimumJerk",
     "NameNotFound",
     "NoRegularChoice",
@@ -147,6 +152,7 @@ __all__ = [
     "Robot",
     "RobotNotFound",
     "Sensor",
+    "SimulatedArm",
     "SimulationError",
     "SimulationLog",
     "SingularityWarning",
@@ -167,6 +173,9 @@ __all__ = [
     "URDFError",
     "UnderactuatedError",
     "UnsupportedJoint",
+    "VirtualArmClient",
+    "VirtualArmError",
+    "VirtualArmProcess",
     "__version__",
     "advise",
     "bundled_robots",

@@ -12,8 +12,11 @@ a child process that dies with its parent).
 from .clock import IdealClock, MonotonicClock
 from .interface import ArmInterface, Measurement
 from .loop import COMPLETED, ControlLoop, LoopResult
+from .process import VirtualArmProcess
 from .simulated import SimulatedArm
 from .timing import TimingStats
+from .udp_client import VirtualArmClient
+from .virtual_arm import VirtualArmServer
 
 __all__ = [
     "COMPLETED",
@@ -25,4 +28,7 @@ __all__ = [
     "MonotonicClock",
     "SimulatedArm",
     "TimingStats",
+    "VirtualArmClient",
+    "VirtualArmProcess",
+    "VirtualArmServer",
 ]
