@@ -62,6 +62,7 @@ from .exceptions import (
 from .kinematics import Launch, inverse_kinematics, plan_launch
 from .model import Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
 from .paths import ArcPath, CompositePath, CurvePath, FramedPath, LinePath, Path
+from .realtime import ArmInterface, ControlLoop, LoopResult, SimulatedArm, VirtualArmClient, VirtualArmProcess
 from .simulation import (
     Brakes,
     Constant,
@@ -88,7 +89,6 @@ from .singularity import (
     scaled_jacobian,
     singularity_map,
 )
-from .realtime import ArmInterface, ControlLoop, LoopResult, SimulatedArm, VirtualArmClient, VirtualArmProcess
 from .sizes import UNLIMITED, SizeLimits
 
 __version__ = "0.1.0"
