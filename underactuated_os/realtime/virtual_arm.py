@@ -30,8 +30,10 @@ from ..simulation.plant import make_plant
 from ..simulation.sensors import Sensor, SensorState
 from . import protocol as P
 
-__all__ = ["CATCH_UP_PERIODS", "HOST", "VirtualArmServer"]
+__all__ = ["CATCH_UP_PERIODS", "HOST", "MIN_IDLE_FRACTION", "VirtualArmServer"]
 
+MIN_IDLE_FRACTION = 0.1
+"""The least time the server waits for packets in each of its periods, as a fraction of the period."""
 HOST = "127.0.0.1"
 """The only address the virtual arm listens on."""
 CATCH_UP_PERIODS = 250
@@ -163,23 +165,26 @@ class VirtualArmServer:
             self.counters["dropped_unknown"] += 1
 
     def _receive(self, until: float) -> None:
-        """Read and handle packets until the monotonic time ``until``."""
-        while True:
-            left = until - time.monotonic()
-            if left <= 0 or self._done:
+        """Read and handle packets until the monotonic time ``until``; at least once, and waiting at least
+        :data:`MIN_IDLE_FRACTION` of a period, even when late (a late server still answers, and leaves the CPU to
+        others now and then even under ``SCHED_FIFO``).
+        """
+        wait = max(until - time.monotonic(), MIN_IDLE_FRACTION * self.period_s)
+        while not self._done:
+            ready, _, _ = select.select([self.sock], [], [], wait)
+            if ready:
+                for _ in range(256):  # a burst: bounded per wake-up
+                    try:
+                        data, addr = self.sock.recvfrom(4096)
+                    except (BlockingIOError, InterruptedError):
+                        break
+                    except OSError:  # e.g. ICMP port unreachable from a gone client
+                        break
+                    self._handle(data, addr, time.monotonic())
+                self._flush(time.monotonic())
+            wait = until - time.monotonic()
+            if wait <= 0:
                 return
-            ready, _, _ = select.select([self.sock], [], [], left)
-            if not ready:
-                return
-            for _ in range(256):  # a burst: bounded per wake-up
-                try:
-                    data, addr = self.sock.recvfrom(4096)
-                except (BlockingIOError, InterruptedError):
-                    break
-                except OSError:  # e.g. ICMP port unreachable from a gone client
-                    break
-                self._handle(data, addr, time.monotonic())
-            self._flush(time.monotonic())
 
     # ------------------------------------------------------------------ sending
     def _stamp(self, now: float) -> float:
