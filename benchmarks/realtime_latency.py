@@ -59,24 +59,16 @@ def main():
     p.add_argument("--out", default=None)
     args = p.parse_args()
     load_before = os.getloadavg()
-    arms = {}
-    try:
+    rows: dict = {}
+    for _ in range(args.rounds):
         for period in PERIODS_S:
-            for prio in PRIORITIES:
+            for prio in PRIORITIES:  # one virtual arm at a time (a SCHED_FIFO arm would starve a normal one)
                 extra = {} if prio is None else {"priority": prio}
-                arms[period, prio] = VirtualArmProcess("arai2dof", period_s=period, **extra)
-                arms[period, prio].start()
-        rows: dict = {}
-        for _ in range(args.rounds):
-            for period in PERIODS_S:
-                for law in LAWS:
-                    for prio in PRIORITIES:
+                with VirtualArmProcess("arai2dof", period_s=period, **extra) as arm:
+                    for law in LAWS:
                         print(f"{period * 1e3:g} ms, {law}, priority {prio}", file=sys.stderr, flush=True)
-                        r = run_once(arms[period, prio].port, period, law, prio, args.duration)
+                        r = run_once(arm.port, period, law, prio, args.duration)
                         rows.setdefault((period, law, prio), []).append(r)
-    finally:
-        for a in arms.values():
-            a.stop()
     load_after = os.getloadavg()
     table = []
     for (period, law, prio), rs in rows.items():
