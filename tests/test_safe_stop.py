@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.realtime import FaultySupervisor, RecordingArm, assert_safe, children, fig6a, wait_gone
+from support.realtime import FaultySupervisor, RecordingArm, arm_status, assert_safe, children, fig6a, wait_gone
 
 from underactuated_os.controllers import OperationalSpaceController
 from underactuated_os.controllers.supervisor import TrackingSupervisor
@@ -172,7 +172,10 @@ def test_sigterm_mid_run_of_uos_loop(tmp_path, virtual_arm):
     try:
         line = proc.stdout.readline()
         assert "running the loop" in line, (line, proc.stderr.read() if proc.poll() is not None else "")
-        time.sleep(0.5)  # the loop runs
+        before = arm_status(virtual_arm.port)["received"]
+        deadline = time.monotonic() + 30
+        while arm_status(virtual_arm.port)["received"] < before + 100 and time.monotonic() < deadline:
+            time.sleep(0.05)  # mid-run: the loop's torques arrive
         proc.send_signal(signal.SIGTERM)
         out, err = proc.communicate(timeout=30)
     finally:
@@ -185,7 +188,7 @@ def test_sigterm_mid_run_of_uos_loop(tmp_path, virtual_arm):
     assert "SIGTERM" in log.meta["stop_reason"] and log.meta["safe_state"]
     assert log.events_of("safe_stop")[0]["brakes"] == "engaged"
     assert log.meta["arm_counters"]["arm_brakes_engaged"] == 1
-    assert 0 < len(log) < 15_000
+    assert 0 < len(log) < 15_000  # stopped mid-run
     assert children(ignore={virtual_arm.pid}) == []
 
 

@@ -123,6 +123,27 @@ def assert_safe(result, arm: RecordingArm, reason: str):
     assert arm.closed
 
 
+def arm_status(port: int, timeout_s: float = 2.0) -> dict:
+    """A virtual arm's counters, asked from a socket of our own (it does not take the arm's stream)."""
+    import socket
+
+    from underactuated_os.realtime import protocol as P
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        s.settimeout(0.1)
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            s.sendto(P.encode(P.STATUS_REQ, 1, 0.0), ("127.0.0.1", port))
+            try:
+                m = P.decode(s.recv(4096), {P.STATUS: len(P.STATUS_FIELDS)})
+            except TimeoutError:
+                continue
+            if m is not None and m.kind == P.STATUS:
+                return dict(zip(P.STATUS_FIELDS, map(int, m.values), strict=True))
+    raise AssertionError(f"no STATUS from the virtual arm at port {port}")
+
+
 def children(ignore=()) -> list[psutil.Process]:
     """This process's living descendants but those of pids ``ignore`` (a module's shared virtual arm)."""
     out = []
