@@ -209,3 +209,18 @@ def test_virtual_arm_dies_with_a_killed_parent():
         if parent.poll() is None:
             parent.kill()
             parent.wait()
+
+
+def test_singularity_under_the_brake_policy_engages_the_brakes_and_carries_on():
+    s, inner = fig6a()
+    arm = RecordingArm(inner)
+    c = s.controller
+    strict = OperationalSpaceController(c.robot, c.coords, list(c.active), c.gains, dt=c.dt,
+                                        singularity_threshold=0.999)
+    result = _run(arm, strict, s.reference, policy="brake")
+    assert result.reason == "completed" and not result.fault and result.safe
+    assert result.log.events_of("singularity")[0]["policy"] == "brake"
+    assert arm.brakes == [True, True]  # the supervisor's command at once, then the safe state's
+    assert np.all(result.log.mode[1:] == "braked") and np.all(result.log.brake[1:])
+    _, v = inner.true_state()
+    assert v[inner.robot.passive_idx][0] == 0.0  # the passive joint held by its brake
