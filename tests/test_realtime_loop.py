@@ -119,7 +119,6 @@ def test_monotonic_clock_run_keeps_its_deadlines_and_writes_the_log(tmp_path):
 
 
 def test_compiled_law_matches_the_python_law():
-    pytest.importorskip("casadi")
     logs = {}
     for law in ("python", "compiled"):
         s, arm = fig6a()

@@ -5,7 +5,14 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 """
 
 from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
-from .controllers import ControlCommand, OperationalSpaceController, PIDGains, eq11_torque, square_system_torque
+from .controllers import (
+    ControlCommand,
+    OperationalSpaceController,
+    PIDGains,
+    SampledDampingController,
+    eq11_torque,
+    square_system_torque,
+)
 from .controllers.path_tracking import (
     PathTrackingController,
     SpeedProfile,
@@ -60,16 +67,22 @@ from .exceptions import (
     VirtualArmError,
 )
 from .kinematics import Launch, inverse_kinematics, plan_launch
-from .model import Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
+from .model import DryFriction, Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
 from .paths import ArcPath, CompositePath, CurvePath, FramedPath, LinePath, Path
 from .realtime import ArmInterface, ControlLoop, LoopResult, SimulatedArm, VirtualArmClient, VirtualArmProcess
 from .simulation import (
+    BandLimitedNoise,
     Brakes,
     Constant,
+    Disturbance,
+    Encoder,
+    Hardware,
     LookAhead,
     MinimumJerk,
+    Motor,
     Plant,
     Ramp,
+    RandomSteps,
     Sensor,
     SimulationLog,
     SingularityWarning,
@@ -80,6 +93,7 @@ from .simulation import (
     look_ahead,
     simulate,
     stiffness,
+    wrench_at,
 )
 from .singularity import (
     coupling_measure,
@@ -98,6 +112,7 @@ __all__ = [
     "Advice",
     "ArcPath",
     "ArmInterface",
+    "BandLimitedNoise",
     "BrakedJointControl",
     "Brakes",
     "Cartesian",
@@ -110,13 +125,17 @@ __all__ = [
     "CoordinateError",
     "CoordinateState",
     "CurvePath",
+    "Disturbance",
+    "DryFriction",
     "DurationMismatch",
     "DynamicSingularityError",
+    "Encoder",
     "EngineError",
     "EulerAngles",
     "FrameNotFound",
     "FramedPath",
     "FunctionCoordinates",
+    "Hardware",
     "InvalidArgument",
     "InvalidArgumentType",
     "JointCoordinates",
@@ -128,6 +147,7 @@ __all__ = [
     "LookAhead",
     "LoopResult",
     "MinimumJerk",
+    "Motor",
     "NameNotFound",
     "NoRegularChoice",
     "NonPhysicalModel",
@@ -147,10 +167,12 @@ __all__ = [
     "PointingDirection",
     "Polar",
     "Ramp",
+    "RandomSteps",
     "ResourceLimitError",
     "ResourcePathError",
     "Robot",
     "RobotNotFound",
+    "SampledDampingController",
     "Sensor",
     "SimulatedArm",
     "SimulationError",
@@ -201,5 +223,6 @@ __all__ = [
     "square_system_torque",
     "stiffness",
     "velocity_along_path",
+    "wrench_at",
     "write_planar_chain",
 ]

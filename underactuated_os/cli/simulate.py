@@ -14,6 +14,7 @@ def _cmd_simulate(args) -> int:
     from ..studies.arms import ARM_SCENARIOS
     from ..studies.tip_move import simulate_tip_move
     from ..viz import plot_response
+    from ..viz.figures import unit_of
 
     output_dir(args.out)
     robot = load_from_args(args)
@@ -24,12 +25,14 @@ def _cmd_simulate(args) -> int:
     move = simulate_tip_move(robot, scenario=ARM_SCENARIOS.get(args.robot), axes=args.axes, active=args.active,
                              switch_to=args.switch_to, q0=args.q0, step_m=args.step, duration_s=args.duration,
                              pole_rad_s=args.pole, policy=args.policy, engine=args.engine, substeps=args.substeps,
-                             limits=limits_from_args(args),
+                             limits=limits_from_args(args), orientation=args.orientation,
                              on_advice=lambda a: print(a.describe(args.robot)))
     log = move.log
     out = Path(args.out)
     log.save(out / "simulate")
-    plot_response(log, out / "simulate.png", title=f"{robot.name} ({args.engine}): {move.active[0]} moves {args.step}")
+    step_unit = {"mm": "m", "rad": "rad"}.get(unit_of(move.active[0], log).label, "")
+    plot_response(log, out / "simulate.png", robot=robot,
+                  title=f"{robot.name} ({args.engine}): {move.active[0]} moves {args.step:g} {step_unit}".rstrip())
     for e in log.events_of("singularity"):
         print(f"near a dynamic singularity at t = {e['t']:.4f} s (measure {e['measure']:.3e}): policy "
               f"{e['policy']!r} {'engaged the brakes' if e['policy'] == 'brake' else 'switched the components'}")
@@ -43,6 +46,8 @@ def add_simulate_command(sub) -> None:
                                         "compiled)")
     add_robot_args(s)
     s.add_argument("--axes", default=None, help="Cartesian components of the tip (default: those it can move along)")
+    s.add_argument("--orientation", action="store_true",
+                   help="let the advisor also offer the tip's roll, pitch and yaw (slower: more candidate sets)")
     s.add_argument("--engine", choices=["pinocchio", "mujoco", "compiled"], default="pinocchio",
                    help="the simulated plant: our RK4 on Pinocchio, MuJoCo built from the same URDF, or our RK4 "
                         "generated to C by CasADi (needs casadi and a C compiler; same numbers, faster)")

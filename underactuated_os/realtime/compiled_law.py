@@ -22,7 +22,7 @@ class CompiledTracking:
 
     Raises:
         InvalidArgument: a supervisor the compiled law does not cover (another policy, a launch, not a tracker).
-        CompiledBackendError, ImportError: no C compiler, or CasADi is not installed.
+        CompiledBackendError: no C compiler, or coordinates the compiled law does not cover.
     """
 
     def __init__(self, sup):

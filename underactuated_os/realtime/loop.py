@@ -242,7 +242,7 @@ class ControlLoop:
             # this period's work ran past the next deadline: the deadlines missed are skipped
             timing.overruns += 1
             in_a_row += 1
-            late = int(np.floor((now - t0) / dt)) + 1
+            late = min(int(np.floor((now - t0) / dt)) + 1, n_steps)  # the last period is always evaluated
             timing.skipped += late - k
             log.events.append({"t": t, "kind": "overrun", "skipped": late - k})
             k = late

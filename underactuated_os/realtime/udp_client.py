@@ -156,7 +156,7 @@ class VirtualArmClient:
         """The client's counters and the arm's (``arm_...``), for the log."""
         out = dict(self.stats)
         try:
-            out.update({f"arm_{k}": v for k, v in self.status().items()})
+            out.update({f"arm_{k}": v for k, v in self.status(2.0).items()})
         except VirtualArmError as e:
             out["arm_status_error"] = str(e)
         return out
@@ -176,7 +176,7 @@ class VirtualArmClient:
         try:
             self._send(P.FAULTS, values)
             if own:  # a STATUS round trip: the FAULTS message was handled
-                self.status()
+                self.status(self.timeout_s)
         finally:
             if own:
                 self.close()

@@ -4,7 +4,8 @@ The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every
 held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
 period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`; the substeps
 chosen from the plant's stiffness unless given, see :mod:`.stiffness`). The loop here is the same for every engine:
-the brake schedule and its delays, the sensors, the supervisor and its singularity policies, the torque limit
+the brake schedule and its delays, the sensors, the hardware between the controller and the plant (``hardware=``:
+motors, encoders, delays, :mod:`.hardware`), the supervisor and its singularity policies, the torque limit
 (``torque_limit=``, else the URDF's effort limits), the joint-limit reports (:mod:`.limits`), the events and the
 log. When the plant's state diverges, the error names the cause (:func:`divergence_cause`).
 """
@@ -30,9 +31,12 @@ from ..kinematics import Launch
 from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
+from .disturbance import Disturbance
+from .hardware import Hardware
+from .hardware_run import hardware_plant, start_hardware
 from .limits import LimitMonitor, effort_limits
 from .log import SimulationLog
-from .plant import Plant, make_plant
+from .plant import Plant
 from .run_size import check_run_size
 from .sensors import Sensor, SensorState
 from .stiffness import closed_loop_pole
@@ -153,6 +157,8 @@ def simulate(
     switch_to: Sequence[str] | None = None,
     engine: str | Plant = "pinocchio",
     limits: SizeLimits | None = None,
+    disturbance: Callable | None = None,
+    hardware: Hardware | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -186,6 +192,12 @@ def simulate(
             :class:`~underactuated_os.simulation.plant.Plant` object.
         limits: the most memory and time the run may need (:class:`~underactuated_os.sizes.SizeLimits`; default
             2 GB and a day; ``UNLIMITED`` lifts them), checked before the log is allocated.
+        disturbance: ``disturbance(t, q, v) -> (nv,)`` generalized forces [N m or N] on every joint added to the
+            plant's, evaluated at each period's start on the plant's state and held over the period
+            (:mod:`underactuated_os.simulation.disturbance`; engines ``"pinocchio"`` and ``"mujoco"``).
+        hardware: motors (torque limit, lag, noise, rotor inertia), encoders and delays per joint
+            (:class:`~underactuated_os.simulation.hardware.Hardware`; default None, the ideal). ``log.meta
+            ["hardware"]`` records it, ``log.tau_applied`` the torque the plant got.
 
     Returns:
         The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine, ``log.meta["torque_limit_source"]``
@@ -210,7 +222,14 @@ def simulate(
     if limit is None:
         limit = effort_limits(plant)
         limit_source = None if limit is None else "urdf effort"
-    physics = make_plant(engine, plant, control_dt, substeps)
+    if brakes is not None and not isinstance(brakes, Brakes):
+        raise InvalidArgument("brakes", brakes, "it must be a Brakes object or None",
+                              "Pass brakes=Brakes(engaged=..., release_at=..., engage_at=...).")
+    hw = start_hardware(hardware, plant, control_dt, substeps, sensor)  # None: ideal, the run without hardware
+    if hw is not None and hw.holds > 1:  # the engine steps through every hold of a period: its time, again
+        check_run_size(plant, len(sup.coords.names), n_steps, hw.holds * (hw.substeps or 4), limits, value=duration)
+    physics = hardware_plant(hw, engine, plant, control_dt, substeps)
+    pushed = None if disturbance is None else Disturbance(disturbance, plant, physics)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
     if brakes is None:
@@ -223,7 +242,10 @@ def simulate(
         "closed_loop_pole_rad_s": max(poles) if poles else None,
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
-        **physics.meta})
+        **physics.meta, **({} if pushed is None else {"disturbance": "held over each control period"})})
+    if hw is not None:
+        log.meta["hardware"] = hw.meta()
+        log.tau_applied = np.full((N, plant.n_active), np.nan)
     monitor = LimitMonitor(plant)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
@@ -272,6 +294,8 @@ def simulate(
             q, v = physics.state()
             log.events += monitor.check(t, q, v)
             q_m, v_m = sensor_state.measure(q, v)
+            if hw is not None:
+                q_m, v_m = hw.measure(q_m, v_m)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
             out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
             if out.brake_command and not physics.has_brakes:
@@ -286,8 +310,13 @@ def simulate(
             if out.stop:
                 log.events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
+            if pushed is not None:
+                pushed.apply(t, q, v)
             try:
-                physics.advance(tau, engaged)
+                if hw is None:
+                    physics.advance(tau, engaged)
+                else:
+                    log.tau_applied[i] = hw.advance(physics, tau, engaged, t)
             except StiffnessError as e:
                 raise e.at(t + control_dt) from e
             except SimulationError as e:
