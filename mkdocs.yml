@@ -48,10 +48,12 @@ nav:
       - Controllers: api/controllers.md
       - Simulation: api/simulation.md
       - Engines: api/engines.md
+      - Real-time loop: api/realtime.md
       - Viz: api/viz.md
       - Errors, checks, sizes, progress: api/errors.md
   - Architecture: architecture.md
   - Bad input, sizes, files: reference.md
   - Speed: speed.md
+  - Real-time loop: realtime.md
   - Arms: arms.md
   - Operation counts: opcount.md

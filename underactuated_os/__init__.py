@@ -64,10 +64,12 @@ from .exceptions import (
     UnderactuatedError,
     UnsupportedJoint,
     URDFError,
+    VirtualArmError,
 )
 from .kinematics import Launch, inverse_kinematics, plan_launch
 from .model import DryFriction, Payload, Robot, Terms, bundled_robots, load_robot, planar_chain, write_planar_chain
 from .paths import ArcPath, CompositePath, CurvePath, FramedPath, LinePath, Path
+from .realtime import ArmInterface, ControlLoop, LoopResult, SimulatedArm, VirtualArmClient, VirtualArmProcess
 from .simulation import (
     BandLimitedNoise,
     Brakes,
@@ -109,6 +111,7 @@ __all__ = [
     "ActuationError",
     "Advice",
     "ArcPath",
+    "ArmInterface",
     "BandLimitedNoise",
     "BrakedJointControl",
     "Brakes",
@@ -118,6 +121,7 @@ __all__ = [
     "CompositePath",
     "Constant",
     "ControlCommand",
+    "ControlLoop",
     "CoordinateError",
     "CoordinateState",
     "CurvePath",
@@ -141,6 +145,7 @@ __all__ = [
     "LinePath",
     "LogFileError",
     "LookAhead",
+    "LoopResult",
     "MinimumJerk",
     "Motor",
     "NameNotFound",
@@ -169,6 +174,7 @@ __all__ = [
     "RobotNotFound",
     "SampledDampingController",
     "Sensor",
+    "SimulatedArm",
     "SimulationError",
     "SimulationLog",
     "SingularityWarning",
@@ -189,6 +195,9 @@ __all__ = [
     "URDFError",
     "UnderactuatedError",
     "UnsupportedJoint",
+    "VirtualArmClient",
+    "VirtualArmError",
+    "VirtualArmProcess",
     "__version__",
     "advise",
     "bundled_robots",
