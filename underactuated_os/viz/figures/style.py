@@ -42,6 +42,7 @@ _EVENT_STYLE = {
     "switch": ("switch of the active components", "tab:purple", "-."),
     "switch_back": ("switch back", "tab:purple", ":"),
     "fallback": ("fallback to the brakes", "tab:brown", "-."),
+    "settle": ("move done: brakes commanded at a passive turning point", "tab:olive", ":"),
     "stop": ("stop", "k", "--"),
     "error": ("error", "tab:red", "--"),
 }
