@@ -10,6 +10,8 @@ components (:class:`~underactuated_os.coordinates.Cartesian`) and joint position
   binding fills the lower triangle), b without friction in ``data.nle`` and the zero-acceleration accelerations
   in ``data.a``, whose frame value is :math:`\dot J \dot q`; M and nle are read through views held between steps
   (tests/test_fast.py checks these facts on the installed Pinocchio);
+* the controller's dry-friction compensation (``ctrl.friction_compensation``,
+  :mod:`~.friction_compensation`), when it has one, added to that b: the same torque as the general path;
 * preallocated system rows: the joint components' Jacobian rows are constant unit rows written once;
 * LAPACK's ``dgesv`` for the solve and ``dgeqrf`` for the measures (``np.linalg`` adds some 4 us of checks);
 * the singularity measures from the QR factorization :math:`\hat A^T = QR` of the system with its rows scaled,
@@ -182,6 +184,9 @@ class LeanLaw:
         active, passive = self.active, self.passive
         pin.computeAllTerms(m, d, q, v)
         b = self.nle + self.robot.damping * v  # read each step: the damping may be reassigned
+        comp = ctrl.friction_compensation  # the dry-friction compensation, read each step too
+        if comp is not None:
+            b += comp.torque(v)
         if self.has_cart:
             fid = self.fid
             J = pin.getFrameJacobian(m, d, fid, _LWA)

@@ -42,6 +42,7 @@ from ..exceptions import (
 from ..model import Robot, Terms
 from ..singularity import coupling_measure, singularity_measures, typical_row_scale
 from .fast import LeanLaw
+from .friction_compensation import FrictionCompensation
 from .gains import PID, PIDGains
 from .law import eq11_torque, square_system
 
@@ -84,6 +85,10 @@ class OperationalSpaceController:
         kinematic_threshold: it raises :class:`KinematicSingularityError` when the smallest singular value of the
             active Jacobian, each row divided by its typical norm over the workspace, falls below this (the active
             components cannot all be moved).
+        friction_compensation: the model's dry friction added to the law's bias at the measured velocity
+            (:class:`~.friction_compensation.FrictionCompensation` of the active joints' friction and of the
+            passive joints' in the passive rows), ``True`` for its defaults on ``robot.dry_friction``, or None
+            (default: no compensation, the law as without dry friction). The fast path includes it.
 
     Raises:
         ComponentNotFound: an active name is not a component (the valid names are listed).
@@ -103,6 +108,7 @@ class OperationalSpaceController:
         dt: float = 0.002,
         singularity_threshold: float = 1e-2,
         kinematic_threshold: float = 1e-3,
+        friction_compensation: FrictionCompensation | bool | None = None,
     ):
         if isinstance(active, str):
             active = [active]
@@ -133,6 +139,19 @@ class OperationalSpaceController:
         self.kinematic_threshold = check_number(
             "kinematic_threshold", kinematic_threshold, low=0.0, high=1.0, high_open=True,
             fix="The scaled smallest singular value lies in [0, 1]; pass e.g. 1e-3.")
+        if friction_compensation is True:
+            friction_compensation = FrictionCompensation(robot)
+        elif friction_compensation is False:
+            friction_compensation = None
+        if friction_compensation is not None and (not isinstance(friction_compensation, FrictionCompensation)
+                                                  or friction_compensation.robot.joint_names != robot.joint_names
+                                                  or friction_compensation.robot.passive_joints
+                                                  != robot.passive_joints):
+            raise InvalidArgumentType("friction_compensation", friction_compensation, "it must be a "
+                                      "FrictionCompensation of the controller's robot, True or None",
+                                      "Pass friction_compensation=FrictionCompensation(robot) or True.")
+        self.friction_compensation: FrictionCompensation | None = friction_compensation
+        """The dry-friction compensation the law adds to its bias (None: none)."""
         self.row_scale = typical_row_scale(coords, self.active_rows)
         """Typical norm of each active Jacobian row over the workspace (the kinematic measure's scale), or None."""
         self._set_pool: SetPool | None = None  # the advisor's candidate sets, built at the first singularity
@@ -174,6 +193,14 @@ class OperationalSpaceController:
         itself is never modified.
         """
         return self.robot.terms(q, v, check=False)
+
+    def law_terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
+        """The terms the law uses at a validated state: :meth:`model_terms` with the friction compensation (if any)
+        at v added to b (the law's accelerations are M^-1 ([tau; 0] - b) with these).
+        """
+        terms = self.model_terms(q, v)
+        comp = self.friction_compensation
+        return terms if comp is None else comp.apply(terms, v)
 
     def _reference(self, x_des, xd_des, xdd_des):
         r = self.n_active
@@ -221,7 +248,7 @@ class OperationalSpaceController:
         """The general path of :meth:`command`: every input validated, any coordinates, the typed errors."""
         x_des, xd_des, xdd_des = self._reference(x_des, xd_des, xdd_des)
         state = self.coords.evaluate(q, v)  # validates q and v
-        terms = self.model_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        terms = self.law_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
         rows = self.active_rows
         desired = state.value.copy()
         desired[rows] = x_des
@@ -285,7 +312,7 @@ class OperationalSpaceController:
             raise CoordinateError("eq. (11) needs as many operational components as joints")
         if abs(np.linalg.det(state.jacobian)) < 1e-14:
             raise KinematicSingularityError("J is singular: eq. (11) needs H = J^-1")
-        terms = self.model_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+        terms = self.law_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
         return eq11_torque(terms, state.jacobian, state.bias, self.active_rows, xdd)
 
     def __repr__(self) -> str:

@@ -201,6 +201,9 @@ def control_law(ca, controller, dt: float):
         controller: the controller (Cartesian and/or joint coordinates, no continuous joints).
         dt: control period [s], the step of the integral.
     """
+    if getattr(controller, "friction_compensation", None) is not None:
+        raise CompiledBackendError("the compiled law has no dry-friction compensation, and the controller has "
+                                   "one (friction_compensation=...): run it with simulate(..., engine='pinocchio')")
     model_robot = controller.robot
     nv, r = model_robot.nv, model_robot.n_active
     kp, kv, ki = (ca.SX(g) for g in (controller.pid.kp, controller.pid.kv, controller.pid.ki))

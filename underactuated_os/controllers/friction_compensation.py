@@ -1,0 +1,127 @@
+r"""Model-based compensation of dry friction in the operational-space law (optional, off by default).
+
+The controller's model of the arm carries a :class:`~underactuated_os.model.DryFriction` (``robot.dry_friction``,
+or one given here). With compensation on, the law's bias :math:`b` of eq. (1) gets, per compensated joint i, the
+friction torque the joint's motion is expected to meet at the **measured** velocity :math:`v_i`:
+
+.. math::
+
+    \hat\tau_{f,i}(v_i) = F_i(v_i)\,\operatorname{sign}(v_i)\,
+        \tanh\!\Big(\frac{\max(|v_i| - v_{d,i},\ 0)}{v_{\epsilon,i}}\Big),
+
+with :math:`F_i` the sliding level (Coulomb, with its Stribeck rise, :meth:`DryFriction.sliding_level`),
+:math:`v_{d,i}` the **dead band** (``dead_band_rad_s``, default 0) and :math:`v_{\epsilon,i}` the **smoothing
+velocity** (``smoothing_rad_s``, default the friction model's own, 0.01 rad/s:
+:data:`~underactuated_os.model.friction.DEFAULT_SMOOTHING_RAD_S`). With the default dead band this is exactly the
+friction model's smooth form :meth:`DryFriction.torque` (the one ``Robot.terms(..., dry_friction=True)`` adds).
+
+Where it enters the law (:mod:`.law`, the square system :math:`[J_x; M_p]\ddot q = [\ddot x_c - \dot J\dot q;
+-b_p]`, :math:`\tau = M_a\ddot q + b_a`):
+
+- **active joints** (``active=True``): in :math:`b_a`, so the motors add the friction torque their joints lose;
+- **passive joints** (``passive=True``): in :math:`b_p`: a sliding passive joint's friction is part of the passive
+  rows :math:`(M\ddot q)_p + b_p = 0`, so the law's predicted accelerations are those of the frictional arm. A stuck
+  passive joint (:math:`v_p = 0`) gets nothing: its rows no longer hold at all, which
+  :mod:`.passive_stuck` detects and reports.
+
+**Why the smooth form by default, not a hard dead band.** Near zero speed the compensation must vanish (the
+friction of a joint at rest is not known: anything up to its breakaway level). A hard dead band (full level above
+:math:`v_d`, nothing below) removes the whole level at once when the joint slows through :math:`v_d`, which stops
+the joint short of its target: on the paper's Fig. 6(a) step with the identified DFKI levels (0.16 / 0.12 N m) the
+active joint sticks with 0.017 mm left, more than the 0.010 mm of no compensation at all, while the tanh form lets
+the PID take over the friction continuously and the error decays to 1e-5 mm by 4 s (see
+tests/test_friction_compensation.py). The smooth form is continuous in v, so velocity noise of size
+:math:`\delta` makes torque noise of about :math:`F\delta / v_\epsilon` instead of flips of the whole level. Use a
+dead band :math:`v_d` above the velocity's noise level with a measured (encoder-differenced) velocity; it keeps the
+rise continuous (the tanh starts from zero at :math:`v_d`).
+
+The fast path (:class:`~.fast.LeanLaw`) includes the compensation (the same torque, added to its b); the compiled
+law (:mod:`underactuated_os.engines.compiled`) refuses a compensating controller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..checks import check_vector
+from ..exceptions import InvalidArgument, InvalidArgumentType
+from ..model import DryFriction, Robot, Terms
+
+__all__ = ["FrictionCompensation"]
+
+
+class FrictionCompensation:
+    r"""The friction torques the law adds to its bias at the measured velocity (see the module doc).
+
+    Args:
+        robot: the controller's model (its joints, and its ``dry_friction`` unless ``friction`` is given).
+        active: compensate the active joints' friction (in :math:`b_a`).
+        passive: include the passive joints' friction in the passive rows (in :math:`b_p`).
+        dead_band_rad_s: :math:`v_d \ge 0` [rad/s or m/s], a number or one per joint (shape (nv,)): no compensation
+            at speeds below it.
+        smoothing_rad_s: :math:`v_\epsilon > 0` [rad/s or m/s], a number or one per joint; default the friction
+            model's ``smoothing_rad_s``.
+        friction: the dry friction to compensate (default ``robot.dry_friction``).
+
+    Raises:
+        InvalidArgument: no dry friction to compensate, nothing to compensate (``active`` and ``passive`` both
+            False), or a velocity out of its domain.
+    """
+
+    def __init__(self, robot: Robot, *, active: bool = True, passive: bool = True, dead_band_rad_s=0.0,
+                 smoothing_rad_s=None, friction: DryFriction | None = None):
+        if not isinstance(robot, Robot):
+            raise InvalidArgumentType("robot", robot, f"it must be a Robot, not a {type(robot).__name__}",
+                                      "Pass the controller's robot.")
+        friction = robot.dry_friction if friction is None else friction
+        if friction is None:
+            raise InvalidArgument("friction", None, f"the robot {robot.name!r} has no dry friction to compensate",
+                                  "Load it with friction=... (load_robot), or pass friction=DryFriction(...).")
+        if not isinstance(friction, DryFriction) or friction.nv != robot.nv:
+            raise InvalidArgument("friction", friction, f"it must be a DryFriction of the robot's {robot.nv} joints",
+                                  "Build it with DryFriction.from_levels(robot.nv, coulomb=..., static=...).")
+        if not (active or passive):
+            raise InvalidArgument("active", active, "with passive=False too there is nothing to compensate",
+                                  "Pass active=True and/or passive=True, or no compensation at all.")
+        nv = robot.nv
+        self.robot = robot
+        self.friction = friction
+        self.active = bool(active)
+        self.passive = bool(passive)
+        self.dead_band_rad_s = check_vector("dead_band_rad_s", dead_band_rad_s, (nv,), low=0.0, broadcast=True,
+                                            unit="rad/s", fix="Pass a dead band >= 0 (0: none).")
+        smoothing = friction.smoothing_rad_s if smoothing_rad_s is None else smoothing_rad_s
+        self.smoothing_rad_s = check_vector("smoothing_rad_s", smoothing, (nv,), low=0.0, low_open=True,
+                                            broadcast=True, unit="rad/s", fix="Pass a smoothing velocity > 0.")
+        mask = np.zeros(nv, dtype=bool)
+        if active:
+            mask[robot.active_idx] = True
+        if passive:
+            mask[robot.passive_idx] = True
+        self.mask = mask
+        """Which joints are compensated, bool (nv,)."""
+        for a in (self.dead_band_rad_s, self.smoothing_rad_s, self.mask):
+            a.setflags(write=False)
+        self._plain = not self.dead_band_rad_s.any()
+
+    def torque(self, v: np.ndarray) -> np.ndarray:
+        r"""The compensation :math:`\hat\tau_f(v)` [N m or N], shape (nv,), zero on the joints not compensated."""
+        v = np.asarray(v, dtype=float)
+        level = self.friction.sliding_level(v)
+        if self._plain:
+            out = level * np.tanh(v / self.smoothing_rad_s)
+        else:
+            beyond = np.maximum(np.abs(v) - self.dead_band_rad_s, 0.0)
+            out = level * np.sign(v) * np.tanh(beyond / self.smoothing_rad_s)
+        out[~self.mask] = 0.0
+        return out
+
+    def apply(self, terms: Terms, v: np.ndarray) -> Terms:
+        """``terms`` with the compensation at v added to b (a new :class:`Terms`; M is shared)."""
+        b = terms.b + self.torque(v)
+        b.setflags(write=False)
+        return Terms(terms.M, b, terms.active_idx, terms.passive_idx)
+
+    def __repr__(self) -> str:
+        return (f"FrictionCompensation({self.robot.name!r}, active={self.active}, passive={self.passive}, "
+                f"dead_band_rad_s={self.dead_band_rad_s.tolist()}, smoothing_rad_s={self.smoothing_rad_s.tolist()})")
