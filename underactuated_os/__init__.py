@@ -7,9 +7,12 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
 from .controllers import (
     ControlCommand,
+    FrictionCompensation,
     OperationalSpaceController,
+    PassiveStuckDetector,
     PIDGains,
     SampledDampingController,
+    StuckPassiveSupervisor,
     eq11_torque,
     square_system_torque,
 )
@@ -123,6 +126,7 @@ __all__ = [
     "EulerAngles",
     "FrameNotFound",
     "FramedPath",
+    "FrictionCompensation",
     "FunctionCoordinates",
     "InvalidArgument",
     "InvalidArgumentType",
@@ -141,6 +145,7 @@ __all__ = [
     "OperationalSpaceController",
     "Orientation",
     "PIDGains",
+    "PassiveStuckDetector",
     "Path",
     "PathCoordinates",
     "PathError",
@@ -171,6 +176,7 @@ __all__ = [
     "StepOutput",
     "Stiffness",
     "StiffnessError",
+    "StuckPassiveSupervisor",
     "Supervisor",
     "Terms",
     "TipError",
