@@ -9,20 +9,22 @@ and the operational components move with the passive joint locked instead.
 model's predicted acceleration :math:`\hat{\ddot q} = M^{-1}([\tau; 0] - b)` under the torque it commands (the law's
 own accelerations: the square system solves exactly this, with the controller's friction compensation in b,
 :meth:`~.operational_space.OperationalSpaceController.law_terms`). A period counts against a passive joint when its
-measured speed is at most ``speed_rad_s`` (:math:`v_{tol}`) while the predicted acceleration is at least
+measured speed is at most ``speed_rad_s`` (:math:`v_{tol}`) while the predicted acceleration exceeds
 
-.. math:: a_{min} = \frac{2 v_{tol}}{k\,\Delta t},
+.. math:: a_{min} = \frac{2 v_{tol}}{(k - 1)\,\Delta t}:
 
-the acceleration with which a free joint crosses the whole band :math:`[-v_{tol}, v_{tol}]` within k periods. A
-joint that moves as predicted therefore never counts k periods in a row (with an exact model and sensors); after
-``periods`` (k) such periods in a row it is reported stuck: an event ``{"kind": "passive_stuck", "joint": name,
-"t": t, ...}``. It is reported released (``"passive_released"``) as soon as its measured speed exceeds
-:math:`v_{tol}`. While the brakes hold the passive joints the detector rests (and starts afresh when they release).
+k samples span k - 1 periods, over which a free joint accelerating at more than :math:`a_{min}` changes its
+velocity by more than the whole band :math:`[-v_{tol}, v_{tol}]`. A joint that moves as predicted (an exact model
+and sensors, its acceleration above :math:`a_{min}` over the window) therefore never counts k periods in a row;
+after ``periods`` (k >= 2) such periods in a row it is reported stuck: an event
+``{"kind": "passive_stuck", "joint": name, "t": t, ...}``. It is reported released (``"passive_released"``) as
+soon as its measured speed exceeds :math:`v_{tol}`. While the brakes hold the passive joints the detector rests
+(and starts afresh when they release).
 
 **Policies** (:data:`STUCK_POLICIES`), applied by :class:`StuckPassiveSupervisor`, which wraps any supervisor:
 
 - ``"wait"`` (default): keep commanding the law; only the events are logged;
-- ``"dither"``: while a stuck joint's predicted acceleration is at least :math:`a_{min}` (the law needs it to move),
+- ``"dither"``: while a stuck joint's predicted acceleration exceeds :math:`a_{min}` (the law needs it to move),
   add to the active torques :math:`\tau_d \sin(2\pi f (t - t_0))` (:math:`t_0` the detection, f ``dither_hz``,
   default 25 Hz: ten control periods of 4 ms, fast enough that the tip's response :math:`\sim a / (2\pi f)^2` is
   small). Its amplitude :math:`\tau_d` is, unless ``dither_N_m`` gives it, the least-norm active torque whose
@@ -70,18 +72,19 @@ class PassiveStuckDetector:
         robot: the controller's model (its passive joints are watched).
         speed_rad_s: :math:`v_{tol}` [rad/s or m/s]: a measured speed at most this counts as at rest (set it above
             the velocity's noise and quantization).
-        periods: k, the periods in a row at rest against a predicted motion before the joint is reported stuck.
-        accel_rad_s2: :math:`a_{min}` [rad/s^2 or m/s^2]; default :math:`2 v_{tol} / (k \Delta t)`.
+        periods: k >= 2, the periods in a row at rest against a predicted motion before the joint is reported
+            stuck.
+        accel_rad_s2: :math:`a_{min}` [rad/s^2 or m/s^2]; default :math:`2 v_{tol} / ((k - 1) \Delta t)`.
     """
 
     def __init__(self, robot: Robot, *, speed_rad_s: float = 1e-3, periods: int = 5, accel_rad_s2: float | None = None):
         self.robot = robot
         self.speed_rad_s = check_number("speed_rad_s", speed_rad_s, low=0.0, low_open=True, unit="rad/s",
                                         fix="Pass the speed below which a passive joint counts as at rest, e.g. 1e-3.")
-        self.periods = check_int("periods", periods, low=1, fix="Pass a number of control periods >= 1, e.g. 5.")
+        self.periods = check_int("periods", periods, low=2, fix="Pass a number of control periods >= 2, e.g. 5.")
         self.accel_rad_s2 = None if accel_rad_s2 is None else check_number(
             "accel_rad_s2", accel_rad_s2, low=0.0, low_open=True, unit="rad/s^2",
-            fix="Pass a predicted acceleration > 0, or None for 2 speed_rad_s / (periods dt).")
+            fix="Pass a predicted acceleration > 0, or None for 2 speed_rad_s / ((periods - 1) dt).")
         self.idx = np.asarray(robot.passive_idx, dtype=int)
         self.names = tuple(robot.passive_joints)
         self.reset()
@@ -98,7 +101,7 @@ class PassiveStuckDetector:
         """:math:`a_{min}` [rad/s^2] for the control period ``dt`` [s]."""
         if self.accel_rad_s2 is not None:
             return self.accel_rad_s2
-        return 2.0 * self.speed_rad_s / (self.periods * float(dt))
+        return 2.0 * self.speed_rad_s / ((self.periods - 1) * float(dt))
 
     @property
     def stuck_joints(self) -> tuple[str, ...]:
@@ -119,7 +122,7 @@ class PassiveStuckDetector:
                     events.append({"kind": "passive_released", "joint": self.names[k], "t": float(t),
                                    "v_rad_s": float(v[j])})
                 continue
-            self.count[k] = self.count[k] + 1 if (speed <= self.speed_rad_s and abs(accel) >= a_min) else 0
+            self.count[k] = self.count[k] + 1 if (speed <= self.speed_rad_s and abs(accel) > a_min) else 0
             if self.count[k] >= self.periods:
                 self.stuck[k], self.since[k] = True, float(t)
                 events.append({"kind": "passive_stuck", "joint": self.names[k], "t": float(t),
@@ -231,7 +234,7 @@ class StuckPassiveSupervisor(Supervisor):
             events.append({"kind": "stuck_policy", "policy": "brake", "joints": list(self.detector.stuck_joints)})
             out.tau, out.mode, out.brake_command = self._hold_torque(q, v), "braked", True
         elif self.policy == "dither":
-            wanted = stuck & (np.abs(qdd[self.detector.idx]) >= self.detector.threshold(dt))
+            wanted = stuck & (np.abs(qdd[self.detector.idx]) > self.detector.threshold(dt))
             if not wanted.any():
                 self._dither = None
             else:
