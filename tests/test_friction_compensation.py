@@ -214,3 +214,19 @@ def test_compensation_removes_the_active_joints_friction_error_on_the_papers_ste
     steady1, sticks1, stuck1 = _steady_and_sticks(_fig6a(True, 10.0, 4.0))
     assert stuck0 and steady0 > 5e-6
     assert not stuck1 and sticks1 == 0 and steady1 < 1e-7
+
+
+def test_compensation_on_mujocos_frictionloss():
+    """The same fast case on an independent friction model, MuJoCo's frictionloss (a soft constraint: a joint at
+    rest creeps at ~1e-6 rad/s instead of sticking): some 8 um left without compensation, over 20 times less with.
+    """
+    pytest.importorskip("mujoco")
+    robot = uos.load_robot("arai2dof", friction=DFKI)
+    s = setup_experiment("fig6a", robot=robot, pole_rad_s=20.0)
+    steady = []
+    for comp in (None, True):
+        ctrl = uos.OperationalSpaceController(robot, s.controller.coords, ["y"], uos.PIDGains.triple_pole(20.0),
+                                              friction_compensation=comp)
+        log = uos.simulate(robot, ctrl, s.q0, reference=s.reference, duration=1.5, engine="mujoco")
+        steady.append(_steady_and_sticks(log)[0])
+    assert steady[0] > 3e-6 and steady[1] < steady[0] / 20, steady
