@@ -67,6 +67,15 @@ def test_default_form_is_the_models_smooth_friction_and_the_masks(arai_dry):
         np.testing.assert_allclose(both.torque(v), added, rtol=0, atol=1e-15)
         np.testing.assert_array_equal(only_a.torque(v), [both.torque(v)[0], 0.0])
         np.testing.assert_array_equal(only_p.torque(v), [0.0, both.torque(v)[1]])
+    # with a Stribeck rise the level is the model's sliding level at v
+    stribeck = arai_dry.copy(dry_friction=arai_dry.dry_friction.with_levels(stribeck_rad_s=[0.05, 0.02]))
+    comp = uos.FrictionCompensation(stribeck, active=False)
+    for _ in range(5):
+        _, v = _state(arai_dry, rng, 0.1)
+        np.testing.assert_allclose(comp.torque(v), [0.0, stribeck.dry_friction.torque(v)[1]], rtol=0, atol=1e-15)
+        fs, fc, vs = 0.15, 0.12, 0.02
+        level = fc + (fs - fc) * np.exp(-(v[1] / vs) ** 2)
+        np.testing.assert_allclose(comp.torque(v)[1], level * np.tanh(v[1] / 0.01), rtol=1e-12)
     # far beyond the dead band and the smoothing it is the whole level
     db = uos.FrictionCompensation(arai_dry, dead_band_rad_s=0.01, smoothing_rad_s=1e-3)
     np.testing.assert_allclose(db.torque(np.array([0.2, -0.2])), [0.16, -0.12], rtol=1e-15)

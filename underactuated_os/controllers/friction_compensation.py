@@ -102,19 +102,19 @@ class FrictionCompensation:
         """Which joints are compensated, bool (nv,)."""
         for a in (self.dead_band_rad_s, self.smoothing_rad_s, self.mask):
             a.setflags(write=False)
+        # per step as few numpy calls as possible (the fast path adds this to every command)
         self._plain = not self.dead_band_rad_s.any()
+        self._weight = mask.astype(float)
+        self._level = None if friction.stribeck_rad_s.any() else friction.coulomb_N_m * self._weight
 
     def torque(self, v: np.ndarray) -> np.ndarray:
         r"""The compensation :math:`\hat\tau_f(v)` [N m or N], shape (nv,), zero on the joints not compensated."""
         v = np.asarray(v, dtype=float)
-        level = self.friction.sliding_level(v)
+        level = self._level if self._level is not None else self.friction.sliding_level(v) * self._weight
         if self._plain:
-            out = level * np.tanh(v / self.smoothing_rad_s)
-        else:
-            beyond = np.maximum(np.abs(v) - self.dead_band_rad_s, 0.0)
-            out = level * np.sign(v) * np.tanh(beyond / self.smoothing_rad_s)
-        out[~self.mask] = 0.0
-        return out
+            return level * np.tanh(v / self.smoothing_rad_s)
+        beyond = np.maximum(np.abs(v) - self.dead_band_rad_s, 0.0)
+        return level * np.sign(v) * np.tanh(beyond / self.smoothing_rad_s)
 
     def apply(self, terms: Terms, v: np.ndarray) -> Terms:
         """``terms`` with the compensation at v added to b (a new :class:`Terms`; M is shared)."""
