@@ -27,9 +27,13 @@ def arai_dry():
     return uos.load_robot("arai2dof", friction=DFKI, static_friction={"joint1": 0.2, "joint2": 0.15})
 
 
-def _controller(robot, comp=None, pole=10.0, active="y"):
-    return uos.OperationalSpaceController(robot, uos.Cartesian(robot, axes="xy"), [active],
+def _controller(robot, comp=None, pole=10.0, active="y", general=False):
+    """A controller of the tip's y; ``general``: its fast path off, every command on the general path."""
+    ctrl = uos.OperationalSpaceController(robot, uos.Cartesian(robot, axes="xy"), [active],
                                           uos.PIDGains.triple_pole(pole), friction_compensation=comp)
+    if general:
+        ctrl.fast = None
+    return ctrl
 
 
 def _state(robot, rng, speed=1.0):
@@ -107,11 +111,11 @@ def test_bad_settings_are_refused(arai, arai_dry, planar3):
 # ---------------------------------------------------------------------------------------------------- the law
 def test_off_by_default_the_law_ignores_the_models_dry_friction(arai_dry):
     """A controller on a frictional model without compensation computes the law of the rigid body (as before)."""
-    ctrl = _controller(arai_dry)
+    ctrl = _controller(arai_dry, general=True)
     rng = np.random.default_rng(2)
     for _ in range(5):
         q, v = _state(arai_dry, rng)
-        cmd = ctrl._command(q, v, np.array([0.02]), None, None, None)
+        cmd = ctrl.command(q, v, np.array([0.02]))
         ctrl.reset()
         s = ctrl.coords.evaluate(q, v)
         t = arai_dry.terms(q, v)
@@ -124,12 +128,12 @@ def test_law_with_compensation_against_the_frictional_terms_and_aba(arai_dry):
     """With compensation the torque is the square system on b + tau_f(v), and its accelerations are the forward
     dynamics (pin.aba) of the model under [tau; 0] against the smooth friction.
     """
-    ctrl = _controller(arai_dry, comp=True)
+    ctrl = _controller(arai_dry, comp=True, general=True)
     m, d = arai_dry.model, arai_dry.model.createData()
     rng = np.random.default_rng(3)
     for _ in range(8):
         q, v = _state(arai_dry, rng, 0.05)
-        cmd = ctrl._command(q, v, np.array([0.02]), None, None, None)
+        cmd = ctrl.command(q, v, np.array([0.02]))
         ctrl.reset()
         s = ctrl.coords.evaluate(q, v)
         t = arai_dry.terms(q, v, dry_friction=True)
@@ -155,7 +159,7 @@ def test_passive_rows_hold_for_a_sliding_passive_joint(arai_dry):
         q, _ = _state(arai_dry, rng)
         v = rng.choice([-1.0, 1.0], 2) * rng.uniform(0.5, 1.0, 2)  # tanh(50) == 1 in floating point
         for ctrl, holds in ((with_p, True), (without_p, False)):
-            cmd = ctrl._command(q, v, np.array([0.02]), None, None, None)
+            cmd = ctrl.command(q, v, np.array([0.02]))
             ctrl.reset()
             plant = pin.aba(m, d, q, v, np.array([cmd.tau[0], 0.0]) - arai_dry.damping * v - fc * np.sign(v))
             gap = np.abs(cmd.qdd - plant).max()
@@ -167,14 +171,14 @@ def test_passive_rows_hold_for_a_sliding_passive_joint(arai_dry):
 def test_fast_path_includes_the_compensation(arai_dry, seed, db):
     """The lean path decides (it is not switched off) and returns the general path's command to 1e-12."""
     comp = uos.FrictionCompensation(arai_dry, dead_band_rad_s=db)
-    fast, general = _controller(arai_dry, comp=comp), _controller(arai_dry, comp=comp)
+    fast, general = _controller(arai_dry, comp=comp), _controller(arai_dry, comp=comp, general=True)
     assert fast.fast is not None
     rng = np.random.default_rng(seed)
     q, v = _state(arai_dry, rng, 0.1)
     x = np.array([rng.uniform(-0.05, 0.05)])
     lean = fast.fast(fast, q, v, x, None, None)
     assert lean is not None
-    ref = general._command(q, v, x, None, None, None)
+    ref = general.command(q, v, x)
     for a, b in zip(lean, ref, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
 
