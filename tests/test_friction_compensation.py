@@ -243,3 +243,23 @@ def test_compensation_on_mujocos_frictionloss():
         log = uos.simulate(robot, ctrl, s.q0, reference=s.reference, duration=1.5, engine="mujoco")
         steady.append(_steady_and_sticks(log)[0])
     assert steady[0] > 3e-6 and steady[1] < steady[0] / 20, steady
+
+
+def test_passive_rows_in_closed_loop_on_the_papers_ramp():
+    """Fig. 7(a)'s ramp of y with 0.02 N m of Coulomb friction on the passive elbow only (it slides most of the
+    run): the friction's effect on the error, its deviation from the frictionless run's, is 0.5 mm when the law
+    ignores it and over 5 times less with the passive joint's friction in the passive rows.
+    """
+    ideal = uos.load_robot("arai2dof")
+    s0 = setup_experiment("fig7a", robot=ideal)
+    reference = uos.simulate(ideal, s0.controller, s0.q0, reference=s0.reference, duration=1.0)
+    robot = uos.load_robot("arai2dof", friction={"joint1": 0.0, "joint2": 0.02})
+    s = setup_experiment("fig7a", robot=robot)
+    effect = []
+    for comp in (None, uos.FrictionCompensation(robot, active=False)):
+        ctrl = uos.OperationalSpaceController(robot, s.controller.coords, ["y"], s.controller.gains,
+                                              friction_compensation=comp)
+        log = uos.simulate(robot, ctrl, s.q0, reference=s.reference, duration=1.0)
+        assert np.mean(log.v[1:, 1] != 0.0) > 0.5  # the passive joint slides most of the time
+        effect.append(float(np.abs(log.error[:, 0] - reference.error[:, 0]).max()))
+    assert effect[0] > 2e-4 and effect[1] < effect[0] / 5, effect

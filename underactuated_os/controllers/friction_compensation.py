@@ -20,7 +20,9 @@ Where it enters the law (:mod:`.law`, the square system :math:`[J_x; M_p]\ddot q
 
 - **active joints** (``active=True``): in :math:`b_a`, so the motors add the friction torque their joints lose;
 - **passive joints** (``passive=True``): in :math:`b_p`: a sliding passive joint's friction is part of the passive
-  rows :math:`(M\ddot q)_p + b_p = 0`, so the law's predicted accelerations are those of the frictional arm. A stuck
+  rows :math:`(M\ddot q)_p + b_p = 0`, so the law's predicted accelerations are those of the frictional arm (on
+  Fig. 7(a)'s ramp with 0.02 N m on the sliding passive elbow, the friction's effect on the error drops from 0.52 to
+  0.03 mm). A stuck
   passive joint (:math:`v_p = 0`) gets nothing: its rows no longer hold at all, which
   :mod:`.passive_stuck` detects and reports.
 
