@@ -426,9 +426,19 @@ def compare_dynamics(
 
 
 # ---------------------------------------------------------------------------------------------------- the plant
+_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL", "mjWARN_INERTIA")
+
+
 def _mujoco_warnings(mujoco, data) -> list[str]:
-    names = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL", "mjWARN_INERTIA")
-    return [n for n in names if data.warning[getattr(mujoco.mjtWarning, n)].number > 0]
+    return [n for n in _WARNINGS if data.warning[getattr(mujoco.mjtWarning, n)].number > 0]
+
+
+def _sane(values: list[float]) -> bool:
+    """Whether every entry is finite and below :data:`_HUGE` in magnitude (False for NaN)."""
+    for x in values:
+        if not -_HUGE < x < _HUGE:
+            return False
+    return True
 
 
 class MujocoPlant:
@@ -457,6 +467,8 @@ class MujocoPlant:
         self.model, self.jmap = build_mujoco_model(robot, timestep=self.step.h)
         self.data = self._mujoco.MjData(self.model)
         self.disturbance: np.ndarray | None = None
+        # live views of the warning counters a period checks (read once per substep: no lookups by name)
+        self._warning_stats = [self.data.warning[int(getattr(self._mujoco.mjtWarning, n))] for n in _WARNINGS]
 
     def set_disturbance(self, u_ext: np.ndarray | None) -> None:
         """Generalized forces (nv,) [N m or N] added over the next periods (MuJoCo's ``qfrc_applied``)."""
@@ -486,20 +498,29 @@ class MujocoPlant:
         raise SimulationError("the MuJoCo engine has no brakes")
 
     def _period(self, messages: list[str]) -> bool:
-        """``substeps`` MuJoCo steps; False when the state diverged or MuJoCo warned (its words into ``messages``)."""
-        mujoco, model, data = self._mujoco, self.model, self.data
-        with mujoco_warnings_captured() as said:
-            try:
-                for _ in range(self.step.substeps):
-                    mujoco.mj_step(model, data)
-                    # Stop before MuJoCo's own check (|x| > 1e10) resets the state.
-                    if not (np.all(np.abs(data.qpos) < _HUGE) and np.all(np.abs(data.qvel) < _HUGE)):
-                        return False
-                    if _mujoco_warnings(mujoco, data):
-                        return False
-                return True
-            finally:
-                messages[:] = list(said)
+        """``substeps`` MuJoCo steps in one call; False when the state diverged or MuJoCo warned (its words into
+        ``messages``).
+
+        A state that diverges within the period either is still beyond :data:`_HUGE` (or NaN) at its end, or went
+        beyond MuJoCo's own limit (1e10) or NaN, where MuJoCo resets it and sets a warning counter: both are read at
+        the end, on Python floats, so a diverged period is never accepted (the energy guard then checks the rest).
+        Its warnings' text is collected as by :func:`mujoco_warnings_captured`, with the handler swapped inline.
+        """
+        mujoco, data = self._mujoco, self.data
+        said: list[str] = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(said.append)
+        try:
+            mujoco.mj_step(self.model, data, self.step.substeps)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+            messages[:] = said
+        if not (_sane(data.qpos.tolist()) and _sane(data.qvel.tolist())):
+            return False
+        for w in self._warning_stats:
+            if w.number > 0:
+                return False
+        return True
 
     def advance(self, tau: np.ndarray, engaged: bool) -> None:
         if engaged:  # pragma: no cover - simulate refuses brakes for this engine

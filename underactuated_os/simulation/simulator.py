@@ -4,7 +4,8 @@ The plant obeys eq. (1) with :math:`u = [\tau; 0]` and viscous friction on every
 held constant over each control period (zero-order hold); the engine (:mod:`.plant`) advances the state over the
 period (the Pinocchio engine by classical RK4 at ``control_dt / substeps``, see :mod:`.integrators`; the substeps
 chosen from the plant's stiffness unless given, see :mod:`.stiffness`). The loop here is the same for every engine:
-the brake schedule and its delays, the sensors, the supervisor and its singularity policies, the torque limit
+the brake schedule and its delays, the sensors, the hardware between the controller and the plant (``hardware=``:
+motors, encoders, delays, :mod:`.hardware`), the supervisor and its singularity policies, the torque limit
 (``torque_limit=``, else the URDF's effort limits), the joint-limit reports (:mod:`.limits`), the events and the
 log. When the plant's state diverges, the error names the cause (:func:`divergence_cause`).
 """
@@ -31,9 +32,11 @@ from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
 from .disturbance import Disturbance
-from .limits import LimitMonitor, effort_limits
+from .hardware import Hardware
+from .hardware_run import hardware_plant, start_hardware
+from .limits import LimitMonitor, TorqueLimit, effort_limits
 from .log import SimulationLog
-from .plant import Plant, make_plant
+from .plant import Plant
 from .run_size import check_run_size
 from .sensors import Sensor, SensorState
 from .stiffness import closed_loop_pole
@@ -116,8 +119,8 @@ def prepare_run(plant: Robot, controller, q0, v0, duration: float, control_dt: f
 
 
 def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas, engaged: bool, limit):
-    """One supervisor step on the measured state, the torque limited (``limit``: shape (r,), inf where none, or
-    None), its events and row logged (all engines).
+    """One supervisor step on the measured state, the torque limited (``limit``: a :class:`~.limits.TorqueLimit`,
+    an array of shape (r,), inf where none, or None), its events and row logged (all engines).
 
     Returns:
         (the supervisor's output, the applied torque).
@@ -126,9 +129,7 @@ def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas
     tau = np.asarray(out.tau, dtype=float)
     saturated = False
     if limit is not None:
-        clipped = np.clip(tau, -limit, limit)
-        saturated = bool(np.any(clipped != tau))
-        tau = clipped
+        tau, saturated = (limit if isinstance(limit, TorqueLimit) else TorqueLimit(limit)).apply(tau)
     for e in out.events:
         log.events.append({"t": t, **e})
     log.record(i, t, q, v, tau, out, engaged, saturated)
@@ -155,6 +156,7 @@ def simulate(
     engine: str | Plant = "pinocchio",
     limits: SizeLimits | None = None,
     disturbance: Callable | None = None,
+    hardware: Hardware | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
 
@@ -191,6 +193,9 @@ def simulate(
         disturbance: ``disturbance(t, q, v) -> (nv,)`` generalized forces [N m or N] on every joint added to the
             plant's, evaluated at each period's start on the plant's state and held over the period
             (:mod:`underactuated_os.simulation.disturbance`; engines ``"pinocchio"`` and ``"mujoco"``).
+        hardware: motors (torque limit, lag, noise, rotor inertia), encoders and delays per joint
+            (:class:`~underactuated_os.simulation.hardware.Hardware`; default None, the ideal). ``log.meta
+            ["hardware"]`` records it, ``log.tau_applied`` the torque the plant got.
 
     Returns:
         The :class:`SimulationLog`; ``log.meta["engine"]`` names the engine, ``log.meta["torque_limit_source"]``
@@ -218,7 +223,10 @@ def simulate(
     if brakes is not None and not isinstance(brakes, Brakes):
         raise InvalidArgument("brakes", brakes, "it must be a Brakes object or None",
                               "Pass brakes=Brakes(engaged=..., release_at=..., engage_at=...).")
-    physics = make_plant(engine, plant, control_dt, substeps)
+    hw = start_hardware(hardware, plant, control_dt, substeps, sensor)  # None: ideal, the run without hardware
+    if hw is not None and hw.holds > 1:  # the engine steps through every hold of a period: its time, again
+        check_run_size(plant, len(sup.coords.names), n_steps, hw.holds * (hw.substeps or 4), limits, value=duration)
+    physics = hardware_plant(hw, engine, plant, control_dt, substeps)
     pushed = None if disturbance is None else Disturbance(disturbance, plant, physics)
     if not physics.has_brakes:
         _refuse_brakes(physics.engine, brakes, launch if launch is not None else getattr(sup, "launch", None), policy)
@@ -233,7 +241,11 @@ def simulate(
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
         **physics.meta, **({} if pushed is None else {"disturbance": "held over each control period"})})
+    if hw is not None:
+        log.meta["hardware"] = hw.meta()
+        log.tau_applied = np.full((N, plant.n_active), np.nan)
     monitor = LimitMonitor(plant)
+    clip = None if limit is None else TorqueLimit(limit)
     engaged = bool(brakes.engaged)
     if engaged and plant.n_passive:
         v[plant.passive_idx] = 0.0
@@ -281,8 +293,10 @@ def simulate(
             q, v = physics.state()
             log.events += monitor.check(t, q, v)
             q_m, v_m = sensor_state.measure(q, v)
+            if hw is not None:
+                q_m, v_m = hw.measure(q_m, v_m)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
-            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, limit)
+            out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, clip)
             if out.brake_command and not physics.has_brakes:
                 raise SimulationError(
                     f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has no "
@@ -298,7 +312,10 @@ def simulate(
             if pushed is not None:
                 pushed.apply(t, q, v)
             try:
-                physics.advance(tau, engaged)
+                if hw is None:
+                    physics.advance(tau, engaged)
+                else:
+                    log.tau_applied[i] = hw.advance(physics, tau, engaged, t)
             except StiffnessError as e:
                 raise e.at(t + control_dt) from e
             except SimulationError as e:

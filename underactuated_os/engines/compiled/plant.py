@@ -15,9 +15,9 @@ import numpy as np
 
 from ...exceptions import CompiledBackendError
 from ...model import Robot
-from .build import build_library, compiler, generate
-from .symbolic import casadi_module, check_no_continuous_joints, plant_period
-from .templates import PLANT_DRIVER
+from ...progress import status
+from .build import build_library, compiler
+from .model_data import check_no_continuous_joints, plant_source
 
 __all__ = ["CompiledPlant", "compile_plant"]
 
@@ -38,6 +38,9 @@ class CompiledPlant:
         self._q_out, self._v_out = self._out[:nv], self._out[nv:]
         self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self._call = self.lib.uos_period
+        self.lib.uos_terms.argtypes = [P] * 4
+        self.lib.uos_terms.restype = None
+        self.nv = nv
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
@@ -51,9 +54,20 @@ class CompiledPlant:
         return self._q_out.copy(), self._v_out.copy()
 
 
+    def terms(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """The plant's joint-space inertia M (nv, nv) (armature included) and b(q, v) (nv,) (gravity, Coriolis and
+        centrifugal terms and viscous friction) as the compiled kernel computes them: ``M qdd + b = u``.
+        """
+        P = ctypes.POINTER(ctypes.c_double)
+        q, v = (np.ascontiguousarray(x, dtype=float).reshape(self.nv) for x in (q, v))
+        M, b = np.zeros((self.nv, self.nv)), np.zeros(self.nv)
+        self.lib.uos_terms(*(a.ctypes.data_as(P) for a in (q, v, M, b)))
+        return M, b
+
+
 _PLANTS: dict[tuple[str, float, int], CompiledPlant] = {}
-"""Compiled plants of this process, by ``(plant.fingerprint(), control_dt, substeps)`` (building the symbolic
-model again for every run costs more than the run on large arms)."""
+"""Compiled plants of this process, by ``(plant.fingerprint(), control_dt, substeps)`` (the source is
+not generated and hashed again for every run)."""
 
 
 def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> CompiledPlant:
@@ -63,21 +77,19 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
 
     Raises:
         CompiledBackendError: continuous joints, or no C compiler.
-        ImportError: CasADi is not installed.
     """
-    ca = casadi_module()
     check_no_continuous_joints(plant)
     key = (plant.fingerprint(), float(control_dt), int(substeps))
     if key in _PLANTS:
         return _PLANTS[key]
-    period_f = plant_period(ca, plant, float(control_dt), int(substeps))
+    source = plant_source(plant, float(control_dt), int(substeps))
     cc = compiler()
     tmp = Path(tempfile.mkdtemp(prefix="uos_cg_"))
     try:
-        driver = PLANT_DRIVER.replace("@IWP@", str(int(period_f.sz_iw()))).replace("@WP@", str(int(period_f.sz_w())))
-        source = generate(ca, tmp, period_f) + "\n" + driver
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-        lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+        with status(f"compiling the plant of {plant.name} to C ({Path(cc).name}; cached on disk after the first "
+                    "time) ..."):
+            lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
