@@ -184,11 +184,11 @@ def test_fast_path_includes_the_compensation(arai_dry, seed, db):
 
 
 def test_the_compiled_law_refuses_a_compensating_controller(arai_dry):
-    casadi = pytest.importorskip("casadi", reason="the compiled backend needs CasADi")
-    from underactuated_os.engines.compiled.symbolic import control_law
+    from underactuated_os.engines.compiled.model_data import law_data
     from underactuated_os.exceptions import CompiledBackendError
+    assert "UOS_KP" in law_data(_controller(arai_dry), 0.002)  # the same controller without compensation is fine
     with pytest.raises(CompiledBackendError, match="compensation"):
-        control_law(casadi, _controller(arai_dry, comp=True), 0.002)
+        law_data(_controller(arai_dry, comp=True), 0.002)
 
 
 # ---------------------------------------------------------------------------------------------------- closed loop
