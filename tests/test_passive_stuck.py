@@ -16,6 +16,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import underactuated_os as uos
+from underactuated_os.controllers import predicted_accelerations
 from underactuated_os.exceptions import InvalidArgument, InvalidArgumentType
 from underactuated_os.studies.paper.experiments import setup_experiment
 
@@ -228,3 +229,27 @@ def test_the_wrapper_passes_a_launch_and_rests_while_braked():
     released = s.launch.t_release
     assert log.brake[log.t < released - 1e-9].all() and not log.brake[-1]
     assert all(e["t"] >= released - 1e-9 for e in log.events_of("passive_stuck"))
+
+
+def test_predicted_accelerations_for_a_controller_with_its_own_model_terms():
+    """A controller that overrides model_terms (as the payload estimator does) gets the solve on its terms: the same
+    accelerations as the one-ABA path, and its own model's where that differs (a tip mass the robot lacks).
+    """
+    robot = uos.load_robot("arai2dof", friction=DFKI)
+    heavy = robot.with_payload(uos.Payload(0.5, frame="tip"))
+
+    class OwnModel(uos.OperationalSpaceController):
+        def model_terms(self, q, v):
+            return heavy.terms(q, v, check=False)
+
+    coords = uos.Cartesian(robot, axes="xy")
+    plain = uos.OperationalSpaceController(robot, coords, ["y"], friction_compensation=True)
+    own = OwnModel(robot, coords, ["y"], friction_compensation=True)
+    q, v, tau = robot.configuration(np.array([-0.84, 1.68])), np.array([0.3, -0.2]), np.array([0.7])
+    a_plain = predicted_accelerations(plain, q, v, tau)
+    t = heavy.terms(q, v, dry_friction=True)
+    np.testing.assert_allclose(predicted_accelerations(own, q, v, tau),
+                               np.linalg.solve(t.M, np.array([0.7, 0.0]) - t.b), rtol=1e-12, atol=1e-12)
+    t0 = robot.terms(q, v, dry_friction=True)
+    np.testing.assert_allclose(a_plain, np.linalg.solve(t0.M, np.array([0.7, 0.0]) - t0.b), rtol=1e-10, atol=1e-10)
+    assert np.abs(a_plain - predicted_accelerations(own, q, v, tau)).max() > 1e-2

@@ -42,10 +42,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from ..checks import check_choice, check_int, check_number, check_vector
 from ..exceptions import InvalidArgument, InvalidArgumentType
 from ..model import Robot
+from .operational_space import OperationalSpaceController
 from .supervisor import BrakedJointControl, Supervisor
 
 __all__ = ["STUCK_POLICIES", "PassiveStuckDetector", "StuckPassiveSupervisor", "predicted_accelerations"]
@@ -54,14 +56,25 @@ STUCK_POLICIES = ("wait", "dither", "brake")
 """What :class:`StuckPassiveSupervisor` does while a passive joint is stuck."""
 
 
-def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.ndarray, data=None) -> np.ndarray:
     r"""The controller's model's accelerations :math:`M^{-1}([\tau; 0] - b)` under the active torques ``tau`` at
     the measured state (its law's terms, friction compensation included), shape (nv,).
+
+    For a controller on its robot's own dynamics this is one ``pin.aba`` (on ``data``, a Pinocchio data of the
+    robot's model, default a new one) with the viscous friction and the compensation moved to the torque side;
+    a controller that overrides ``model_terms`` (an identified payload) gets the solve on its terms.
     """
     robot = controller.robot
-    terms = controller.law_terms(np.asarray(q, dtype=float), np.asarray(v, dtype=float))
+    q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
     u = np.zeros(robot.nv)
     u[robot.active_idx] = tau
+    if type(controller).model_terms is OperationalSpaceController.model_terms:
+        u -= robot.damping * v
+        comp = controller.friction_compensation
+        if comp is not None:
+            u -= comp.torque(v)
+        return pin.aba(robot.model, robot.model.createData() if data is None else data, q, v, u)
+    terms = controller.law_terms(q, v)
     return np.linalg.solve(terms.M, u - terms.b)
 
 
@@ -173,6 +186,7 @@ class StuckPassiveSupervisor(Supervisor):
             raise InvalidArgument("dither_N_m", None, "the controller's model has no dry friction to size the "
                                   "dither from", "Pass dither_N_m=... (the active torque amplitude [N m]).")
         self.joint_control = joint_control if joint_control is not None else BrakedJointControl(self.robot)
+        self._data = self.robot.model.createData()  # the predictions' own Pinocchio data
         self.reset()
 
     @property
@@ -225,7 +239,7 @@ class StuckPassiveSupervisor(Supervisor):
             self.detector.reset()
             self._dither = None
             return out
-        qdd = predicted_accelerations(self.controller, q, v, np.asarray(out.tau, dtype=float))
+        qdd = predicted_accelerations(self.controller, q, v, np.asarray(out.tau, dtype=float), self._data)
         dt = self.controller.dt
         events = self.detector.update(t, v, qdd, dt)
         stuck = self.detector.stuck
