@@ -111,7 +111,13 @@ def _components(coords) -> list[tuple]:
 def law_data(controller, dt: float) -> str:
     """The C data of an operational-space controller's law: its coordinates' components (joints, points and
     axes), active rows, active and passive joints, gains and the control period ``dt`` [s].
+
+    Raises:
+        CompiledBackendError: the controller compensates dry friction (the compiled law has no such term).
     """
+    if getattr(controller, "friction_compensation", None) is not None:
+        raise CompiledBackendError("the compiled law has no dry-friction compensation, and the controller has "
+                                   "one (friction_compensation=...): run it with simulate(..., engine='pinocchio')")
     robot = controller.robot
     comps = _components(controller.coords)
     points: list[tuple] = []
