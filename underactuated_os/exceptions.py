@@ -298,6 +298,12 @@ class EngineError(UnderactuatedError, ValueError):
     """A simulation engine cannot run what was asked: an unknown engine, or brakes it does not model."""
 
 
+class BatchUnsupported(InvalidArgument):
+    """``simulate_batch`` cannot run what was asked exactly (a joint type, a supervisor, brakes, a policy ...); the
+    message names the field, the value and what to use instead (``simulate`` per plant, for most).
+    """
+
+
 class CompiledBackendError(UnderactuatedError, RuntimeError):
     """The compiled backend cannot handle this robot or coordinate set, or no compiler is available."""
 

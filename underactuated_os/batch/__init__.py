@@ -1,0 +1,1 @@
+"""Batched simulation of N perturbed plants at once (filled below)."""
