@@ -24,6 +24,7 @@ from ...io import atomic_write_text
 from ...model import Robot, load_robot
 from ...sizes import Estimate, SizeLimits, campaign_estimate, resolve_limits, simulation_estimate
 from .axes import AXES, Perturbation, perturbation_list
+from .batched import run_chunk_batched
 from .report import plot_scores, scores_markdown
 from .runner import ChunkTask, executor_workers, nominal_run, plan_runs, run_chunk
 from .scenarios import Scenario, get_scenario
@@ -181,6 +182,7 @@ def robustness_campaign(
     progress: Callable[[str], None] | None = None,
     common_random_numbers: bool = True,
     limits: SizeLimits | None = None,
+    batch: bool = False,
 ) -> CampaignResult:
     """Run a scenario on perturbed plants, the controller keeping the nominal model.
 
@@ -205,6 +207,9 @@ def robustness_campaign(
         limits: the most memory and time the campaign may need (:class:`~underactuated_os.sizes.SizeLimits`;
             default 2 GB and a day; ``UNLIMITED`` lifts them), checked on the number of runs before they are
             planned (:func:`campaign_size`).
+        batch: run each chunk's nominal-controller, undelayed runs of a step or ramp scenario together with
+            :func:`underactuated_os.batch.simulate_batch` (the records are the same; default chunks of up to 128
+            runs), the others one by one.
 
     Returns:
         The :class:`CampaignResult` of every run (the resumed ones included).
@@ -248,7 +253,9 @@ def robustness_campaign(
     w = workers or (os.cpu_count() or 1)
     # ~32 tasks per worker keeps the idle tail short; a task's round trip (a few ms: the robot and the nominal trace
     # are pickled with it) stays under 2 % of even a one-run chunk, and 8 runs at most keep the resume granularity
-    cs = int(chunk_size) if chunk_size is not None else max(1, min(8, math.ceil(len(pending) / (32 * w))))
+    most, per_worker = (128, 4) if batch else (8, 32)  # a batch gains with its size; a run alone does not
+    cs = int(chunk_size) if chunk_size is not None else max(1, min(most, math.ceil(len(pending) / (per_worker * w))))
+    run = run_chunk_batched if batch else run_chunk
     chunks = [tuple(pending[i:i + cs]) for i in range(0, len(pending), cs)]
     window = max(1, int(max_in_flight) if max_in_flight is not None else (2 * w if w > 1 else 1))
     compute = 0.0
@@ -259,7 +266,7 @@ def robustness_campaign(
     try:
         while queue or running:
             while queue and len(running) < window:
-                running.add(executor.submit(run_chunk, ChunkTask(robot, scenario, nominal, seed, queue.pop(0))))
+                running.add(executor.submit(run, ChunkTask(robot, scenario, nominal, seed, queue.pop(0))))
             ready, running = cf.wait(running, return_when=cf.FIRST_COMPLETED)
             for fut in ready:
                 try:
@@ -290,7 +297,8 @@ def robustness_campaign(
     exec_wall = t_end - t_exec
     timing = {
         "wall_s": t_end - t_start, "execution_wall_s": exec_wall, "compute_s": compute, "workers": workers,
-        "chunk_size": cs, "chunks": len(chunks), "runs_executed": len(pending), "runs_resumed": resumed,
+        "chunk_size": cs, "chunks": len(chunks), "batch": bool(batch), "runs_executed": len(pending),
+        "runs_resumed": resumed,
         "overhead_fraction": (max(0.0, 1.0 - compute / (exec_wall * workers))
                               if workers and pending and exec_wall > 0 else None),
         "mean_run_s": float(np.mean(list(seconds.values()))) if seconds else None,

@@ -27,10 +27,10 @@ from .delay import DelayedSupervisor
 from .plants import draw_numbers, plant_from_draws
 from .scenarios import Nominal, Scenario
 
-__all__ = ["ChunkTask", "RunSpec", "SerialExecutor", "execute_run", "executor_workers", "nominal_run", "plan_runs",
-           "run_chunk", "run_generator", "run_scenario"]
+__all__ = ["RUN_ERRORS", "ChunkTask", "RunSpec", "SerialExecutor", "execute_run", "executor_workers", "nominal_run",
+           "plan_runs", "run_chunk", "run_generator", "run_head", "run_inputs", "run_record", "run_scenario"]
 
-_RUN_ERRORS = (UnderactuatedError, np.linalg.LinAlgError, FloatingPointError)
+RUN_ERRORS = (UnderactuatedError, np.linalg.LinAlgError, FloatingPointError)
 
 
 def _clean(x):
@@ -79,9 +79,15 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
             sup = DelayedSupervisor(sup, delay)
         log = simulate(plant, sup, q0, None, scenario.duration_s, scenario.control_dt_s, sensor=sensor,
                        torque_limit=torque_limit)
-    except _RUN_ERRORS as e:
+    except RUN_ERRORS as e:
         error = e
         log = getattr(e, "log", None)
+    return run_record(scenario, log, error, sup, nominal), log
+
+
+def run_record(scenario: Scenario, log: SimulationLog | None, error: Exception | None, sup,
+               nominal: Nominal | None) -> dict:
+    """The record of one run of ``scenario`` from its log, its error (or None) and its supervisor (JSON types)."""
     if log is not None and len(log) > 0:
         rec = scenario.evaluate(log, nominal)
     else:
@@ -96,7 +102,7 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
         inner = sup.inner if isinstance(sup, DelayedSupervisor) else sup
         ctrl = getattr(inner, "controller", None)
     rec["estimated_payload_kg"] = ctrl.mass if isinstance(ctrl, PayloadEstimatingController) else None
-    return _clean(rec), log
+    return _clean(rec)
 
 
 def nominal_run(robot: Robot, scenario: Scenario) -> Nominal:
@@ -143,8 +149,8 @@ def run_generator(seed: int, stream: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(stream),)))
 
 
-def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nominal: Nominal | None) -> dict:
-    """Run one :class:`RunSpec`; return its record (JSON types only)."""
+def run_inputs(robot: Robot, spec: RunSpec, seed: int) -> tuple[Robot, Sensor | None, float | None, int]:
+    """(plant, sensor, torque limit [N m] or None, delay [periods]) of one :class:`RunSpec`, from its generator."""
     rng = run_generator(seed, spec.stream)
     draws = draw_numbers(rng, robot)
     sensor_seed = int(rng.integers(2**63 - 1))
@@ -159,12 +165,23 @@ def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nomi
         sensor = Sensor(position_noise_std=p.size, seed=sensor_seed)
     elif p.axis == "velocity_noise":
         sensor = Sensor(velocity_noise_std=p.size, seed=sensor_seed)
-    rec, _ = run_scenario(scenario, plant, robot, controller=p.controller, sensor=sensor,
-                          torque_limit=p.size if p.axis == "torque_limit" else None,
-                          delay=int(p.size) if p.axis == "delay" else 0, nominal=nominal)
-    head = {"index": spec.index, "axis": p.axis, "size": p.size, "controller": p.controller,
+    return (plant, sensor, p.size if p.axis == "torque_limit" else None,
+            int(p.size) if p.axis == "delay" else 0)
+
+
+def run_head(spec: RunSpec) -> dict:
+    """The fields of a run's record that name it."""
+    p = spec.perturbation
+    return {"index": spec.index, "axis": p.axis, "size": p.size, "controller": p.controller,
             "replicate": spec.replicate}
-    return _clean({**head, **rec})
+
+
+def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nominal: Nominal | None) -> dict:
+    """Run one :class:`RunSpec`; return its record (JSON types only)."""
+    plant, sensor, torque_limit, delay = run_inputs(robot, spec, seed)
+    rec, _ = run_scenario(scenario, plant, robot, controller=spec.perturbation.controller, sensor=sensor,
+                          torque_limit=torque_limit, delay=delay, nominal=nominal)
+    return _clean({**run_head(spec), **rec})
 
 
 # ============================================================================ chunks and executors
