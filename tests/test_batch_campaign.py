@@ -1,0 +1,40 @@
+"""A robustness campaign run as batches gives the records of the per-run path (to 1e-9), whatever the route of
+each run (batched, per run for the delay and adaptive ones).
+"""
+
+from __future__ import annotations
+
+import math
+
+from underactuated_os.studies.robustness import Perturbation, SerialExecutor, StepScenario, robustness_campaign
+
+
+def _close(a, b, path=""):
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), (path, a, b)
+    else:
+        assert a == b, (path, a, b)
+
+
+def test_batched_campaign_equals_per_run(arai):
+    scenario = StepScenario(duration_s=0.2, settle_s=0.1, window_s=0.05)
+    perts = [Perturbation("mass", 0.3), Perturbation("position_noise", 1e-4), Perturbation("quantization", 1024),
+             Perturbation("torque_limit", 1.0), Perturbation("payload", 0.5), Perturbation("delay", 4),
+             Perturbation("payload", 0.5, "adaptive")]
+    runs = {}
+    for batch in (False, True):
+        runs[batch] = robustness_campaign(arai, scenario, perts, 2, seed=11, executor=SerialExecutor(), batch=batch,
+                                          chunk_size=16)
+    a, b = runs[False], runs[True]
+    assert len(a.records) == len(b.records) == 9
+    _close(a.records, b.records)
+    _close(a.scores(), b.scores())
+    assert b.timing["batch"] is True
