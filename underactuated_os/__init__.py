@@ -5,6 +5,7 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 """
 
 from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
+from .batch import BatchResult, BatchUnsupported, simulate_batch
 from .controllers import ControlCommand, OperationalSpaceController, PIDGains, eq11_torque, square_system_torque
 from .controllers.path_tracking import (
     PathTrackingController,
@@ -95,6 +96,8 @@ __all__ = [
     "ActuationError",
     "Advice",
     "ArcPath",
+    "BatchResult",
+    "BatchUnsupported",
     "BrakedJointControl",
     "Brakes",
     "Cartesian",
@@ -188,6 +191,7 @@ __all__ = [
     "regular_sets",
     "scaled_jacobian",
     "simulate",
+    "simulate_batch",
     "singularity_map",
     "square_system_torque",
     "stiffness",

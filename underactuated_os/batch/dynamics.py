@@ -25,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from ..exceptions import BatchUnsupported
 from ..model import Robot
@@ -239,7 +238,7 @@ class BatchDynamics:
 
 
 def solve(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """x with A x = rhs for stacks A (N, n, n), rhs (N, n): closed form for n <= 2, else LAPACK per matrix."""
+    """The solution x of A x = rhs for stacks A (N, n, n), rhs (N, n): closed form for n <= 2, else LAPACK."""
     n = A.shape[-1]
     if n == 1:
         return rhs / A[:, 0]
@@ -270,8 +269,3 @@ def _inertia_times(m, h, J, V) -> np.ndarray:
     w, vo = V[:, :3], V[:, 3:]
     return np.concatenate((np.einsum("nij,nj->ni", J, w) + cross(h, vo), m[:, None] * vo - cross(h, w)), axis=1)
 
-
-def pin_check(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(M, b) of one robot by Pinocchio (the reference the batch is held to; used by the tests and benchmarks)."""
-    d = robot.model.createData()
-    return pin.crba(robot.model, d, q).copy(), pin.nonLinearEffects(robot.model, d, q, v) + robot.damping * v

@@ -165,7 +165,7 @@ def simulate_batch(
     for m, idx in groups.items():
         _run_group(plants, runs, steps, idx, m, law, sensors, n_steps, float(control_dt), result,
                    {"control_dt_s": control_dt, "substeps": substeps, "duration_s": duration})
-    for i, reason in sorted(result.rerun.items()):
+    for i in sorted(result.rerun):
         ctrl, ref = _supervisor_of(controller, reference, i)
         try:
             result.logs[i] = simulate(plants[i], ctrl, q0s[i], None if v0s is None else v0s[i], duration, control_dt,
