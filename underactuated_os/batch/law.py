@@ -4,7 +4,7 @@ The same equations as :mod:`underactuated_os.controllers.law` (PID of eq. (9), t
 :math:`[J_x; M_p]\ddot q = [\ddot x_c - (\dot J\dot q)_x; -b_p]`, :math:`\tau = M_a\ddot q + b_a`) and the
 coupling measure of :func:`underactuated_os.singularity.singularity_measures`, each plant with its own integral.
 The model's terms, the operational components, their Jacobian and :math:`\dot J v` come from
-:class:`~.dynamics.BatchDynamics`. Coordinates: tip position components
+:class:`~.symbolic.TapedModel`. Coordinates: tip position components
 (:class:`~underactuated_os.coordinates.Cartesian`) and joint positions
 (:class:`~underactuated_os.coordinates.JointCoordinates`), alone or stacked; anything else is refused.
 
@@ -22,6 +22,7 @@ from ..coordinates.cartesian import Cartesian
 from ..coordinates.joint import JointCoordinates
 from ..exceptions import BatchUnsupported
 from .dynamics import BatchDynamics, solve
+from .symbolic import TapedModel
 
 __all__ = ["BatchLaw"]
 
@@ -43,7 +44,7 @@ class BatchLaw:
         robot = ctrl.robot
         self.ctrl = ctrl
         self.robot = robot
-        self.dyn = BatchDynamics([robot])
+        BatchDynamics([robot])  # refuses the joints and trees the batch does not take
         parts = list(ctrl.coords.parts) if isinstance(ctrl.coords, Stack) else [ctrl.coords]
         self.cart: list[tuple[int, int]] = []  # (component, axis)
         self.joint: list[tuple[int, int]] = []  # (component, joint index)
@@ -68,6 +69,8 @@ class BatchLaw:
             self.frame_joint = int(f.parentJoint) - 1
             self.frame_offset = np.array(f.placement.translation, dtype=float)
         self.has_frame = frame is not None
+        self.model = TapedModel(robot, self.frame_joint if self.has_frame else None,
+                                self.frame_offset if self.has_frame else None)
         self.rows = np.asarray(ctrl.active_rows, dtype=int)
         self.active, self.passive = robot.active_idx, robot.passive_idx
         self.kp, self.kv, self.ki = ctrl.pid.kp, ctrl.pid.kv, ctrl.pid.ki
@@ -80,13 +83,10 @@ class BatchLaw:
 
     def components(self, q: np.ndarray, v: np.ndarray):
         """(p (N, k), J (N, k, n), Jdot v (N, k), M (N, n, n), b (N, n)) of the model at the measured states."""
-        dyn = self.dyn
-        st = dyn.kinematics(q, v)
-        M, b, _ = dyn.terms(q, v, st=st)
+        M, b, pos, Jf, bf = self.model.terms(q, v)
         N, n = q.shape
         p, J, bias = np.zeros((N, self.k)), np.zeros((N, self.k, n)), np.zeros((N, self.k))
         if self.has_frame:
-            pos, Jf, bf = dyn.frame(st, q, v, self.frame_joint, self.frame_offset)
             for c, a in self.cart:
                 p[:, c], J[:, c], bias[:, c] = pos[:, a], Jf[:, a], bf[:, a]
         for c, iv in self.joint:

@@ -5,7 +5,7 @@ Per control period, for every plant at once: the joint-limit reports, the sensor
 own generator, as the scalar run draws it), the reference, the controller's law on the nominal model at the plant's
 measured state (:class:`~.law.BatchLaw`), the torque limit, the log row; then the stiffness re-checks of each
 plant's :class:`~underactuated_os.simulation.StepControl` (called for the plants that are due), the period by
-classical RK4 on the batched dynamics (:class:`~.dynamics.BatchDynamics`, the stage values of
+classical RK4 on the taped dynamics (:class:`~.symbolic.TapedPlants`, the stage values of
 :class:`~underactuated_os.simulation.integrators.FreeRK4`) and the per-period energy guard.
 
 The batch runs what it can run exactly; a plant whose run leaves that envelope during the run (the controller would
@@ -36,6 +36,7 @@ from ..sizes import SizeLimits
 from .dynamics import BatchDynamics
 from .law import BatchLaw
 from .sensing import BatchSensors
+from .symbolic import TapedPlants
 
 __all__ = ["BatchResult", "simulate_batch"]
 
@@ -182,7 +183,7 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
     """The plants ``idx`` (all with ``m`` substeps) stepped together; their logs, or their reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
-    dyn = BatchDynamics(group)
+    dyn = TapedPlants(group)
     ref_plant = group[0]
     n, r = ref_plant.nv, ref_plant.n_active
     rows = n_steps + 1
@@ -248,9 +249,8 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             u[:, active] = tau
             q0_, v0_ = q, v
             for s in range(m):
-                a1, M1, pot = dyn.forward(q, v, u)
+                a1, kin, pot = dyn.forward(q, v, u)
                 if s == 0:
-                    kin = 0.5 * np.einsum("ni,nij,nj->n", v, M1, v)
                     energy = (kin + pot, kin)
                     if pending is not None:
                         drop(_rejected(pending, energy, q0_, active), "the energy guard would reject a period")
@@ -263,8 +263,7 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             drop(bad, "the state is no longer finite")
             q[bad], v[bad] = q0_[bad], v0_[bad]
         if pending is not None and n_steps > 0:
-            M1, b1, pot = dyn.terms(q, v)
-            kin = 0.5 * np.einsum("ni,nij,nj->n", v, M1, v)
+            _, kin, pot = dyn.forward(q, v, np.zeros_like(v))
             drop(_rejected(pending, (kin + pot, kin), q, active), "the energy guard would reject a period")
     for k, i in enumerate(idx):
         if not ok[k]:

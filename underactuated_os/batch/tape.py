@@ -1,0 +1,187 @@
+"""A recorded sequence of scalar operations (a tape), evaluated on arrays of N plants in one numpy call per operation.
+
+Code written for scalars (``+``, ``-``, ``*``, ``/``, :func:`sin`, :func:`cos`, :func:`sqrt`) runs once on
+:class:`Sym` values; every operation whose operands are all numbers is computed at once (constant folding: the zeros
+and ones of joint axes and placements vanish), identical operations are recorded once (common subexpressions), and
+what remains is a list of ufunc calls. Evaluating the tape on arrays of shape (N,) costs one numpy call per
+operation whatever N, so its cost per plant falls with N until memory bandwidth sets it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["Sym", "Tape", "cos", "sin", "sqrt"]
+
+_UFUNCS = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide, "neg": np.negative,
+           "sin": np.sin, "cos": np.cos, "sqrt": np.sqrt}
+_SCALAR = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+           "div": lambda a, b: a / b, "neg": lambda a: -a, "sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
+
+
+class Tape:
+    """The operations recorded so far: inputs first, then ``(ufunc, operand registers or numbers)``."""
+
+    def __init__(self):
+        self.n_inputs = 0
+        self.ops: list[tuple[str, tuple]] = []
+        self._seen: dict[tuple, Sym] = {}
+
+    def input(self) -> Sym:
+        """A new input (its register is its order among the inputs)."""
+        if self.ops:
+            raise RuntimeError("inputs come before the operations")
+        self.n_inputs += 1
+        return Sym(self, self.n_inputs - 1)
+
+    def inputs(self, n: int) -> list[Sym]:
+        return [self.input() for _ in range(n)]
+
+    def record(self, op: str, args: tuple):
+        if all(not isinstance(a, Sym) for a in args):
+            return _SCALAR[op](*args)
+        key = (op, tuple(a.i if isinstance(a, Sym) else ("c", a) for a in args))
+        hit = self._seen.get(key)
+        if hit is None:
+            hit = Sym(self, self.n_inputs + len(self.ops))
+            self.ops.append((op, key[1]))
+            self._seen[key] = hit
+        return hit
+
+    def function(self, outputs: Sequence):
+        """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
+        arrays of one shape (or numbers); only the operations the outputs need are kept.
+        """
+        need = {o.i for o in outputs if isinstance(o, Sym)}
+        keep = []
+        for k in range(len(self.ops) - 1, -1, -1):
+            reg = self.n_inputs + k
+            if reg in need:
+                op, args = self.ops[k]
+                keep.append((reg, _UFUNCS[op], tuple(a for a in args)))
+                need.update(a for a in args if not isinstance(a, tuple))
+        keep.reverse()
+        outs = [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
+        n_in = self.n_inputs
+        keep_alive = {x for is_sym, x in outs if is_sym}
+        last: dict[int, int] = {}
+        for k, (_, _, args) in enumerate(keep):
+            for a in args:
+                if not isinstance(a, tuple) and a >= n_in:
+                    last[a] = k
+        frees: list[list[int]] = [[] for _ in keep]
+        for reg, k in last.items():
+            if reg not in keep_alive:
+                frees[k].append(reg)  # its last reader: the array can go (the working set stays in cache)
+        program = [(reg, f, tuple(("c", a[1]) if isinstance(a, tuple) else a for a in args), tuple(frees[k]))
+                   for k, (reg, f, args) in enumerate(keep)]
+
+        def evaluate(inputs: Sequence) -> list:
+            regs: dict[int, object] = dict(enumerate(inputs[:n_in]))
+            for reg, f, args, free in program:
+                regs[reg] = f(*[a[1] if isinstance(a, tuple) else regs[a] for a in args])
+                for x in free:
+                    del regs[x]
+            shape = np.shape(inputs[0]) if len(inputs) else ()
+            return [regs[x] if is_sym else np.full(shape, x) for is_sym, x in outs]
+
+        evaluate.n_ops = len(program)
+        return evaluate
+
+
+class Sym:
+    """A scalar on a :class:`Tape` (its register)."""
+
+    __slots__ = ("tape", "i")
+
+    def __init__(self, tape: Tape, i: int):
+        self.tape, self.i = tape, i
+
+    def __add__(self, o):
+        return _add(self, o)
+
+    def __radd__(self, o):
+        return _add(o, self)
+
+    def __sub__(self, o):
+        return _sub(self, o)
+
+    def __rsub__(self, o):
+        return _sub(o, self)
+
+    def __mul__(self, o):
+        return _mul(self, o)
+
+    def __rmul__(self, o):
+        return _mul(o, self)
+
+    def __truediv__(self, o):
+        return _div(self, o)
+
+    def __rtruediv__(self, o):
+        return _div(o, self)
+
+    def __neg__(self):
+        return self.tape.record("neg", (self,))
+
+
+def _tape(*xs) -> Tape | None:
+    return next((x.tape for x in xs if isinstance(x, Sym)), None)
+
+
+def _add(a, b):
+    if not isinstance(a, Sym) and a == 0:
+        return b
+    if not isinstance(b, Sym) and b == 0:
+        return a
+    t = _tape(a, b)
+    return a + b if t is None else t.record("add", (a, b))
+
+
+def _sub(a, b):
+    if not isinstance(b, Sym) and b == 0:
+        return a
+    if not isinstance(a, Sym) and a == 0:
+        return -b
+    t = _tape(a, b)
+    return a - b if t is None else t.record("sub", (a, b))
+
+
+def _mul(a, b):
+    for x, y in ((a, b), (b, a)):
+        if not isinstance(x, Sym):
+            if x == 0:
+                return 0.0
+            if x == 1:
+                return y
+            if x == -1:
+                return -y
+    t = _tape(a, b)
+    return a * b if t is None else t.record("mul", (a, b))
+
+
+def _div(a, b):
+    if not isinstance(a, Sym) and a == 0:
+        return 0.0
+    if not isinstance(b, Sym) and b == 1:
+        return a
+    t = _tape(a, b)
+    return a / b if t is None else t.record("div", (a, b))
+
+
+def sin(x):
+    """sin of a number or a :class:`Sym`."""
+    return x.tape.record("sin", (x,)) if isinstance(x, Sym) else math.sin(x)
+
+
+def cos(x):
+    """cos of a number or a :class:`Sym`."""
+    return x.tape.record("cos", (x,)) if isinstance(x, Sym) else math.cos(x)
+
+
+def sqrt(x):
+    """Square root of a number or a :class:`Sym`."""
+    return x.tape.record("sqrt", (x,)) if isinstance(x, Sym) else math.sqrt(x)
