@@ -10,6 +10,8 @@ import pytest
 
 import underactuated_os as uos
 from underactuated_os.batch import BatchDynamics, BatchUnsupported, simulate_batch
+from underactuated_os.batch.symbolic import TapedModel, TapedPlants
+from underactuated_os.batch.tape import Tape, sin
 from underactuated_os.coordinates import Cartesian, JointCoordinates, Stack
 from underactuated_os.studies.robustness.scenarios import SCENARIOS, StepScenario
 
@@ -69,6 +71,60 @@ def test_dynamics_equal_pinocchio(robot_case, name):
             bias[k], pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).linear, atol=1e-12)
 
 
+def _pin_reference(plant, q, v, u, fid):
+    m, d = plant.model, plant.model.createData()
+    M = pin.crba(m, d, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    b = pin.nonLinearEffects(m, d, q, v) + plant.damping * v
+    qdd = pin.aba(m, d, q, v, u - plant.damping * v)
+    pin.forwardKinematics(m, d, q, v, np.zeros(plant.nv))
+    pin.computeJointJacobians(m, d)
+    pin.updateFramePlacements(m, d)
+    return (M, b, qdd, pin.computeKineticEnergy(m, d, q, v), pin.computePotentialEnergy(m, d, q),
+            d.oMf[fid].translation.copy(), pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)[:3],
+            pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).linear.copy())
+
+
+@pytest.mark.parametrize("name", ["arai2dof", "planar3", "ur5", "slide"])
+def test_tapes_equal_pinocchio(robot_case, tmp_path, name):
+    """The taped plants (parameters as inputs) and the taped model (parameters folded in), a prismatic joint too."""
+    if name == "slide":
+        from support.robots import SLIDE, edited_robot
+
+        robot = edited_robot(tmp_path, "planar3", SLIDE)
+    else:
+        robot = robot_case(name)
+    rng = np.random.default_rng(5)
+    plants = _perturbed(robot, rng, 3)
+    q, v, u = (rng.uniform(-1, 1, (3, robot.nv)) for _ in range(3))
+    qdd, kinetic, potential = TapedPlants(plants).forward(q, v, u)
+    fid = robot.frame_id(robot.tip)
+    frame = robot.model.frames[fid]
+    model = TapedModel(robot, frame.parentJoint - 1, np.array(frame.placement.translation))
+    M, b, p, J, bias = model.terms(q, v)
+    for k, plant in enumerate(plants):
+        ref = _pin_reference(plant, q[k], v[k], u[k], fid)
+        np.testing.assert_allclose(qdd[k], ref[2], rtol=1e-11, atol=1e-11)
+        assert kinetic[k] == pytest.approx(ref[3], abs=1e-12) and potential[k] == pytest.approx(ref[4], abs=1e-12)
+        nominal = _pin_reference(robot, q[k], v[k], u[k], fid)
+        for got, want in zip((M[k], b[k], p[k], J[k], bias[k]), nominal[:2] + nominal[5:], strict=True):
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_tape_folds_constants_and_shares_subexpressions():
+    t = Tape()
+    x, y = t.inputs(2)
+    a = sin(x) * y
+    out = [0.0 * y + 1.0 * a, sin(x) * y + 2.0, 3.0 * 2.0]
+    f = t.function(out)
+    assert f.n_ops == 3  # sin, mul, add: 0*y and 1*a vanish, sin(x)*y is recorded once
+    xs, ys = np.array([0.1, 2.0]), np.array([3.0, -1.0])
+    got = f([xs, ys])
+    np.testing.assert_allclose(got[0], np.sin(xs) * ys, rtol=1e-15)
+    np.testing.assert_allclose(got[1], np.sin(xs) * ys + 2.0, rtol=1e-15)
+    np.testing.assert_array_equal(got[2], [6.0, 6.0])
+
+
 def _short_step(duration=0.2):
     return StepScenario(duration_s=duration)
 
@@ -119,6 +175,23 @@ def test_ramp_on_planar3(planar3):
     assert res.rerun == {}
     for k, plant in enumerate(plants):
         _same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.12, 0.002, reference=ref))
+
+
+def test_passive_slide(tmp_path):
+    """planar3 with joint3 a passive slide: the tip's x and joint1's angle active (joint coordinates stacked)."""
+    from support.robots import SLIDE, edited_robot
+
+    robot = edited_robot(tmp_path, "planar3", SLIDE)
+    coords = Stack(Cartesian(robot, axes="xy"), JointCoordinates(robot, ["joint1"]))
+    ctrl = uos.OperationalSpaceController(robot, coords, ["x", "joint1"], uos.PIDGains.triple_pole(10.0))
+    q0 = np.array([0.3, 0.8, 0.1])
+    x0 = coords.evaluate(q0, np.zeros(3)).value[list(ctrl.active_rows)]
+    ref = uos.Step(x0 + [0.01, 0.05], initial=x0)
+    plants = _perturbed(robot, np.random.default_rng(6), 3)
+    res = simulate_batch(plants, ctrl, q0, None, 0.1, 0.002, reference=ref)
+    assert res.rerun == {}
+    for k, plant in enumerate(plants):
+        _same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.1, 0.002, reference=ref))
 
 
 def test_six_dof_ur5(ur5):

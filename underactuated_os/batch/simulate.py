@@ -194,6 +194,7 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
     monitors = [LimitMonitor(p) for p in group]
     watch = any(mon.active for mon in monitors)
     v_lim = np.array([mon.v_limit for mon in monitors])
+    q_lo, q_hi = _position_bounds(monitors, ref_plant.nq)
     sensing = BatchSensors([sensors[i] for i in idx], group, dt, rows)
     refs: dict[int, tuple[Callable, list[int]]] = {}
     for k, i in enumerate(idx):
@@ -223,7 +224,7 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             t = i * dt
             if watch:
                 over = np.abs(v) > v_lim
-                flag = over.any(axis=1) | _position_flags(monitors, q)
+                flag = over.any(axis=1) | (q < q_lo).any(axis=1) | (q > q_hi).any(axis=1)
                 for k in np.flatnonzero(flag & ok):
                     monitors[k].check(t, q[k], v[k])
             q_m, v_m = sensing.measure(i, q, v)
@@ -291,13 +292,12 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
         result.logs[i] = log
 
 
-def _position_flags(monitors, q) -> np.ndarray:
-    out = np.zeros(len(monitors), dtype=bool)
+def _position_bounds(monitors, nq: int) -> tuple[np.ndarray, np.ndarray]:
+    """The position limits each plant's LimitMonitor watches, (G, nq) each, -inf / inf where it watches none."""
+    lo, hi = np.full((len(monitors), nq), -np.inf), np.full((len(monitors), nq), np.inf)
     for k, mon in enumerate(monitors):
-        if len(mon.idx_q):
-            x = q[k, mon.idx_q]
-            out[k] = bool(np.any(x < mon.lower) or np.any(x > mon.upper))
-    return out
+        lo[k, mon.idx_q], hi[k, mon.idx_q] = mon.lower, mon.upper
+    return lo, hi
 
 
 def _recheck(steps, idx, q, v, tau, period, q_checked, estimated_at, ok, drop, h) -> None:

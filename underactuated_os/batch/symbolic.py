@@ -125,7 +125,7 @@ def _recursion(robot: Robot, q, v, params):
 
 
 def _ldl_solve(M, rhs):
-    """x with M x = rhs for a symmetric positive definite M, by LDL^T on scalars."""
+    """The solution x of M x = rhs for a symmetric positive definite M, by LDL^T on scalars."""
     n = len(rhs)
     L = [[0.0] * n for _ in range(n)]
     D = [0.0] * n
@@ -183,7 +183,7 @@ class TapedPlants:
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
         out = self.f([*np.concatenate((q, v, u), axis=1).T.copy(), *self.params])
-        return np.stack(out[:n], axis=1), out[n], out[n + 1]
+        return np.stack(out[:n], axis=1), np.array(out[n], dtype=float), np.array(out[n + 1], dtype=float)
 
 
 class TapedModel:

@@ -76,18 +76,42 @@ class Tape:
         for reg, k in last.items():
             if reg not in keep_alive:
                 frees[k].append(reg)  # its last reader: the array can go (the working set stays in cache)
-        program = [(reg, f, tuple(("c", a[1]) if isinstance(a, tuple) else a for a in args), tuple(frees[k]))
-                   for k, (reg, f, args) in enumerate(keep)]
+        # straight-line code: each register a preallocated buffer (a slot reused once its last reader ran)
+        slot: dict[int, int] = {}
+        free_slots: list[int] = []
+        n_slots = 0
+        for k, (reg, _, _) in enumerate(keep):
+            for x in frees[k]:
+                free_slots.append(slot[x])
+            if free_slots:
+                slot[reg] = free_slots.pop()
+            else:
+                slot[reg], n_slots = n_slots, n_slots + 1
+        names = {f: f"_{f.__name__}" for _, f, _ in keep}
+        lines = ["def evaluate(inputs, B):"]
+        if n_in:
+            lines.append("    " + ", ".join(f"r{i}" for i in range(n_in)) + f", = inputs[:{n_in}]")
+        if n_slots:
+            lines.append("    " + ", ".join(f"b{i}" for i in range(n_slots)) + ", = B")
+        ref = {i: f"r{i}" for i in range(n_in)} | {reg: f"b{slot[reg]}" for reg, _, _ in keep}
+        for reg, f, args in keep:
+            text = ", ".join(repr(float(a[1])) if isinstance(a, tuple) else ref[a] for a in args)
+            lines.append(f"    {names[f]}({text}, out=b{slot[reg]})")
+        lines.append("    return [" + ", ".join(ref[x] if is_sym else f"{x!r}" for is_sym, x in outs) + "]")
+        namespace = {name: f for f, name in names.items()}
+        exec("\n".join(lines), namespace)  # noqa: S102 - code generated here from the tape's own operations
+        code = namespace["evaluate"]
+        pools: dict[tuple, list] = {}
 
         def evaluate(inputs: Sequence) -> list:
-            regs: dict[int, object] = dict(enumerate(inputs[:n_in]))
-            for reg, f, args, free in program:
-                regs[reg] = f(*[a[1] if isinstance(a, tuple) else regs[a] for a in args])
-                for x in free:
-                    del regs[x]
-            shape = np.shape(inputs[0]) if len(inputs) else ()
-            return [regs[x] if is_sym else np.full(shape, x) for is_sym, x in outs]
+            """The outputs at ``inputs`` (arrays of one shape), buffers valid until the next call."""
+            shape = np.shape(inputs[0])
+            pool = pools.get(shape)
+            if pool is None:
+                pool = pools[shape] = [np.empty(shape) for _ in range(n_slots)]
+            return [x if isinstance(x, np.ndarray) else np.full(shape, x) for x in code(inputs, pool)]
 
+        program = keep
         evaluate.n_ops = len(program)
         return evaluate
 
@@ -173,12 +197,12 @@ def _div(a, b):
 
 
 def sin(x):
-    """sin of a number or a :class:`Sym`."""
+    """Sin of a number or a :class:`Sym`."""
     return x.tape.record("sin", (x,)) if isinstance(x, Sym) else math.sin(x)
 
 
 def cos(x):
-    """cos of a number or a :class:`Sym`."""
+    """Cos of a number or a :class:`Sym`."""
     return x.tape.record("cos", (x,)) if isinstance(x, Sym) else math.cos(x)
 
 
