@@ -244,3 +244,16 @@ def test_refusals(arai):
     with pytest.raises(BatchUnsupported, match="per plant"):
         simulate_batch([arai, arai], step_sup, q0, None, 0.1, 0.002, sensor=[None])
     assert issubclass(BatchUnsupported, uos.UnderactuatedError) and issubclass(BatchUnsupported, ValueError)
+
+
+@pytest.mark.slow
+def test_jit_periods_equal_numpy(arai):
+    """The numba-compiled periods (some seconds of compilation) give the numpy path's logs."""
+    pytest.importorskip("numba")
+    sc = _short_step(0.1)
+    plants = _perturbed(arai, np.random.default_rng(7), 3)
+    sup, q0 = sc.setup(arai.copy(), "nominal")
+    plain = simulate_batch(plants, sup, q0, None, sc.duration_s, sc.control_dt_s)
+    compiled = simulate_batch(plants, sup, q0, None, sc.duration_s, sc.control_dt_s, jit=True)
+    for a, b in zip(plain.logs, compiled.logs, strict=True):
+        _same_log(a, b, tol=1e-12)

@@ -19,6 +19,7 @@ controller, other engines, branched arms, other joints) is refused up front with
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -96,6 +97,7 @@ def simulate_batch(
     sensor: Sensor | Sequence[Sensor | None] | None = None,
     torque_limit=None,
     limits: SizeLimits | None = None,
+    jit: bool = False,
 ) -> BatchResult:
     """Run N closed loops at once, each as ``simulate(plants[i], controller, q0[i], v0[i], duration, control_dt,
     reference=..., substeps=..., sensor=..., torque_limit=...)`` would (engine ``"pinocchio"``).
@@ -110,6 +112,9 @@ def simulate_batch(
         reference: ``reference(t) -> (x_d, xd_d, xdd_d)``, one for all or a sequence of N.
         sensor: a :class:`Sensor` for all, or a sequence of N (``None`` entries: exact measurements).
         torque_limit: as for ``simulate``, for all, or a list of N of them (``None`` entries: the URDF's).
+        jit: advance the plants' periods in numba-compiled code (:mod:`.jit`, the ``batch-jit`` extra): the same
+            arithmetic, some 2x (2 joints) to 5x (6 joints) faster per plant, after a compilation of some 5 to 20 s
+            once per process; worth it for thousands of runs. False: numpy only.
 
     Returns:
         A :class:`BatchResult`: each plant's log and error as its own ``simulate`` gives them.
@@ -165,7 +170,7 @@ def simulate_batch(
             groups.setdefault(step.substeps, []).append(i)
     for m, idx in groups.items():
         _run_group(plants, runs, steps, idx, m, law, sensors, n_steps, float(control_dt), result,
-                   {"control_dt_s": control_dt, "substeps": substeps, "duration_s": duration})
+                   {"control_dt_s": control_dt, "substeps": substeps, "duration_s": duration}, jit)
     for i in sorted(result.rerun):
         ctrl, ref = _supervisor_of(controller, reference, i)
         try:
@@ -179,11 +184,14 @@ def simulate_batch(
 
 
 def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps: int, dt: float,
-               result: BatchResult, meta0: dict) -> None:
+               result: BatchResult, meta0: dict, jit: bool = False) -> None:
     """The plants ``idx`` (all with ``m`` substeps) stepped together; their logs, or their reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
-    dyn = TapedPlants(group)
+    if jit and importlib.util.find_spec("numba") is None:
+        raise BatchUnsupported("jit", True, "numba installed (the batch-jit extra)",
+                               "pip install 'underactuated_os[batch-jit]', or pass jit=False.")
+    dyn = TapedPlants(group, jit=jit)
     ref_plant = group[0]
     n, r = ref_plant.nv, ref_plant.n_active
     rows = n_steps + 1
@@ -249,7 +257,14 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             u = np.zeros((G, n))
             u[:, active] = tau
             q0_, v0_ = q, v
-            for s in range(m):
+            compiled = dyn.period(q, v, u, h, m) if dyn.period_kernel is not None else None
+            if compiled is not None:
+                q, v, kin, pot = compiled
+                energy = (kin + pot, kin)
+                if pending is not None:
+                    drop(_rejected(pending, energy, q0_, active), "the energy guard would reject a period")
+                pending = (energy[0], energy[1], q0_, tau)
+            for s in range(0 if compiled is not None else m):
                 a1, kin, pot = dyn.forward(q, v, u)
                 if s == 0:
                     energy = (kin + pot, kin)

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..model import Robot
 from .dynamics import _joints
+from .jit import period_kernel
 from .tape import Tape, cos, sin
 
 __all__ = ["TapedModel", "TapedPlants"]
@@ -155,10 +156,11 @@ def _inertia_params(robot: Robot) -> list:
 
 class TapedPlants:
     r"""The forward dynamics of N plants of one arm, their parameters inputs: ``forward(q, v, u) -> (qdd, kinetic,
-    potential)`` with q, v, u (N, n) and results (N, n), (N,), (N,) [J].
+    potential)`` with q, v, u (N, n) and results (N, n), (N,), (N,) [J]; with ``jit`` (numba installed) also
+    :meth:`period`, a whole RK4 control period compiled (:mod:`.jit`).
     """
 
-    def __init__(self, plants: list[Robot]):
+    def __init__(self, plants: list[Robot], *, jit: bool = False):
         robot = plants[0]
         n = robot.nv
         self.n = n
@@ -172,6 +174,8 @@ class TapedPlants:
         qdd = _ldl_solve(M, [u[i] - b[i] - damp[i] * v[i] for i in range(n)])
         kinetic = 0.5 * _dot(v, [_dot(M[i], v) for i in range(n)])
         self.f = t.function(qdd + [kinetic, potential])
+        stage = t.scalar_function(qdd + [kinetic, potential], [n, n, n, t.n_inputs - 3 * n]) if jit else None
+        self.period_kernel = None if stage is None else period_kernel(stage, n)
         rows = []
         for p in plants:
             vals = []
@@ -179,6 +183,18 @@ class TapedPlants:
                 vals += [mass, *com, *I6]
             rows.append(vals + list(np.asarray(p.model.armature, dtype=float)) + list(np.asarray(p.damping, float)))
         self.params = [np.ascontiguousarray(col) for col in np.array(rows).T]
+        self.param_rows = np.ascontiguousarray(np.array(rows, dtype=float))
+
+    def period(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float, m: int):
+        """(q, v) after m RK4 steps of h [s] under u, and the (kinetic, potential) energies at the start, compiled
+        (None without numba).
+        """
+        if self.period_kernel is None:
+            return None
+        q1, v1 = np.array(q, dtype=float), np.array(v, dtype=float)
+        E = np.empty((len(q1), 2))
+        self.period_kernel(q1, v1, np.ascontiguousarray(u, dtype=float), self.param_rows, float(h), int(m), E)
+        return q1, v1, E[:, 0], E[:, 1]
 
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n

@@ -51,20 +51,50 @@ class Tape:
             self._seen[key] = hit
         return hit
 
-    def function(self, outputs: Sequence):
-        """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
-        arrays of one shape (or numbers); only the operations the outputs need are kept.
-        """
+    def _program(self, outputs: Sequence) -> tuple[list, list]:
+        """The operations the outputs need, in order, and the outputs as (is a register, register or number)."""
         need = {o.i for o in outputs if isinstance(o, Sym)}
         keep = []
         for k in range(len(self.ops) - 1, -1, -1):
             reg = self.n_inputs + k
             if reg in need:
                 op, args = self.ops[k]
-                keep.append((reg, _UFUNCS[op], tuple(a for a in args)))
+                keep.append((reg, _UFUNCS[op], args))
                 need.update(a for a in args if not isinstance(a, tuple))
         keep.reverse()
-        outs = [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
+        return keep, [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
+
+    def scalar_function(self, outputs: Sequence, groups: Sequence[int]):
+        """The tape as one numba-compiled function of one plant: ``f(*arrays, out)``, the inputs in ``groups``
+        consecutive arrays of those lengths (in input order), the outputs written to ``out``; None without numba.
+        """
+        numba = _numba()
+        if numba is None:
+            return None
+        keep, outs = self._program(outputs)
+        names = [f"x{g}" for g in range(len(groups))]
+        lines = [f"def f({', '.join(names)}, out):"]
+        i = 0
+        for g, width in enumerate(groups):
+            lines += [f"    r{i + c} = x{g}[{c}]" for c in range(width)]
+            i += width
+        for reg, f, args in keep:
+            text = [repr(float(a[1])) if isinstance(a, tuple) else f"r{a}" for a in args]
+            lines.append(f"    r{reg} = " + _JIT_OPS[f.__name__].format(*text))
+        lines += [f"    out[{j}] = " + (f"r{x}" if is_sym else repr(float(x))) for j, (is_sym, x) in enumerate(outs)]
+        source = "\n".join(lines)
+        fn = _KERNELS.get(source)
+        if fn is None:
+            namespace: dict = {"math": math}
+            exec(source, namespace)  # noqa: S102 - code generated here from the tape's own operations
+            fn = _KERNELS[source] = numba.njit(cache=False, fastmath=False)(namespace["f"])
+        return fn
+
+    def function(self, outputs: Sequence):
+        """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
+        arrays of one shape (or numbers); only the operations the outputs need are kept.
+        """
+        keep, outs = self._program(outputs)
         n_in = self.n_inputs
         keep_alive = {x for is_sym, x in outs if is_sym}
         last: dict[int, int] = {}
@@ -114,6 +144,21 @@ class Tape:
         program = keep
         evaluate.n_ops = len(program)
         return evaluate
+
+
+_KERNELS: dict[str, object] = {}  # compiled loops by source, for this process
+
+
+def _numba():
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba
+
+
+_JIT_OPS = {"add": "{} + {}", "subtract": "{} - {}", "multiply": "{} * {}", "divide": "{} / {}", "negative": "-{}",
+            "sin": "math.sin({})", "cos": "math.cos({})", "sqrt": "math.sqrt({})"}
 
 
 class Sym:

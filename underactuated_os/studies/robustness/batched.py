@@ -21,16 +21,16 @@ def _batchable(spec) -> bool:
     return spec.perturbation.controller == "nominal" and spec.perturbation.axis != "delay"
 
 
-def run_chunk_batched(task: ChunkTask) -> dict:
-    """Worker side: every run of a chunk, the batchable ones as one batch; the records (in the chunk's order) and
-    the time each took [s] (a batch's time shared equally among its runs).
+def run_chunk_batched(task: ChunkTask, jit: bool = False) -> dict:
+    """Worker side: every run of a chunk, the batchable ones as one batch (``jit``: its periods compiled with numba);
+    the records (in the chunk's order) and the time each took [s] (a batch's time shared equally among its runs).
     """
     t0 = time.perf_counter()
     records, seconds = {}, {}
     batch = [s for s in task.runs if _batchable(s)]
     if batch:
         t1 = time.perf_counter()
-        done = _run_batch(task, batch)
+        done = _run_batch(task, batch, jit)
         if done is not None:
             share = (time.perf_counter() - t1) / len(batch)
             for spec, rec in zip(batch, done, strict=True):
@@ -45,7 +45,7 @@ def run_chunk_batched(task: ChunkTask) -> dict:
             "chunk_seconds": time.perf_counter() - t0}
 
 
-def _run_batch(task: ChunkTask, specs) -> list[dict] | None:
+def _run_batch(task: ChunkTask, specs, jit: bool) -> list[dict] | None:
     """The records of ``specs`` run as one batch, or None when the scenario is not one the batch runs."""
     scenario = task.scenario
     try:
@@ -55,7 +55,7 @@ def _run_batch(task: ChunkTask, specs) -> list[dict] | None:
     inputs = [run_inputs(task.robot, s, task.seed) for s in specs]
     try:
         res = simulate_batch([x[0] for x in inputs], sup, q0, None, scenario.duration_s, scenario.control_dt_s,
-                             sensor=[x[1] for x in inputs], torque_limit=[x[2] for x in inputs])
+                             sensor=[x[1] for x in inputs], torque_limit=[x[2] for x in inputs], jit=jit)
     except BatchUnsupported:
         return None
     return [{**run_head(s), **run_record(scenario, log, err, sup, task.nominal)}

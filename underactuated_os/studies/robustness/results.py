@@ -9,6 +9,7 @@ reference, then keeps a window of chunks in flight on the executor, saving each 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import functools
 import json
 import math
 import os
@@ -182,7 +183,7 @@ def robustness_campaign(
     progress: Callable[[str], None] | None = None,
     common_random_numbers: bool = True,
     limits: SizeLimits | None = None,
-    batch: bool = False,
+    batch: bool | str = False,
 ) -> CampaignResult:
     """Run a scenario on perturbed plants, the controller keeping the nominal model.
 
@@ -209,7 +210,8 @@ def robustness_campaign(
             planned (:func:`campaign_size`).
         batch: run each chunk's nominal-controller, undelayed runs of a step or ramp scenario together with
             :func:`underactuated_os.batch.simulate_batch` (the records are the same; default chunks of up to 128
-            runs), the others one by one.
+            runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by numba (the
+            ``batch-jit`` extra; a compilation of some seconds per worker, for large campaigns).
 
     Returns:
         The :class:`CampaignResult` of every run (the resumed ones included).
@@ -255,7 +257,7 @@ def robustness_campaign(
     # are pickled with it) stays under 2 % of even a one-run chunk, and 8 runs at most keep the resume granularity
     most, per_worker = (128, 4) if batch else (8, 32)  # a batch gains with its size; a run alone does not
     cs = int(chunk_size) if chunk_size is not None else max(1, min(most, math.ceil(len(pending) / (per_worker * w))))
-    run = run_chunk_batched if batch else run_chunk
+    run = functools.partial(run_chunk_batched, jit=batch == "jit") if batch else run_chunk
     chunks = [tuple(pending[i:i + cs]) for i in range(0, len(pending), cs)]
     window = max(1, int(max_in_flight) if max_in_flight is not None else (2 * w if w > 1 else 1))
     compute = 0.0
@@ -297,7 +299,8 @@ def robustness_campaign(
     exec_wall = t_end - t_exec
     timing = {
         "wall_s": t_end - t_start, "execution_wall_s": exec_wall, "compute_s": compute, "workers": workers,
-        "chunk_size": cs, "chunks": len(chunks), "batch": bool(batch), "runs_executed": len(pending),
+        "chunk_size": cs, "chunks": len(chunks), "batch": batch if batch == "jit" else bool(batch),
+        "runs_executed": len(pending),
         "runs_resumed": resumed,
         "overhead_fraction": (max(0.0, 1.0 - compute / (exec_wall * workers))
                               if workers and pending and exec_wall > 0 else None),
