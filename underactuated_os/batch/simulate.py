@@ -46,6 +46,7 @@ RUN_ERRORS = (UnderactuatedError, np.linalg.LinAlgError, FloatingPointError)
 
 _ENERGY_REL, _ENERGY_ABS = 0.05, 1e-10  # the guard of simulation/stiffness.py
 _GUARD_MARGIN = 1e-12  # relative: a period this close to the guard's bound is left to the scalar run
+_SCREEN_MARGIN = 1e-3  # relative: a stiffness screen this close to its bound is left to the scalar run
 
 
 @dataclass
@@ -252,10 +253,10 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             log_xd[i], log_xdd[i] = x_des, xd_des
             if i == n_steps:
                 break
-            if i and i % steps[idx[0]].recheck_periods == 0:
-                _recheck(steps, idx, q, v, tau, i, q_checked, estimated_at, ok, drop, h)
             u = np.zeros((G, n))
             u[:, active] = tau
+            if i and i % steps[idx[0]].recheck_periods == 0:
+                _recheck(dyn, steps, idx, q, v, u, i, q_checked, estimated_at, ok, drop, h)
             q0_, v0_ = q, v
             compiled = dyn.period(q, v, u, h, m) if dyn.period_kernel is not None else None
             if compiled is not None:
@@ -315,26 +316,48 @@ def _position_bounds(monitors, nq: int) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def _recheck(steps, idx, q, v, tau, period, q_checked, estimated_at, ok, drop, h) -> None:
-    """The stiffness re-checks of :meth:`StepControl.before_period` that are due at ``period``: the cheap tests
-    vectorized (mirroring its state), the plants that need an estimate handed to their own StepControl.
+def _recheck(dyn, steps, idx, q, v, u, period, q_checked, estimated_at, ok, drop, h) -> None:
+    """The stiffness re-checks of :meth:`StepControl.before_period` that are due at ``period``, mirrored: its cheap
+    tests vectorized, then its screen (the linearization's infinity norm, which bounds the stiffness, clears the step
+    with a factor 2) on the batched dynamics, the derivatives by central differences. A plant whose screen does not
+    clear by a wide margin (where the scalar run would estimate the stiffness again, and might change its substeps)
+    is left to ``simulate``; a cleared screen changes nothing but the mirrored state.
     """
     s0 = steps[idx[0]]
     rate = np.array([steps[i].rate_max_1_s for i in idx])
     moved = np.abs(q - q_checked).max(axis=1) > s0.recheck_rad
     thin = rate * h > 0.5 * s0.h_lambda_max
     old = period >= estimated_at + 5 * s0.recheck_periods
-    grew = np.zeros(len(idx), dtype=bool)
-    for k in np.flatnonzero((moved | thin | old) & ok):
-        step = steps[idx[k]]
-        step.period = period
-        try:
-            grew[k] = step.before_period(q[k], v[k], tau[k])
-        except StiffnessError:
-            grew[k] = True
-        q_checked[k] = q[k]
-        estimated_at[k] = period
-    drop(grew, "the stiffness re-check changes the substeps")
+    due = (moved | thin | old) & ok
+    if not due.any():
+        return
+    k = np.flatnonzero(due)
+    norm = _linearization_norm(dyn, q[k], v[k], u[k], k)
+    clear = norm * h <= 0.5 * s0.h_lambda_max * (1.0 - _SCREEN_MARGIN)
+    q_checked[k] = q[k]
+    estimated_at[k] = period
+    bad = np.zeros(len(idx), dtype=bool)
+    bad[k[~clear]] = True
+    drop(bad, "the stiffness re-check would estimate the stiffness again")
+
+
+def _linearization_norm(dyn, q, v, u, rows) -> np.ndarray:
+    r"""The infinity norm of :math:`A = [[0, I], [\partial a/\partial q, \partial a/\partial v]]` of the plants
+    ``rows`` at (q, v, u), by central differences (a relative error of some 1e-8, far inside the screen's margin).
+    """
+    n = q.shape[1]
+    sub = dyn.subset(rows)
+    row_sums = np.zeros((len(q), n))
+    for X, other, first in ((q, v, True), (v, q, False)):
+        for j in range(n):
+            eps = 1e-6 * np.maximum(1.0, np.abs(X[:, j]))
+            Xp, Xm = X.copy(), X.copy()
+            Xp[:, j] += eps
+            Xm[:, j] -= eps
+            ap = sub.forward(Xp, other, u)[0] if first else sub.forward(other, Xp, u)[0]
+            am = sub.forward(Xm, other, u)[0] if first else sub.forward(other, Xm, u)[0]
+            row_sums += np.abs((ap - am) / (2 * eps)[:, None])
+    return np.maximum(1.0, row_sums.max(axis=1))
 
 
 def _rejected(pending, energy, q1, active) -> np.ndarray:

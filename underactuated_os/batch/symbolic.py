@@ -185,6 +185,14 @@ class TapedPlants:
         self.params = [np.ascontiguousarray(col) for col in np.array(rows).T]
         self.param_rows = np.ascontiguousarray(np.array(rows, dtype=float))
 
+    def subset(self, rows) -> TapedPlants:
+        """The same tape for the plants ``rows`` only (their parameters)."""
+        out = object.__new__(TapedPlants)
+        out.n, out.f, out.period_kernel = self.n, self.f, self.period_kernel
+        out.params = [p[rows] for p in self.params]
+        out.param_rows = self.param_rows[rows]
+        return out
+
     def period(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float, m: int):
         """(q, v) after m RK4 steps of h [s] under u, and the (kinetic, potential) energies at the start, compiled
         (None without numba).
