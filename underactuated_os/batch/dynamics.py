@@ -29,7 +29,7 @@ import numpy as np
 from ..exceptions import BatchUnsupported
 from ..model import Robot
 
-__all__ = ["BatchDynamics", "BatchState", "cross"]
+__all__ = ["BatchDynamics", "BatchState", "check_kinematics", "cross", "joint_axes"]
 
 _REVOLUTE = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
 _I1, _I2 = np.array([1, 2, 0]), np.array([2, 0, 1])
@@ -46,7 +46,7 @@ def _skew(a) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-def _joints(robot: Robot) -> list[tuple[bool, np.ndarray]]:
+def joint_axes(robot: Robot) -> list[tuple[bool, np.ndarray]]:
     """(revolute, unit axis in the joint frame) of every joint; BatchUnsupported for anything but a serial chain of
     one-coordinate revolute or prismatic joints.
     """
@@ -68,6 +68,21 @@ def _joints(robot: Robot) -> list[tuple[bool, np.ndarray]]:
             raise BatchUnsupported("plant", robot.name, f"revolute and prismatic joints only (joint {m.names[i]!r} "
                                    f"is a {name})", "Run it with simulate(...) per plant.")
     return out
+
+
+def check_kinematics(robots: list[Robot]) -> None:
+    """BatchUnsupported unless every robot has the joints and joint placements of ``robots[0]`` (to 1e-14)."""
+    m0 = robots[0].model
+    kinds = [m0.joints[i].shortname() for i in range(1, m0.njoints)]
+    for rob in robots[1:]:
+        m = rob.model
+        if m is m0:
+            continue
+        if m.njoints != m0.njoints or any(not m.jointPlacements[i].isApprox(m0.jointPlacements[i], 1e-14)
+                                          or m.joints[i].shortname() != kinds[i - 1] for i in range(1, m0.njoints)):
+            raise BatchUnsupported("plants", rob.name, f"plants with the kinematics of {robots[0].name} (the batch "
+                                   "perturbs inertias, armature and friction, not joint placements)",
+                                   "Batch plants made by Robot.perturbed / with_payload of one arm.")
 
 
 @dataclass
@@ -99,19 +114,12 @@ class BatchDynamics:
     def __init__(self, robots: list[Robot]):
         ref = robots[0]
         self.robot = ref
-        self.joints = _joints(ref)
+        self.joints = joint_axes(ref)
         self.n = ref.nv
         m0 = ref.model
         self.placements = [(np.array(m0.jointPlacements[i].rotation), np.array(m0.jointPlacements[i].translation))
                            for i in range(1, m0.njoints)]
-        for rob in robots[1:]:
-            m = rob.model
-            if m.njoints != m0.njoints or any(
-                    not np.allclose(m.jointPlacements[i].homogeneous, m0.jointPlacements[i].homogeneous, 0, 1e-14)
-                    or m.joints[i].shortname() != m0.joints[i].shortname() for i in range(1, m0.njoints)):
-                raise BatchUnsupported("plants", rob.name, f"plants with the kinematics of {ref.name} (the batch "
-                                       "perturbs inertias, armature and friction, not joint placements)",
-                                       "Batch plants made by Robot.perturbed / with_payload of one arm.")
+        check_kinematics(robots)
         self.K = [_skew(axis) for _, axis in self.joints]
         self.K2 = [k @ k for k in self.K]
         n = self.n

@@ -34,7 +34,7 @@ from ..simulation.limits import LimitMonitor, effort_limits
 from ..simulation.run_size import check_run_size
 from ..simulation.simulator import prepare_run
 from ..sizes import SizeLimits
-from .dynamics import BatchDynamics
+from .dynamics import joint_axes, check_kinematics
 from .law import BatchLaw
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
@@ -151,7 +151,8 @@ def simulate_batch(
             source = None if limit is None else "urdf effort"
         runs.append({"sup": sup, "q": q, "v": v, "limit": limit, "source": source, "ref": ref})
     law = BatchLaw(runs[0]["sup"].controller)
-    BatchDynamics(plants)  # refuses plants of other kinematics or joints before anything runs
+    joint_axes(plants[0])  # refuses the joints and trees the batch does not take, before anything runs
+    check_kinematics(plants)
     result = BatchResult([None] * N, [None] * N, {})
     steps: list[StepControl | None] = []
     for i, plant in enumerate(plants):

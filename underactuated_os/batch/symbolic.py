@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model import Robot
-from .dynamics import _joints
+from .dynamics import joint_axes
 from .jit import period_kernel
 from .tape import Tape, cos, sin
 
@@ -63,7 +63,7 @@ def _inertia_times(m, h, J, V):
 def _recursion(robot: Robot, q, v, params):
     """World-frame kinematics and dynamics on scalars: (M rows, b without friction, potential, per-joint state)."""
     m0 = robot.model
-    joints = _joints(robot)
+    joints = joint_axes(robot)
     n = robot.nv
     g = [float(x) for x in m0.gravity.linear]
     R_p = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
