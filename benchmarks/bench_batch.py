@@ -44,14 +44,22 @@ def _ur5(n):
     return plants, ctrl, q0, {"reference": ref}
 
 
-@pytest.mark.parametrize("arm, n_batch, n_single", [("arai2dof", 256, 4), ("ur5", 64, 2)])
-def test_batch_runs_per_second(benchmark, record_ratio, arm, n_batch, n_single):
+@pytest.mark.parametrize("jit", [False, True], ids=["numpy", "jit"])
+@pytest.mark.parametrize("arm, n_batch, n_single", [("arai2dof", 512, 4), ("ur5", 256, 2)])
+def test_batch_runs_per_second(benchmark, record_ratio, arm, n_batch, n_single, jit):
+    """CPU time per run (``time.process_time``: the machine's other load does not count) of a batch of ``n_batch``
+    perturbed plants against ``n_single`` per-run ``simulate`` calls, alternated round by round.
+    """
+    if jit:
+        pytest.importorskip("numba")
     plants, sup, q0, kw = (_arai if arm == "arai2dof" else _ur5)(n_batch)
+    if jit:  # the compilation, once per process, is not timed
+        simulate_batch(plants[:2], sup, q0, None, 0.01, 0.002, jit=True, **kw)
     batch_s, single_s = [], []
 
     def batch():
         t0 = time.process_time()
-        simulate_batch(plants, sup, q0, None, DURATION_S[arm], 0.002, **kw)
+        simulate_batch(plants, sup, q0, None, DURATION_S[arm], 0.002, jit=jit, **kw)
         batch_s.append((time.process_time() - t0) / n_batch)
 
     def single():
@@ -68,5 +76,5 @@ def test_batch_runs_per_second(benchmark, record_ratio, arm, n_batch, n_single):
     per_run_batch, per_run_single = float(np.median(batch_s)), float(np.median(single_s))
     benchmark.extra_info.update({"batch_runs_per_cpu_s": 1 / per_run_batch, "single_runs_per_cpu_s": 1 / per_run_single,
                                  "speedup": per_run_single / per_run_batch, "n_batch": n_batch,
-                                 "duration_s": DURATION_S[arm]})
-    record_ratio("batch", f"{arm} batch/per-run speed", per_run_single / per_run_batch)
+                                 "duration_s": DURATION_S[arm], "jit": jit})
+    record_ratio("batch", f"{arm} {'jit' if jit else 'numpy'} / per-run", per_run_single / per_run_batch)

@@ -34,7 +34,7 @@ from ..simulation.limits import LimitMonitor, effort_limits
 from ..simulation.run_size import check_run_size
 from ..simulation.simulator import prepare_run
 from ..sizes import SizeLimits
-from .dynamics import joint_axes, check_kinematics
+from .dynamics import check_kinematics, joint_axes
 from .law import BatchLaw
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
