@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from underactuated_os.studies.robustness import Perturbation, SerialExecutor, StepScenario, robustness_campaign
+from underactuated_os.studies.robustness import Perturbation, SerialExecutor, StepScenario, batched, robustness_campaign
 
 
 def _close(a, b, path=""):
@@ -24,17 +24,26 @@ def _close(a, b, path=""):
         assert a == b, (path, a, b)
 
 
-def test_batched_campaign_equals_per_run(arai):
+def test_batched_campaign_equals_per_run(arai, monkeypatch):
     scenario = StepScenario(duration_s=0.2, settle_s=0.1, window_s=0.05)
     perts = [Perturbation("mass", 0.3), Perturbation("position_noise", 1e-4), Perturbation("quantization", 1024),
              Perturbation("torque_limit", 1.0), Perturbation("payload", 0.5), Perturbation("delay", 4),
              Perturbation("payload", 0.5, "adaptive")]
+    sizes = []
+
+    def spy(plants, *args, **kwargs):
+        sizes.append(len(plants))
+        return simulate_batch(plants, *args, **kwargs)
+
+    simulate_batch = batched.simulate_batch
+    monkeypatch.setattr(batched, "simulate_batch", spy)
     runs = {}
     for batch in (False, True):
-        runs[batch] = robustness_campaign(arai, scenario, perts, 2, seed=11, executor=SerialExecutor(), batch=batch,
+        runs[batch] = robustness_campaign(arai, scenario, perts, 3, seed=11, executor=SerialExecutor(), batch=batch,
                                           chunk_size=16)
     a, b = runs[False], runs[True]
-    assert len(a.records) == len(b.records) == 9
+    assert len(a.records) == len(b.records) == 11
+    assert sizes == [9]  # the 9 nominal, undelayed runs went as one batch; the delay and adaptive ones one by one
     _close(a.records, b.records)
     _close(a.scores(), b.scores())
     assert b.timing["batch"] is True

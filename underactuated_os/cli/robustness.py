@@ -79,7 +79,8 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     try:
         res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
                                   chunk_size=args.chunk_size, progress=None if args.quiet else print,
-                                  limits=limits_from_args(args))
+                                  limits=limits_from_args(args),
+                                  batch={"off": False, "numpy": True, "jit": "jit"}[args.batch])
     finally:
         if executor is not None and client is None:
             executor.shutdown(wait=True)
@@ -134,6 +135,9 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--out", default="results/robustness", help="output directory (default results/robustness)")
     s.add_argument("--results", default=None, help="resumable results directory (default OUT/runs)")
     s.add_argument("--quiet", action="store_true", help="no progress line per chunk")
+    s.add_argument("--batch", choices=("off", "numpy", "jit"), default="off",
+                   help="run each chunk's step/ramp runs of the nominal controller together (simulate_batch; the same "
+                        "records); jit: their periods compiled by numba (the batch-jit extra). Default off")
     add_limits_arg(s)
     s.set_defaults(func=_cmd_robustness)
     return s

@@ -14,7 +14,11 @@ import time
 from ...batch import BatchUnsupported, simulate_batch
 from .runner import RUN_ERRORS, ChunkTask, execute_run, run_head, run_inputs, run_record
 
-__all__ = ["run_chunk_batched"]
+__all__ = ["MIN_BATCH", "run_chunk_batched"]
+
+
+MIN_BATCH = 8
+"""Fewer batchable runs than this in a chunk run one by one (a batch's per-period calls cost more than it saves)."""
 
 
 def _batchable(spec) -> bool:
@@ -28,7 +32,7 @@ def run_chunk_batched(task: ChunkTask, jit: bool = False) -> dict:
     t0 = time.perf_counter()
     records, seconds = {}, {}
     batch = [s for s in task.runs if _batchable(s)]
-    if batch:
+    if len(batch) >= MIN_BATCH:
         t1 = time.perf_counter()
         done = _run_batch(task, batch, jit)
         if done is not None:
