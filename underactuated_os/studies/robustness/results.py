@@ -210,8 +210,8 @@ def robustness_campaign(
             planned (:func:`campaign_size`).
         batch: run each chunk's nominal-controller, undelayed runs of a step or ramp scenario together with
             :func:`underactuated_os.batch.simulate_batch` (the records are the same; default one chunk per worker,
-            at most 256 runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by numba (the
-            ``batch-jit`` extra; a compilation of some seconds per worker, for large campaigns).
+            at most 256 runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by
+            numba (the ``batch-jit`` extra; a compilation of some seconds per worker, for large campaigns).
 
     Returns:
         The :class:`CampaignResult` of every run (the resumed ones included).
