@@ -210,7 +210,7 @@ def robustness_campaign(
             planned (:func:`campaign_size`).
         batch: run each chunk's nominal-controller, undelayed runs of a step or ramp scenario together with
             :func:`underactuated_os.batch.simulate_batch` (the records are the same; default one chunk per worker,
-            at most 256 runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by
+            at most 1024 runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by
             numba (the ``batch-jit`` extra; a compilation of some seconds per worker, for large campaigns).
 
     Returns:
@@ -255,7 +255,7 @@ def robustness_campaign(
     w = workers or (os.cpu_count() or 1)
     # ~32 tasks per worker keeps the idle tail short; a task's round trip (a few ms: the robot and the nominal trace
     # are pickled with it) stays under 2 % of even a one-run chunk, and 8 runs at most keep the resume granularity
-    most, per_worker = (256, 1) if batch else (8, 32)  # a batch gains with its size (one per worker); a run does not
+    most, per_worker = (1024, 1) if batch else (8, 32)  # a batch gains with its size (one per worker); a run does not
     cs = int(chunk_size) if chunk_size is not None else max(1, min(most, math.ceil(len(pending) / (per_worker * w))))
     run = functools.partial(run_chunk_batched, jit=batch == "jit") if batch else run_chunk
     chunks = [tuple(pending[i:i + cs]) for i in range(0, len(pending), cs)]
