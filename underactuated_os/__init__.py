@@ -5,6 +5,7 @@ Implements Arai, Tanie & Tachi, "Dynamic Control of a Manipulator with Passive J
 """
 
 from .advisor import Advice, ComponentSet, advise, candidate_sets, regular_sets
+from .batch import BatchResult, BatchUnsupported, simulate_batch
 from .controllers import (
     ControlCommand,
     FrictionCompensation,
@@ -116,6 +117,8 @@ __all__ = [
     "ArcPath",
     "ArmInterface",
     "BandLimitedNoise",
+    "BatchResult",
+    "BatchUnsupported",
     "BrakedJointControl",
     "Brakes",
     "Cartesian",
@@ -225,6 +228,7 @@ __all__ = [
     "regular_sets",
     "scaled_jacobian",
     "simulate",
+    "simulate_batch",
     "singularity_map",
     "square_system_torque",
     "stiffness",

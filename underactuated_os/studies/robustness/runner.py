@@ -28,10 +28,10 @@ from .hardware_axes import run_hardware
 from .plants import draw_numbers, plant_from_draws
 from .scenarios import Nominal, Scenario
 
-__all__ = ["ChunkTask", "RunSpec", "SerialExecutor", "execute_run", "executor_workers", "nominal_run", "plan_runs",
-           "run_chunk", "run_generator", "run_scenario"]
+__all__ = ["RUN_ERRORS", "ChunkTask", "RunSpec", "SerialExecutor", "execute_run", "executor_workers", "nominal_run",
+           "plan_runs", "run_chunk", "run_generator", "run_head", "run_inputs", "run_record", "run_scenario"]
 
-_RUN_ERRORS = (UnderactuatedError, np.linalg.LinAlgError, FloatingPointError)
+RUN_ERRORS = (UnderactuatedError, np.linalg.LinAlgError, FloatingPointError)
 
 
 def _clean(x):
@@ -83,9 +83,15 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
             hardware = dataclasses.replace(hardware or Hardware(), command_delay_periods=int(delay))
         log = simulate(plant, sup, q0, None, scenario.duration_s, scenario.control_dt_s, sensor=sensor,
                        torque_limit=torque_limit, hardware=hardware)
-    except _RUN_ERRORS as e:
+    except RUN_ERRORS as e:
         error = e
         log = getattr(e, "log", None)
+    return run_record(scenario, log, error, sup, nominal), log
+
+
+def run_record(scenario: Scenario, log: SimulationLog | None, error: Exception | None, sup,
+               nominal: Nominal | None) -> dict:
+    """The record of one run of ``scenario`` from its log, its error (or None) and its supervisor (JSON types)."""
     if log is not None and len(log) > 0:
         rec = scenario.evaluate(log, nominal)
     else:
@@ -97,7 +103,7 @@ def run_scenario(scenario: Scenario, plant: Robot, model: Robot, *, controller: 
     rec["error"] = None if error is None else type(error).__name__
     ctrl = None if sup is None else getattr(sup, "controller", None)
     rec["estimated_payload_kg"] = ctrl.mass if isinstance(ctrl, PayloadEstimatingController) else None
-    return _clean(rec), log
+    return _clean(rec)
 
 
 def nominal_run(robot: Robot, scenario: Scenario) -> Nominal:
@@ -144,8 +150,11 @@ def run_generator(seed: int, stream: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(stream),)))
 
 
-def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nominal: Nominal | None) -> dict:
-    """Run one :class:`RunSpec`; return its record (JSON types only)."""
+def run_inputs(robot: Robot, spec: RunSpec, seed: int
+               ) -> tuple[Robot, Sensor | None, float | None, int, Hardware | None]:
+    """(plant, sensor, torque limit [N m] or None, delay [periods], hardware or None) of one :class:`RunSpec`, from
+    its generator.
+    """
     rng = run_generator(seed, spec.stream)
     draws = draw_numbers(rng, robot)
     sensor_seed = int(rng.integers(2**63 - 1))
@@ -158,12 +167,24 @@ def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nomi
         sensor = Sensor(position_noise_std=p.size, seed=sensor_seed)
     elif p.axis == "velocity_noise":
         sensor = Sensor(velocity_noise_std=p.size, seed=sensor_seed)
-    rec, _ = run_scenario(scenario, plant, robot, controller=p.controller, sensor=sensor,
-                          torque_limit=p.size if p.axis == "torque_limit" else None, nominal=nominal,
-                          hardware=run_hardware(p, robot, sensor_seed))
-    head = {"index": spec.index, "axis": p.axis, "size": p.size, "controller": p.controller,
+    hardware = None if p.axis == "delay" else run_hardware(p, robot, sensor_seed)  # delay: run_scenario's
+    return (plant, sensor, p.size if p.axis == "torque_limit" else None,
+            int(p.size) if p.axis == "delay" else 0, hardware)
+
+
+def run_head(spec: RunSpec) -> dict:
+    """The fields of a run's record that name it."""
+    p = spec.perturbation
+    return {"index": spec.index, "axis": p.axis, "size": p.size, "controller": p.controller,
             "replicate": spec.replicate}
-    return _clean({**head, **rec})
+
+
+def execute_run(robot: Robot, scenario: Scenario, spec: RunSpec, seed: int, nominal: Nominal | None) -> dict:
+    """Run one :class:`RunSpec`; return its record (JSON types only)."""
+    plant, sensor, torque_limit, delay, hardware = run_inputs(robot, spec, seed)
+    rec, _ = run_scenario(scenario, plant, robot, controller=spec.perturbation.controller, sensor=sensor,
+                          torque_limit=torque_limit, delay=delay, nominal=nominal, hardware=hardware)
+    return _clean({**run_head(spec), **rec})
 
 
 # ============================================================================ chunks and executors

@@ -1,0 +1,256 @@
+"""A recorded sequence of scalar operations (a tape), evaluated on arrays of N plants in one numpy call per operation.
+
+Code written for scalars (``+``, ``-``, ``*``, ``/``, :func:`sin`, :func:`cos`, :func:`sqrt`) runs once on
+:class:`Sym` values; every operation whose operands are all numbers is computed at once (constant folding: the zeros
+and ones of joint axes and placements vanish), identical operations are recorded once (common subexpressions), and
+what remains is a list of ufunc calls. Evaluating the tape on arrays of shape (N,) costs one numpy call per
+operation whatever N, so its cost per plant falls with N until memory bandwidth sets it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+__all__ = ["Sym", "Tape", "cos", "sin", "sqrt"]
+
+_UFUNCS = {"add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide, "neg": np.negative,
+           "sin": np.sin, "cos": np.cos, "sqrt": np.sqrt}
+_SCALAR = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+           "div": lambda a, b: a / b, "neg": lambda a: -a, "sin": math.sin, "cos": math.cos, "sqrt": math.sqrt}
+
+
+class Tape:
+    """The operations recorded so far: inputs first, then ``(ufunc, operand registers or numbers)``."""
+
+    def __init__(self):
+        self.n_inputs = 0
+        self.ops: list[tuple[str, tuple]] = []
+        self._seen: dict[tuple, Sym] = {}
+
+    def input(self) -> Sym:
+        """A new input (its register is its order among the inputs)."""
+        if self.ops:
+            raise RuntimeError("inputs come before the operations")
+        self.n_inputs += 1
+        return Sym(self, self.n_inputs - 1)
+
+    def inputs(self, n: int) -> list[Sym]:
+        return [self.input() for _ in range(n)]
+
+    def record(self, op: str, args: tuple):
+        if all(not isinstance(a, Sym) for a in args):
+            return _SCALAR[op](*args)
+        key = (op, tuple(a.i if isinstance(a, Sym) else ("c", a) for a in args))
+        hit = self._seen.get(key)
+        if hit is None:
+            hit = Sym(self, self.n_inputs + len(self.ops))
+            self.ops.append((op, key[1]))
+            self._seen[key] = hit
+        return hit
+
+    def _program(self, outputs: Sequence) -> tuple[list, list]:
+        """The operations the outputs need, in order, and the outputs as (is a register, register or number)."""
+        need = {o.i for o in outputs if isinstance(o, Sym)}
+        keep = []
+        for k in range(len(self.ops) - 1, -1, -1):
+            reg = self.n_inputs + k
+            if reg in need:
+                op, args = self.ops[k]
+                keep.append((reg, _UFUNCS[op], args))
+                need.update(a for a in args if not isinstance(a, tuple))
+        keep.reverse()
+        return keep, [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
+
+    def scalar_function(self, outputs: Sequence, groups: Sequence[int]):
+        """The tape as one numba-compiled function of one plant: ``f(*arrays, out)``, the inputs in ``groups``
+        consecutive arrays of those lengths (in input order), the outputs written to ``out``; None without numba.
+        """
+        numba = _numba()
+        if numba is None:
+            return None
+        keep, outs = self._program(outputs)
+        names = [f"x{g}" for g in range(len(groups))]
+        lines = [f"def f({', '.join(names)}, out):"]
+        i = 0
+        for g, width in enumerate(groups):
+            lines += [f"    r{i + c} = x{g}[{c}]" for c in range(width)]
+            i += width
+        for reg, f, args in keep:
+            text = [repr(float(a[1])) if isinstance(a, tuple) else f"r{a}" for a in args]
+            lines.append(f"    r{reg} = " + _JIT_OPS[f.__name__].format(*text))
+        lines += [f"    out[{j}] = " + (f"r{x}" if is_sym else repr(float(x))) for j, (is_sym, x) in enumerate(outs)]
+        source = "\n".join(lines)
+        fn = _KERNELS.get(source)
+        if fn is None:
+            namespace: dict = {"math": math}
+            exec(source, namespace)  # noqa: S102 - code generated here from the tape's own operations
+            fn = _KERNELS[source] = numba.njit(cache=False, fastmath=False)(namespace["f"])
+        return fn
+
+    def function(self, outputs: Sequence):
+        """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
+        arrays of one shape (or numbers); only the operations the outputs need are kept.
+        """
+        keep, outs = self._program(outputs)
+        n_in = self.n_inputs
+        keep_alive = {x for is_sym, x in outs if is_sym}
+        last: dict[int, int] = {}
+        for k, (_, _, args) in enumerate(keep):
+            for a in args:
+                if not isinstance(a, tuple) and a >= n_in:
+                    last[a] = k
+        frees: list[list[int]] = [[] for _ in keep]
+        for reg, k in last.items():
+            if reg not in keep_alive:
+                frees[k].append(reg)  # its last reader: the array can go (the working set stays in cache)
+        # straight-line code: each register a preallocated buffer (a slot reused once its last reader ran)
+        slot: dict[int, int] = {}
+        free_slots: list[int] = []
+        n_slots = 0
+        for k, (reg, _, _) in enumerate(keep):
+            for x in frees[k]:
+                free_slots.append(slot[x])
+            if free_slots:
+                slot[reg] = free_slots.pop()
+            else:
+                slot[reg], n_slots = n_slots, n_slots + 1
+        names = {f: f"_{f.__name__}" for _, f, _ in keep}
+        lines = ["def evaluate(inputs, B):"]
+        if n_in:
+            lines.append("    " + ", ".join(f"r{i}" for i in range(n_in)) + f", = inputs[:{n_in}]")
+        if n_slots:
+            lines.append("    " + ", ".join(f"b{i}" for i in range(n_slots)) + ", = B")
+        ref = {i: f"r{i}" for i in range(n_in)} | {reg: f"b{slot[reg]}" for reg, _, _ in keep}
+        for reg, f, args in keep:
+            text = ", ".join(repr(float(a[1])) if isinstance(a, tuple) else ref[a] for a in args)
+            lines.append(f"    {names[f]}({text}, out=b{slot[reg]})")
+        lines.append("    return [" + ", ".join(ref[x] if is_sym else f"{x!r}" for is_sym, x in outs) + "]")
+        namespace = {name: f for f, name in names.items()}
+        exec("\n".join(lines), namespace)  # noqa: S102 - code generated here from the tape's own operations
+        code = namespace["evaluate"]
+        pools: dict[tuple, list] = {}
+
+        def evaluate(inputs: Sequence) -> list:
+            """The outputs at ``inputs`` (arrays of one shape), buffers valid until the next call."""
+            shape = np.shape(inputs[0])
+            pool = pools.get(shape)
+            if pool is None:
+                pool = pools[shape] = [np.empty(shape) for _ in range(n_slots)]
+            return [x if isinstance(x, np.ndarray) else np.full(shape, x) for x in code(inputs, pool)]
+
+        program = keep
+        evaluate.n_ops = len(program)
+        return evaluate
+
+
+_KERNELS: dict[str, object] = {}  # compiled loops by source, for this process
+
+
+def _numba():
+    try:
+        import numba
+    except ImportError:
+        return None
+    return numba
+
+
+_JIT_OPS = {"add": "{} + {}", "subtract": "{} - {}", "multiply": "{} * {}", "divide": "{} / {}", "negative": "-{}",
+            "sin": "math.sin({})", "cos": "math.cos({})", "sqrt": "math.sqrt({})"}
+
+
+class Sym:
+    """A scalar on a :class:`Tape` (its register)."""
+
+    __slots__ = ("tape", "i")
+
+    def __init__(self, tape: Tape, i: int):
+        self.tape, self.i = tape, i
+
+    def __add__(self, o):
+        return _add(self, o)
+
+    def __radd__(self, o):
+        return _add(o, self)
+
+    def __sub__(self, o):
+        return _sub(self, o)
+
+    def __rsub__(self, o):
+        return _sub(o, self)
+
+    def __mul__(self, o):
+        return _mul(self, o)
+
+    def __rmul__(self, o):
+        return _mul(o, self)
+
+    def __truediv__(self, o):
+        return _div(self, o)
+
+    def __rtruediv__(self, o):
+        return _div(o, self)
+
+    def __neg__(self):
+        return self.tape.record("neg", (self,))
+
+
+def _tape(*xs) -> Tape | None:
+    return next((x.tape for x in xs if isinstance(x, Sym)), None)
+
+
+def _add(a, b):
+    if not isinstance(a, Sym) and a == 0:
+        return b
+    if not isinstance(b, Sym) and b == 0:
+        return a
+    t = _tape(a, b)
+    return a + b if t is None else t.record("add", (a, b))
+
+
+def _sub(a, b):
+    if not isinstance(b, Sym) and b == 0:
+        return a
+    if not isinstance(a, Sym) and a == 0:
+        return -b
+    t = _tape(a, b)
+    return a - b if t is None else t.record("sub", (a, b))
+
+
+def _mul(a, b):
+    for x, y in ((a, b), (b, a)):
+        if not isinstance(x, Sym):
+            if x == 0:
+                return 0.0
+            if x == 1:
+                return y
+            if x == -1:
+                return -y
+    t = _tape(a, b)
+    return a * b if t is None else t.record("mul", (a, b))
+
+
+def _div(a, b):
+    if not isinstance(a, Sym) and a == 0:
+        return 0.0
+    if not isinstance(b, Sym) and b == 1:
+        return a
+    t = _tape(a, b)
+    return a / b if t is None else t.record("div", (a, b))
+
+
+def sin(x):
+    """Sin of a number or a :class:`Sym`."""
+    return x.tape.record("sin", (x,)) if isinstance(x, Sym) else math.sin(x)
+
+
+def cos(x):
+    """Cos of a number or a :class:`Sym`."""
+    return x.tape.record("cos", (x,)) if isinstance(x, Sym) else math.cos(x)
+
+
+def sqrt(x):
+    """Square root of a number or a :class:`Sym`."""
+    return x.tape.record("sqrt", (x,)) if isinstance(x, Sym) else math.sqrt(x)
