@@ -43,7 +43,9 @@ def test_batched_campaign_equals_per_run(arai, monkeypatch):
                                           chunk_size=16)
     a, b = runs[False], runs[True]
     assert len(a.records) == len(b.records) == 11
-    assert sizes == [9]  # the 9 nominal, undelayed runs went as one batch; the delay and adaptive ones one by one
+    # the 8 nominal runs without hardware went as one batch; the delay, quantization (Hardware encoders) and adaptive
+    # ones one by one
+    assert sizes == [8]
     _close(a.records, b.records)
     _close(a.scores(), b.scores())
     assert b.timing["batch"] is True
