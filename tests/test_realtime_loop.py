@@ -7,13 +7,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from support.realtime import RecordingArm, children, fig6a
+from support.realtime import RecordingArm, children, fig6a, note_children
 
 from underactuated_os.cli.main import main
 from underactuated_os.realtime import COMPLETED, ControlLoop, IdealClock, SimulatedArm, TimingStats
 from underactuated_os.simulation import SimulationLog, simulate
 
 ARRAYS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "brake", "mode", "saturated")
+
+
+@pytest.fixture(autouse=True)
+def _other_processes():
+    """The processes other tests left running (a viewer server, a process pool) are not this test's orphans."""
+    note_children()
+
 
 
 def test_ideal_timing_reproduces_simulate_on_fig6a():

@@ -16,7 +16,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support.realtime import FaultySupervisor, RecordingArm, arm_status, assert_safe, children, fig6a, wait_gone
+from support.realtime import (
+    FaultySupervisor,
+    RecordingArm,
+    arm_status,
+    assert_safe,
+    children,
+    fig6a,
+    note_children,
+    wait_gone,
+)
 
 from underactuated_os.controllers import OperationalSpaceController
 from underactuated_os.controllers.supervisor import TrackingSupervisor
@@ -26,6 +35,13 @@ from underactuated_os.realtime.udp_client import VirtualArmClient
 from underactuated_os.simulation import SimulationLog
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def _other_processes():
+    """The processes other tests left running (a viewer server, a process pool) are not this test's orphans."""
+    note_children()
+
 
 
 def _run(arm, controller, reference=None, **kwargs):
@@ -109,6 +125,7 @@ def test_too_many_overruns():
 
 
 def test_sigint_in_process():
+    handler = signal.getsignal(signal.SIGINT)  # the default, or SIG_IGN when the suite runs in the background
     s, inner = fig6a(timing="realtime")
     arm = RecordingArm(inner)
     timer = threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT))
@@ -119,7 +136,7 @@ def test_sigint_in_process():
         timer.cancel()
     assert_safe(result, arm, "signal SIGINT received")
     assert 0.05 < result.log.t[-1] < 1.9
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler was put back
+    assert signal.getsignal(signal.SIGINT) is handler  # the handler was put back
 
 
 @pytest.fixture(scope="module")

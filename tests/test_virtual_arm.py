@@ -13,13 +13,20 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from support.realtime import RecordingArm, children, fig6a, wait_gone
+from support.realtime import RecordingArm, children, fig6a, note_children, wait_gone
 
 from underactuated_os.realtime import COMPLETED, ControlLoop
 from underactuated_os.realtime import protocol as P
 from underactuated_os.realtime.process import VirtualArmProcess
 from underactuated_os.realtime.udp_client import VirtualArmClient
 from underactuated_os.realtime.virtual_arm import VirtualArmServer
+
+
+@pytest.fixture(autouse=True)
+def _other_processes():
+    """The processes other tests left running (a viewer server, a process pool) are not this test's orphans."""
+    note_children()
+
 
 
 # ---------------------------------------------------------------------------------------------- the protocol

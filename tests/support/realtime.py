@@ -144,11 +144,21 @@ def arm_status(port: int, timeout_s: float = 2.0) -> dict:
     raise AssertionError(f"no STATUS from the virtual arm at port {port}")
 
 
+_BEFORE: set[int] = set()
+
+
+def note_children() -> None:
+    """Remember this process's descendants now (other tests' long-lived ones: a viewer server, a process pool), so
+    that :func:`children` reports only those started since."""
+    _BEFORE.update(c.pid for c in psutil.Process().children(recursive=True))
+
+
 def children(ignore=()) -> list[psutil.Process]:
-    """This process's living descendants but those of pids ``ignore`` (a module's shared virtual arm)."""
+    """This process's living descendants but those of pids ``ignore`` (a module's shared virtual arm) and those
+    alive at the last :func:`note_children`."""
     out = []
     for c in psutil.Process().children(recursive=True):
-        if c.pid in ignore:
+        if c.pid in ignore or c.pid in _BEFORE:
             continue
         try:
             if c.status() != psutil.STATUS_ZOMBIE:

@@ -75,7 +75,7 @@ def path_figure(log: SimulationLog, path_points: np.ndarray, *, robot: Robot | N
         robot: the arm (stick drawings; the tip by forward kinematics).
         tip_points: the tip's positions [m], (N, 2) in ``plane`` or (N, 3) (default: from the robot).
         plane: world axes drawn, as indices into ``"xyz"`` (default: the plane of the tip's largest spread).
-        prediction: predicted (s [m], sdot [m/s][, t from release [s]]) of eq. (24).
+        prediction: predicted (s [m], sdot [m/s]) of eq. (24), and optionally t from release [s] as a third array.
         t_release: when the brakes were released [s].
         transient_s: length of the start-up transient after release [s] (the deviation's maximum is taken after it).
         title: the figure's title.
@@ -231,7 +231,7 @@ class SpeedRun:
     t_release: float
     """When the brakes were released [s]."""
     prediction: tuple | None = None
-    """Predicted (s [m], sdot [m/s][, t from release [s]]) of eq. (24)."""
+    """Predicted (s [m], sdot [m/s]) of eq. (24), and optionally t from release [s] as a third array."""
     predicted_reversal_m: float | None = None
     """Where eq. (24) predicts the speed to vanish [m]."""
 
