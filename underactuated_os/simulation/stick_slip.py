@@ -69,6 +69,15 @@ class StickSlip:
         self.passive[robot.passive_idx] = True
         self.stop_events = 0
         self.breakaway_events = 0
+        # the sliding level's parts, once (DryFriction.sliding_level's arithmetic, without its checks and masks)
+        self._coulomb = np.array(self.friction.coulomb_N_m, dtype=float)
+        vs = np.asarray(self.friction.stribeck_rad_s, dtype=float)
+        self._stribeck = np.flatnonzero(vs > 0)
+        self._stribeck_v = vs[self._stribeck]
+        self._stribeck_drop = (np.asarray(self.friction.static_N_m, dtype=float) - self._coulomb)[self._stribeck]
+        self._damping = np.array(robot.damping, dtype=float)
+        self._free_index: dict[bytes, tuple] = {}
+        self._cache: dict[tuple, tuple] = {}
         if robot.nq == robot.nv:
             self._move = np.add
         else:
@@ -78,22 +87,54 @@ class StickSlip:
 
     # ------------------------------------------------------------------ the modes
     def _friction_force(self, v, s) -> np.ndarray:
-        """The sliding joints' friction :math:`-s_i F_i(v_i)` (zero elsewhere), shape (nv,)."""
-        return -s * self.friction.sliding_level(v)
+        """The sliding joints' friction :math:`-s_i F_i(v_i)` (zero elsewhere), shape (nv,): the numbers of
+        :meth:`DryFriction.sliding_level <underactuated_os.model.friction.DryFriction.sliding_level>`, bit for bit.
+        """
+        level = self._coulomb.copy()
+        j = self._stribeck
+        if j.size:
+            level[j] = level[j] + self._stribeck_drop * np.exp(-np.square(v[j] / self._stribeck_v))
+        return -s * level
 
     def _accelerations(self, q, v, u, held, s):
-        """Accelerations with the ``held`` joints' rows removed (a = 0 there), and the torques that hold them."""
+        """Accelerations with the ``held`` joints' rows removed (a = 0 there), and the torques that hold them.
+
+        The result of the last few states is kept (read-only arrays): a substep's end, the next substep's modes
+        and its first RK4 stage ask for the same state, and get the same numbers without computing them again.
+        """
+        key = (q.tobytes(), v.tobytes(), u.tobytes(), held.tobytes(), s.tobytes())
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        out = self._compute_accelerations(q, v, u, held, s)
+        if len(self._cache) >= 8:
+            self._cache.clear()
+        for a in out:
+            if a is not None:
+                a.setflags(write=False)
+        self._cache[key] = out
+        return out
+
+    def _compute_accelerations(self, q, v, u, held, s):
         rhs = u + self._friction_force(v, s)
         if not held.any():
-            return pin.aba(self.model, self.data, q, v, rhs - self.robot.damping * v), None
+            return pin.aba(self.model, self.data, q, v, rhs - self._damping * v), None
         model, data = self.model, self.data
         M = pin.crba(model, data, q)  # the same M and b as Robot.terms, without its copies and checks
-        b = pin.nonLinearEffects(model, data, q, v) + self.robot.damping * v
-        free = ~held
+        b = pin.nonLinearEffects(model, data, q, v) + self._damping * v
+        hk = held.tobytes()
+        index = self._free_index.get(hk)
+        if index is None:
+            free = np.flatnonzero(~held)
+            index = self._free_index[hk] = (free, np.ix_(free, free), np.flatnonzero(held))
+        free, block, rows = index
         a = np.zeros(self.robot.nv)
-        if free.any():
-            a[free] = np.linalg.solve(M[np.ix_(free, free)], rhs[free] - b[free])
-        hold = M[held] @ a + b[held] - rhs[held]
+        if free.size == 1:  # one free joint: a division (LAPACK's 1 x 1 solve, to round-off)
+            k = int(free[0])
+            a[k] = (rhs[k] - b[k]) / M[k, k]
+        elif free.size:
+            a[free] = np.linalg.solve(M[block], rhs[free] - b[free])
+        hold = M[rows] @ a + b[rows] - rhs[rows]
         return a, hold
 
     def modes(self, q, v, u, locked: bool) -> tuple[np.ndarray, np.ndarray]:
