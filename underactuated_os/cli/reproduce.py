@@ -24,7 +24,7 @@ def _cmd_reproduce(args) -> int:
     t0 = time.perf_counter()
     print(f"reproducing Arai, Tanie & Tachi (1993) Sec. V on arai2dof into {args.out}/ "
           f"(triple pole at -{args.pole:g} rad/s)")
-    reproduce(args.out, pole_rad_s=args.pole, keys=keys)
+    reproduce(args.out, pole_rad_s=args.pole, keys=keys, budget=args.budget)
     print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'} "
           f"in {time.perf_counter() - t0:.1f} s")
     return 0
@@ -37,4 +37,7 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--out", default="results", help="output directory (default: results)")
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
     s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
+    s.add_argument("--budget", choices=("fast", "full", "off"), default="fast",
+                   help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
+                        "every effect alone (full), or none (off)")
     s.set_defaults(func=_cmd_reproduce)

@@ -20,19 +20,19 @@ import json
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ...controllers import OperationalSpaceController, PIDGains
+from ...controllers import PIDGains
 from ...coordinates import Cartesian
 from ...io import atomic_write_text, remove_stale_temporaries
-from ...kinematics import inverse_kinematics, plan_launch
-from ...model import Payload, Robot, load_robot
-from ...simulation import Ramp, SimulationLog, Step, simulate
+from ...kinematics import inverse_kinematics
+from ...model import Robot, load_robot
+from ...simulation import SimulationLog, simulate
 from ...viz.plots import plot_response, plot_stick_diagram
-from .common import CONTROL_DT_S, ELBOW_GUESS, LAUNCH_S, PAYLOAD_KG, POLE_RAD_S, START_XY_M, write_html
+from .common import CONTROL_DT_S, ELBOW_GUESS, PAYLOAD_KG, POLE_RAD_S, START_XY_M, write_html
+from .setups import EXPERIMENTS, RAMP_RISE_S, Experiment, ExperimentSetup, setup_experiment
 
 __all__ = [
     "EXPERIMENTS",
@@ -46,42 +46,6 @@ __all__ = [
 
 STEADY_WINDOW_S = 0.2
 """Window at the end of a run over which the steady error is taken [s]."""
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """One experiment of the paper."""
-
-    key: str
-    title: str
-    active: str
-    kind: str  # "step", "ramp" or "launch"
-    paper_steady_error_m: float | None
-    payload: bool = False
-    duration_s: float = 3.0
-
-
-EXPERIMENTS: dict[str, Experiment] = {
-    e.key: e
-    for e in (
-        Experiment("fig6a", "Fig. 6(a): step of y (active) from 0 to 0.05 m", "y", "step", 0.14e-3),
-        Experiment("fig6b", "Fig. 6(b): step of x (active) from 0.4 to 0.45 m", "x", "step", 0.08e-3),
-        Experiment("fig7a", "Fig. 7(a): y (active) ramps up at 0.1 m/s for 0.5 s, then back", "y", "ramp", None),
-        Experiment("fig7b", "Fig. 7(b): x (active) ramps up at 0.1 m/s for 0.5 s, then back", "x", "ramp", None),
-        Experiment("fig8", "Fig. 8: y at constant velocity after a braked launch (stick diagram)", "y", "launch",
-                   None, duration_s=1.6),
-        Experiment("payload6a", "Sec. V-D: Fig. 6(a) with an unmodeled 0.5 kg at the tip", "y", "step", 0.24e-3,
-                   payload=True),
-        Experiment("payload6b", "Sec. V-D: Fig. 6(b) with an unmodeled 0.5 kg at the tip", "x", "step", 0.18e-3,
-                   payload=True),
-    )
-}
-
-STEP_TARGETS_M = {"y": 0.05, "x": 0.45}
-RAMP_VELOCITY_M_S = 0.1
-RAMP_RISE_S = 0.5
-LAUNCH_SPEED_M_S = 0.2
-"""Speed of y at release and during the constant-velocity phase of Fig. 8 [m/s]."""
 
 
 def _metrics(log: SimulationLog, exp: Experiment, t_start: float, band_m: float, t_settle_from: float) -> dict:
@@ -107,56 +71,6 @@ def _metrics(log: SimulationLog, exp: Experiment, t_start: float, band_m: float,
         "peak_torque_Nm": float(np.abs(log.tau).max()),
         "min_singularity_measure": float(np.nanmin(log.measure)),
     }
-
-
-@dataclass
-class ExperimentSetup:
-    """Everything one experiment's ``simulate`` call takes, and what its metrics need."""
-
-    experiment: Experiment
-    plant: Robot
-    controller: OperationalSpaceController
-    q0: np.ndarray
-    reference: Callable
-    launch: object | None
-    band_m: float
-    t_start_s: float
-
-    def simulate(self, **kwargs) -> SimulationLog:
-        """The experiment's run (``kwargs`` go to :func:`simulate`, e.g. ``duration`` or ``engine``)."""
-        kwargs.setdefault("duration", self.experiment.duration_s)
-        return simulate(self.plant, self.controller, self.q0, None, control_dt=self.controller.dt,
-                        reference=self.reference, launch=self.launch, **kwargs)
-
-
-def setup_experiment(key: str, *, pole_rad_s: float = POLE_RAD_S, robot: Robot | None = None) -> ExperimentSetup:
-    """The plant, controller, initial state and reference of one experiment of :data:`EXPERIMENTS`."""
-    exp = EXPERIMENTS[key]
-    model = robot if robot is not None else load_robot("arai2dof")
-    plant = load_robot("arai2dof", payload=Payload(PAYLOAD_KG, frame="tip")) if exp.payload else model
-    coords = Cartesian(model, axes="xy")
-    ctrl = OperationalSpaceController(model, coords, [exp.active], PIDGains.triple_pole(pole_rad_s),
-                                      dt=CONTROL_DT_S)
-    q_start = inverse_kinematics(coords, START_XY_M, ELBOW_GUESS)
-    x0 = START_XY_M["xy".index(exp.active)]
-    launch = None
-    t_start = 0.0
-    if exp.kind == "step":
-        target = STEP_TARGETS_M[exp.active]
-        reference: Callable = Step([target], initial=[x0])
-        band = 0.02 * abs(target - x0)
-        q0 = q_start
-    elif exp.kind == "ramp":
-        reference = Ramp([x0], RAMP_VELOCITY_M_S, RAMP_RISE_S)
-        band = 0.5e-3
-        q0 = q_start
-    else:  # braked launch to START_XY_M with speed along y, then constant velocity
-        launch = plan_launch(coords, [exp.active], q_start, [LAUNCH_SPEED_M_S], LAUNCH_S)
-        reference = Ramp([x0 - LAUNCH_SPEED_M_S * LAUNCH_S], LAUNCH_SPEED_M_S, exp.duration_s, fall=False)
-        band = 0.5e-3
-        q0 = launch.q_start
-        t_start = LAUNCH_S
-    return ExperimentSetup(exp, plant, ctrl, q0, reference, launch, band, t_start)
 
 
 def run_experiment(
@@ -189,7 +103,8 @@ def all_keys() -> list[str]:
     """Every experiment key that ``reproduce(keys=...)`` and ``uos reproduce --only`` accept."""
     from .paths import PATH_EXPERIMENTS
 
-    return [*EXPERIMENTS, "fig9", "p2p", *PATH_EXPERIMENTS, "planar3_line", "planar3_arc", "vertical2"]
+    return [*EXPERIMENTS, "fig9", "p2p", *PATH_EXPERIMENTS, "planar3_line", "planar3_arc", "vertical2",
+            "hardware_like"]
 
 
 FIG9_GRID = 200
@@ -254,11 +169,15 @@ def _fmt_mm(x: float | None) -> str:
 
 
 def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progress: Callable[[str], None] = print,
-              keys: list[str] | None = None) -> dict:
+              keys: list[str] | None = None, budget: str = "fast") -> dict:
     """Run the experiments, write their plots, logs and ``summary.json`` / ``summary.md`` into ``out``.
 
     The temporaries that killed runs left in ``out`` are removed first
     (:func:`~underactuated_os.io.remove_stale_temporaries`).
+
+    ``budget`` is the hardware-like runs' error budget (key ``"hardware_like"``, :mod:`.budget`): ``"fast"`` (the
+    effects that set the level alone, and all together), ``"full"`` (every effect alone) or ``"off"``; it is
+    written to ``summary.json``'s ``"hardware_like"`` and a table of ``summary.md``.
 
     Returns:
         The summary as a dict.
@@ -332,6 +251,12 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
     if path_keys is None or path_keys:
         summary["experiments"].update(run_path_experiments(out, pole_rad_s=pole_rad_s, progress=progress,
                                                            keys=path_keys))
+    if budget != "off" and (keys is None or "hardware_like" in keys):
+        from .budget_report import budget_progress_line, run_main_job_budget
+
+        t0 = time.perf_counter()
+        summary["hardware_like"] = run_main_job_budget(out, full=budget == "full", nominal_logs=logs)
+        progress(f"{budget_progress_line(summary['hardware_like'])}  [{time.perf_counter() - t0:.2f} s]")
     summary["wall_time_s"] = time.perf_counter() - t_all
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     atomic_write_text(out / "summary.md", _markdown(summary))
@@ -413,6 +338,14 @@ def _extras_markdown(summary: dict) -> list[str]:
     return lines
 
 
+def _budget_markdown(summary: dict) -> list[str]:
+    if "hardware_like" not in summary:
+        return []
+    from .budget_report import budget_markdown
+
+    return budget_markdown(summary["hardware_like"])
+
+
 def _markdown(summary: dict) -> str:
     lines = [
         "# Arai, Tanie & Tachi (1993): reproduction on `arai2dof` (with `planar3` and `vertical2` runs)",
@@ -446,6 +379,7 @@ def _markdown(summary: dict) -> str:
         + ").",
         "",
         *_extras_markdown(summary),
+        *_budget_markdown(summary),
         "Definitions: steady error = max |x_d - x| over the last "
         f"{STEADY_WINDOW_S:g} s; max error = max |x_d - x| after settling (steps) or after release (trajectories); "
         "settling time = from the step (the ramp's last corner, the release) until |x_d - x| stays within the band "

@@ -85,11 +85,17 @@ def _travel(log: SimulationLog, tracker: PathTrackingController, t_release: floa
 
 def run_path_experiment(robot: Robot, path, *, speed: float, offset: float = 0.0, q_guess=ELBOW,
                         axes: str = "xy", pole_rad_s: float = 10.0, duration: float = 6.0,
-                        predict: bool = True) -> tuple[dict, SimulationLog, PathTrackingController]:
-    """Launch onto ``path`` with ``speed`` [m/s] (``offset`` [m] off it), track it, and compare with eq. (24)."""
+                        predict: bool = True, plant: Robot | None = None, simulate_kwargs: dict | None = None,
+                        ) -> tuple[dict, SimulationLog, PathTrackingController]:
+    """Launch onto ``path`` with ``speed`` [m/s] (``offset`` [m] off it), track it, and compare with eq. (24).
+
+    ``plant`` is the simulated arm (default ``robot``, the controller's model); ``simulate_kwargs`` go to
+    :func:`simulate` (the hardware-like runs' ``hardware`` and ``brakes``).
+    """
     tracker = PathTrackingController(robot, path, gains=PIDGains.triple_pole(pole_rad_s), axes=axes)
     launch = tracker.plan_launch(speed, LAUNCH_S, offset=[offset] if offset else None, q_guess=q_guess)
-    log = simulate(robot, tracker.supervisor(launch), launch.q_start, None, duration)
+    log = simulate(robot if plant is None else plant, tracker.supervisor(launch), launch.q_start, None, duration,
+                   **(simulate_kwargs or {}))
     rel = log.t >= LAUNCH_S - 1e-12
     dev = np.abs(log.p[rel, :-1])
     t_sim, v_sim = _travel(log, tracker, LAUNCH_S)

@@ -1,0 +1,150 @@
+r"""The hardware-like runs' assumptions, in one place: what the paper's arm probably had that our nominal runs lack.
+
+The paper (Sec. V-A) says of its arm only: joint 1 is driven by a DC servo motor through a harmonic drive, joint 2
+is passive with an electromagnetic holding brake, the actuator's viscous friction is D1 = 2.2 N m s/rad (Table I),
+the sampling interval is 2 ms, and "the friction of the passive joint is negligibly small" (Sec. IV-B). Everything
+else below is an assumption, each a plausible value for a 1993 laboratory arm of this size with its reason beside
+it, chosen from that physics and never fitted to the paper's numbers. :class:`HardwareAssumptions` holds them;
+:data:`ASSUMPTIONS` is the set the main job (``uos reproduce``) runs.
+
+The runs have **no friction compensation** (the paper reports none): the controller is the nominal one, with the
+viscous model of Table I only.
+
+:data:`EFFECTS` are the effects an error budget switches on one at a time (:meth:`HardwareAssumptions.effects`
+turns a subset into the run's plant friction, :class:`~underactuated_os.simulation.Hardware` and brake delays).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+
+from ...model import DryFriction, Robot
+from ...simulation import Encoder, Hardware, Motor
+
+__all__ = ["ASSUMPTIONS", "EFFECTS", "HardwareAssumptions", "RunEffects"]
+
+EFFECTS = ("encoders", "friction", "brake_delay", "torque_noise", "torque_lag")
+"""The effects of the error budget, each switched on alone and then all together."""
+
+
+@dataclass(frozen=True)
+class HardwareAssumptions:
+    """The assumed hardware of the paper's arm; every field is a stated assumption (the docstring gives why).
+
+    Attributes:
+        motor_encoder_counts_per_rev: counts per motor revolution of joint 1's encoder [counts]: a 1000-line
+            incremental encoder read in quadrature (x 4), the common encoder of DC servo motors of the period.
+        harmonic_drive_ratio: joint 1's harmonic drive, motor revolutions per joint revolution: 100:1, the most
+            common ratio of the sizes that give the ~10-50 N m a 0.3 m, 3 kg arm needs (the encoder is on the
+            motor, so joint 1 reads 4000 x 100 counts per revolution, 16 urad).
+        joint2_encoder_counts_per_rev: counts per revolution of joint 2's encoder [counts]: the same 1000-line
+            quadrature encoder, directly on the passive joint's shaft (no gear there: it has no motor), so joint 2
+            reads 4000 counts per revolution (1.57 mrad, 0.47 mm at the 0.3 m link's end).
+        velocity_estimate: the joint velocities are the backward differences of the readings over one period (the
+            1993 controllers differentiated encoder counts; no observer is reported).
+        active_coulomb_N_m: joint 1's sliding friction at the joint [N m]: a 100:1 harmonic drive of this size has
+            a no-load running torque of a few N cm at its input (catalogue order), about 1 N m at the output, on top
+            of the viscous D1 of Table I.
+        active_static_N_m: joint 1's breakaway friction [N m]: the starting torque of such drives is about 30 %
+            above the running torque.
+        passive_coulomb_N_m: joint 2's sliding friction [N m]: its bearings and the released brake's drag; the
+            paper calls the passive joint's friction negligibly small and Table I gives none, so a small level:
+            0.01 N m (a pair of preloaded ball bearings of this size: a few mN m; a released brake's residual
+            drag: of that order too).
+        passive_static_N_m: joint 2's breakaway friction [N m]: 50 % above its sliding level.
+        brake_release_delay_s: the electromagnetic brake's delay from the release command to the joint coming free
+            [s]: such brakes release in 10-30 ms (the armature's air gap and the coil's decay); 20 ms.
+        brake_engage_delay_s: its delay from the engage command to the joint locking [s]: 20 ms (the same range;
+            the paper notes that this delay keeps the passive joint from stopping at an exact angle).
+        torque_noise_std_N_m: Gaussian noise on joint 1's torque, a draw per period [N m]: the servo amplifier's
+            current noise and the brushed motor's commutation ripple, about 0.1 % of the ~50 N m range at the
+            joint (one step of a 12-bit DAC over +-50 N m is 0.024 N m).
+        torque_time_constant_s: joint 1's first-order torque response [s]: a DC motor's electrical time constant
+            L/R behind a current amplifier, about 1 ms.
+        seed: the torque noise's seed.
+    """
+
+    motor_encoder_counts_per_rev: int = 4000
+    harmonic_drive_ratio: float = 100.0
+    joint2_encoder_counts_per_rev: int = 4000
+    velocity_estimate: str = "difference"
+    active_coulomb_N_m: float = 1.0
+    active_static_N_m: float = 1.3
+    passive_coulomb_N_m: float = 0.01
+    passive_static_N_m: float = 0.015
+    brake_release_delay_s: float = 0.02
+    brake_engage_delay_s: float = 0.02
+    torque_noise_std_N_m: float = 0.05
+    torque_time_constant_s: float = 0.001
+    seed: int = 0
+
+    def to_json(self) -> dict:
+        """The assumptions as a dict of numbers and strings (``summary.json``)."""
+        return asdict(self)
+
+    def resolution_rad(self) -> tuple[float, float]:
+        """The joints' position resolution (joint 1, joint 2) [rad]."""
+        import math
+
+        return (2 * math.pi / (self.motor_encoder_counts_per_rev * self.harmonic_drive_ratio),
+                2 * math.pi / self.joint2_encoder_counts_per_rev)
+
+    def effects(self, robot: Robot, which: Iterable[str]) -> RunEffects:
+        """The plant friction, hardware and brake delays of a run with the effects ``which`` (of :data:`EFFECTS`)
+        on ``robot`` (an ``arai2dof``: joint 1 active, joint 2 passive); the others ideal.
+        """
+        which = set(which)
+        unknown = sorted(which - set(EFFECTS))
+        if unknown:
+            from ...exceptions import InvalidArgument
+
+            raise InvalidArgument("effects", unknown, f"they are not hardware-like effects ({list(EFFECTS)})",
+                                  "Name effects among EFFECTS.")
+        friction = None
+        if "friction" in which:
+            active, passive = robot.active_idx, robot.passive_idx
+            fc, fs = [0.0] * robot.nv, [0.0] * robot.nv
+            for i in active:
+                fc[i], fs[i] = self.active_coulomb_N_m, self.active_static_N_m
+            for i in passive:
+                fc[i], fs[i] = self.passive_coulomb_N_m, self.passive_static_N_m
+            friction = DryFriction.from_levels(robot.nv, coulomb=fc, static=fs)
+        encoders = Encoder()
+        if "encoders" in which:
+            encoders = {robot.active_joints[0]: Encoder(self.motor_encoder_counts_per_rev, self.harmonic_drive_ratio,
+                                                        velocity=self.velocity_estimate),
+                        robot.passive_joints[0]: Encoder(self.joint2_encoder_counts_per_rev,
+                                                         velocity=self.velocity_estimate)}
+        motor = Motor(noise_std_N_m=self.torque_noise_std_N_m if "torque_noise" in which else 0.0,
+                      time_constant_s=self.torque_time_constant_s if "torque_lag" in which else 0.0)
+        hardware = Hardware(motors=motor, encoders=encoders, seed=self.seed)
+        delays = (self.brake_release_delay_s, self.brake_engage_delay_s) if "brake_delay" in which else (0.0, 0.0)
+        return RunEffects(tuple(e for e in EFFECTS if e in which), friction, hardware, *delays)
+
+
+@dataclass(frozen=True)
+class RunEffects:
+    """What one hardware-like run gets: the plant's dry friction, the hardware, the brake's delays.
+
+    Attributes:
+        effects: the effects switched on (in :data:`EFFECTS` order).
+        friction: the plant's dry friction (None: none); the controller's model keeps none.
+        hardware: the motors and encoders.
+        brake_release_delay_s: release delay of the passive brake [s].
+        brake_engage_delay_s: engage delay of the passive brake [s].
+    """
+
+    effects: tuple[str, ...]
+    friction: DryFriction | None
+    hardware: Hardware
+    brake_release_delay_s: float
+    brake_engage_delay_s: float
+
+    def plant(self, plant: Robot) -> Robot:
+        """The simulated arm with this run's dry friction (``plant`` itself without)."""
+        return plant if self.friction is None else plant.copy(dry_friction=self.friction)
+
+
+ASSUMPTIONS = HardwareAssumptions()
+"""The assumptions of the main job's hardware-like runs."""
