@@ -34,7 +34,7 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "match_sentence", "run_budget", "run_hardware_like"]
+__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "match_sentence", "run_budget", "run_hardware_like"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
@@ -47,12 +47,26 @@ HARDWARE_STEADY_WINDOW_S = 1.0
 runs' 0.2 s, because with dry friction and quantized readings the arm does not converge but hunts in a slow
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
+OUTSIDE_FACTOR_3: dict[str, str] = {
+    "fig6a": "with dry friction the arm stops hunting: it sticks where the integral action's torque falls short of the "
+             "breakaway level, and y's measured error then sits wherever the stick leaves it inside joint 2's encoder "
+             "cell (0.47 mm at the link's end); for y active our seeds stop it at 0.003-0.03 mm. The encoders alone "
+             "(no friction: the arm hunts across cells) give 0.21 mm, 1.5 x the paper's",
+    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell (0.03 mm here); the "
+                 "encoders alone give 0.24 mm, the paper's number",
+    "fig10a": "joint 1's Coulomb friction (1 N m, uncompensated) alone leaves 1.3 mm at our pole of 10 rad/s (the "
+              "paper gives no gains: the deviation a torque disturbance leaves falls with a faster pole), and the "
+              "brake's 20 ms release delay alone 0.73 mm (the locked arm turns about joint 1 and leaves the line on a "
+              "circle; on the arc of fig10b it stays on the path)",
+}
+"""The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
+:mod:`.hardware_like`, and why (no value is bent to make them)."""
 SEEDS = 3
 """Torque-noise seeds of the all-effects run: where a frictional arm comes to rest within its encoders' cells is a
 draw (one run can stop at 0.003 mm where the next stops at 0.2 mm); the budget reports the median run and the
 range."""
-PATH_DURATION_S = 1.5
-"""Length of the path runs [s]: release at 0.3 s, the path's end (lambda > 1) well before 1.5 s."""
+PATH_DURATION_S = 6.0
+"""Longest path run [s], as the nominal runs': each stops at its path's end (lambda > 1)."""
 
 
 def _paper(key: str) -> float:
@@ -190,6 +204,9 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
                  "ratio_to_paper": all_numbers["measured_m"] / _paper(key)}
         entry["dominant_effect"] = _dominant(budget)
         entry["match"] = match_sentence(key, entry, assumptions)
+        entry["within_factor_3"] = bool(1 / 3 <= entry["ratio_to_paper"] <= 3)
+        if not entry["within_factor_3"] and key in OUTSIDE_FACTOR_3:
+            entry["why_outside_factor_3"] = OUTSIDE_FACTOR_3[key]
         if out is not None:
             entry["plot"] = _plot(out, key, log, model, (nominal_logs or {}).get(key))
         result["experiments"][key] = entry

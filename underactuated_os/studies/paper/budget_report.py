@@ -73,7 +73,9 @@ def budget_markdown(budget: dict) -> list[str]:
             + f" | {x['ratio_to_paper']:.2g} | " + " | ".join(cells)
             + (f" | [{x['plot']}]({x['plot']}) |" if x.get("plot") else " | - |"))
     lines.append("")
-    lines += [f"- `{key}`: {x['match']}" for key, x in budget["experiments"].items()]
+    lines += [f"- `{key}`: {x['match']}" + (f" Outside a factor 3 of the paper: {x['why_outside_factor_3']}."
+                                           if x.get("why_outside_factor_3") else "")
+              for key, x in budget["experiments"].items()]
     if budget.get("budget_plot"):
         lines += ["", f"The budget as bars: [{budget['budget_plot']}]({budget['budget_plot']})."]
     lines.append("")

@@ -31,10 +31,15 @@ axis                      size            the plant differs from the model by
 ``torque_lag``            s               every motor's torque follows its command with this time constant
 ``torque_steps``          N m             random +-size torque steps on every motor, every 0.25 s
 ``torque_band_noise``     N m             5 Hz band-limited noise on every motor's torque (std)
+``active_coulomb``        N m             Coulomb friction (breakaway at the same level) on the active joints
+``passive_coulomb``       N m             Coulomb friction (breakaway at the same level) on the passive joints
+``active_static``         N m             breakaway friction on the active joints (sliding at half of it)
+``passive_static``        N m             breakaway friction on the passive joints (sliding at half of it)
 ========================  ==============  =============================================================
 
 The sensor, motor and delay axes run through :class:`~underactuated_os.simulation.hardware.Hardware`
-(:mod:`.hardware_axes`). Coulomb and static friction axes come with the dry-friction model.
+(:mod:`.hardware_axes`); the dry-friction axes through the plant's
+:class:`~underactuated_os.model.DryFriction` (:mod:`.friction_axes`), stuck and slipped exactly by the simulator.
 
 Each run's random numbers come from ``numpy.random.SeedSequence(seed, spawn_key=(stream,))`` where the stream is
 a function of the run's index in the campaign's plan (never of the worker), so a campaign gives the same records
@@ -52,12 +57,12 @@ atomically, as soon as it arrives; a campaign started again on the same director
 them and runs only the missing runs, so every run ends up exactly once. Before anything is planned, the campaign's
 size (its runs' records and time, :func:`campaign_size`) is checked against ``limits``.
 
-The sub-package's modules, lowest first: :mod:`.axes` (axes and perturbations), :mod:`.plants` (perturbed plants),
-:mod:`.delay` (the delayed loop), :mod:`.hardware_axes` (the runs' hardware), :mod:`.scenarios` (the experiments
-and their metrics), :mod:`.runner` (one run, the plan, chunks and executors), :mod:`.workers` (worker processes that
-die with their parent), :mod:`.store` (the resumable results directory), :mod:`.report` (Markdown and figure) and
-:mod:`.results` (the campaign and its result). The command line is ``uos robustness``
-(:mod:`underactuated_os.cli.robustness`).
+The sub-package's modules, lowest first: :mod:`.axes` (axes and perturbations), :mod:`.friction_axes` (the dry-
+friction axes), :mod:`.plants` (perturbed plants), :mod:`.delay` (the delayed loop), :mod:`.hardware_axes` (the
+runs' hardware), :mod:`.scenarios` (the experiments and their metrics), :mod:`.runner` (one run, the plan, chunks
+and executors), :mod:`.workers` (worker processes that die with their parent), :mod:`.store` (the resumable results
+directory), :mod:`.report` (Markdown and figure) and :mod:`.results` (the campaign and its result). The command line
+is ``uos robustness`` (:mod:`underactuated_os.cli.robustness`).
 """
 
 from __future__ import annotations
@@ -65,6 +70,7 @@ from __future__ import annotations
 from ...exceptions import CampaignError, CampaignMismatch, PerturbationError
 from .axes import AXES, CONTROLLERS, DEFAULT_SIZES, Axis, Perturbation, default_perturbations
 from .delay import DelayedSupervisor
+from .friction_axes import FRICTION_AXES, plant_friction
 from .hardware_axes import HARDWARE_AXES, run_hardware
 from .plants import PLANT_AXES, copy_robot, perturbed_robot
 from .report import format_number, plot_scores, scores_markdown
@@ -78,6 +84,7 @@ __all__ = [
     "AXES",
     "CONTROLLERS",
     "DEFAULT_SIZES",
+    "FRICTION_AXES",
     "FORMAT_VERSION",
     "HARDWARE_AXES",
     "PLANT_AXES",
@@ -104,6 +111,7 @@ __all__ = [
     "format_number",
     "get_scenario",
     "perturbed_robot",
+    "plant_friction",
     "plan_runs",
     "plot_scores",
     "process_pool",

@@ -1,6 +1,6 @@
 r"""Perturbation axes and perturbations: what a robustness campaign can change, by how much, and for which controller.
 
-:data:`AXES` names the eighteen axes (the table of :mod:`underactuated_os.studies.robustness`), each an :class:`Axis`
+:data:`AXES` names the axes (the table of :mod:`underactuated_os.studies.robustness`), each an :class:`Axis`
 that knows its unit, whether it draws random numbers, which way is worse and what it perturbs (plant, sensor, motor
 or loop; the hardware axes' runs get a :class:`~underactuated_os.simulation.hardware.Hardware`, see
 :mod:`.hardware_axes`).
@@ -91,6 +91,13 @@ AXES: dict[str, Axis] = {a.name: a for a in (
     Axis("torque_lag", "s", False, "larger", "motor", "time constant of every motor's first-order torque response"),
     Axis("torque_steps", "N m", True, "larger", "motor", "random +-size torque steps on every motor, every 0.25 s"),
     Axis("torque_band_noise", "N m", True, "larger", "motor", "std of 5 Hz band-limited noise on every motor"),
+    Axis("active_coulomb", "N m", False, "larger", "plant", "Coulomb friction (breakaway at the same level) on the "
+         "active joints"),
+    Axis("passive_coulomb", "N m", False, "larger", "plant", "Coulomb friction (breakaway at the same level) on the "
+         "passive joints"),
+    Axis("active_static", "N m", False, "larger", "plant", "breakaway friction on the active joints, sliding at half"),
+    Axis("passive_static", "N m", False, "larger", "plant", "breakaway friction on the passive joints, sliding at "
+         "half"),
 )}
 """The perturbation axes, by name."""
 
@@ -115,6 +122,10 @@ DEFAULT_SIZES: dict[str, tuple[float, ...]] = {
     "torque_lag": (0.005, 0.01, 0.02, 0.05, 0.1),
     "torque_steps": (0.01, 0.03, 0.1, 0.3, 1.0),
     "torque_band_noise": (0.01, 0.03, 0.1, 0.3, 1.0),
+    "active_coulomb": (0.03, 0.1, 0.3, 1.0, 3.0),
+    "passive_coulomb": (0.003, 0.01, 0.03, 0.1, 0.3),
+    "active_static": (0.03, 0.1, 0.3, 1.0, 3.0),
+    "passive_static": (0.003, 0.01, 0.03, 0.1, 0.3),
 }
 """Sizes of the default campaign, per axis (in each axis' unit, from mild to severe)."""
 

@@ -20,9 +20,8 @@ axis                     size        the run's hardware
                                      band :data:`NOISE_BANDWIDTH_HZ`
 =======================  ==========  ================================================================================
 
-The torque perturbations act on the motors (the active joints). Coulomb and static friction axes come with the
-dry-friction model (issue 16, items 1 and 2), and disturbances on the passive joints with ``simulate``'s
-disturbance hook.
+The torque perturbations act on the motors (the active joints). The Coulomb and static friction axes are the
+plant's (:mod:`.friction_axes`), and disturbances on the passive joints come with ``simulate``'s disturbance hook.
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ import pinocchio as pin
 from ...exceptions import PerturbationError
 from ...model import Payload, Robot
 from .axes import AXES
+from .friction_axes import plant_friction
 
 __all__ = ["PLANT_AXES", "copy_robot", "draw_numbers", "perturbed_robot", "plant_from_draws"]
 
@@ -59,7 +60,9 @@ def plant_from_draws(robot: Robot, draws: Mapping[str, np.ndarray], axes: Mappin
 
     A fraction f of ``mass``, ``inertia``, ``com``, ``armature`` or ``friction`` scales the quantity by
     1 + f d (d the run's number for that body or joint; mass and rotational inertia scale together, a denser
-    body). ``passive_friction`` [N m s/rad] is added to the passive joints' friction, and a ``payload`` [kg] is a
+    body). ``passive_friction`` [N m s/rad] is added to the passive joints' friction, the dry-friction axes
+    (:mod:`.friction_axes`: ``active_coulomb``, ``passive_coulomb``, ``active_static``, ``passive_static`` [N m]) give
+    the plant Coulomb and breakaway friction, and a ``payload`` [kg] is a
     point mass at the tip, merged into the already-perturbed body. The sizes are taken as they are (checked by the
     caller); the plant is named ``<name>~perturbed`` when any size is nonzero.
     """
@@ -75,7 +78,7 @@ def plant_from_draws(robot: Robot, draws: Mapping[str, np.ndarray], axes: Mappin
                             inertia_scale=1.0 + f["inertia"] * draws["inertia"],
                             com_scale=1.0 + f["com"] * draws["com"],
                             armature_scale=1.0 + f["armature"] * draws["armature"],
-                            damping=damping, name=name)
+                            damping=damping, name=name, dry_friction=plant_friction(robot, axes))
     mass = float(axes.get("payload", 0.0))
     if mass > 0:
         plant = plant.with_payload(Payload(mass, frame=robot.tip), name=name)
@@ -93,7 +96,8 @@ def perturbed_robot(robot: Robot, rng: np.random.Generator, axes: Mapping[str, f
         robot: the nominal arm (it is not modified).
         rng: the run's generator.
         axes: ``{axis: size}`` for axes of :data:`PLANT_AXES`: fractions for ``mass``, ``inertia``, ``com``,
-            ``armature``, ``friction``; N m s/rad for ``passive_friction``; kg for ``payload``.
+            ``armature``, ``friction``; N m s/rad for ``passive_friction``; kg for ``payload``; N m for the
+            dry-friction axes.
 
     Returns:
         The perturbed :class:`Robot` (its own model; same joints, passive joints and tip).
