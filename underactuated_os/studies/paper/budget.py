@@ -39,7 +39,8 @@ __all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "match_sentence", 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
 
-FAST_EFFECTS: dict[str, tuple[str, ...]] = {"step": ("encoders", "friction"), "path": ("encoders", "brake_delay")}
+FAST_EFFECTS: dict[str, tuple[str, ...]] = {"step": ("encoders", "friction"),
+                                             "path": ("encoders", "friction", "brake_delay")}
 """The effects the fast budget runs alone (the ones that set the level; the full budget runs every effect)."""
 
 HARDWARE_STEADY_WINDOW_S = 1.0
@@ -171,8 +172,9 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
             way).
         assumptions: the assumed hardware.
         nominal_logs: the nominal runs by key, for the overlays (the missing ones are run here).
-        seeds: the all-effects run is repeated with this many torque-noise seeds; its numbers are the run of median
-            measured error's (with the range beside them).
+        seeds: the all-effects run of a step is repeated with this many torque-noise seeds; its numbers are the run
+            of median measured error's (with the range beside them). A path's runs once (its largest deviation is
+            met in motion, not drawn at rest).
 
     Returns:
         ``{"assumptions", "friction_compensation", "full_budget", "experiments": {key: {"paper_m", "metric",
@@ -189,13 +191,14 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
         t0 = time.perf_counter()
         kind = _kind(key)
         effects = [e for e in (EFFECTS if full else FAST_EFFECTS[kind]) if kind == "path" or e != "brake_delay"]
+        n_seeds = seeds if kind == "step" else 1  # a path's largest deviation is met in motion, not a draw at rest
         runs = [run_hardware_like(key, EFFECTS, model=model,
                                   assumptions=dataclasses.replace(assumptions, seed=assumptions.seed + k))
-                for k in range(seeds)]
+                for k in range(n_seeds)]
         measured = [r[0]["measured_m"] for r in runs]
         true = [r[0]["true_m"] for r in runs]
         all_numbers, log = runs[int(np.argsort(measured, kind="stable")[len(runs) // 2])]
-        all_numbers = {**all_numbers, "seeds": seeds, "measured_range_m": [min(measured), max(measured)],
+        all_numbers = {**all_numbers, "seeds": n_seeds, "measured_range_m": [min(measured), max(measured)],
                        "true_range_m": [min(true), max(true)]}
         budget = {e: run_hardware_like(key, (e,), assumptions=assumptions, model=model)[0] for e in effects}
         entry = {"paper_m": _paper(key), "metric": "steady error" if kind == "step" else "max deviation after release",

@@ -51,8 +51,8 @@ def budget_markdown(budget: dict) -> list[str]:
         f"lag on joint 1. {budget['note'].capitalize()}.", "",
         "Errors as the arm's encoders measure them (the paper's measure; the true error, from the true joint angles, "
         "in brackets). Steps: max |x_d - x| over the last 1 s of the run (with friction and quantized readings the "
-        "arm hunts in a slow stick-slip cycle); paths: the largest normal deviation after release. The "
-        f"all-effects run is the median of {next(iter(budget['experiments'].values()))['all'].get('seeds', 1)} "
+        "arm hunts in a slow stick-slip cycle); paths: the largest normal deviation after release. A step's "
+        f"all-effects run is the median of {max(x['all'].get('seeds', 1) for x in budget['experiments'].values())} "
         "torque-noise seeds (range beside it). "
         + ("Every effect alone." if budget["full_budget"] else
            "Fast budget: the effects that set the level alone (`uos reproduce --budget full` runs every one)."), "",
