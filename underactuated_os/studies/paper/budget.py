@@ -51,10 +51,11 @@ window the cycle's amplitude."""
 OUTSIDE_FACTOR_3: dict[str, str] = {
     "fig6a": "with dry friction the arm stops hunting: it sticks where the integral action's torque falls short of the "
              "breakaway level, and y's measured error then sits wherever the stick leaves it inside joint 2's encoder "
-             "cell (0.47 mm at the link's end); for y active our seeds stop it at 0.003-0.03 mm. The encoders alone "
-             "(no friction: the arm hunts across cells) give 0.21 mm, 1.5 x the paper's",
-    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell (0.03 mm here); the "
-                 "encoders alone give 0.24 mm, the paper's number",
+             "cell (0.47 mm at the link's end): from a few um to ~0.2 mm from one torque-noise seed to the next "
+             "(the median of three is reported). The encoders alone (no friction: the arm hunts across cells) give "
+             "0.21 mm, 1.5 x the paper's",
+    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; the encoders alone "
+                 "give 0.24 mm, the paper's number",
     "fig10a": "joint 1's Coulomb friction (1 N m, uncompensated) alone leaves 1.3 mm at our pole of 10 rad/s (the "
               "paper gives no gains: the deviation a torque disturbance leaves falls with a faster pole), and the "
               "brake's 20 ms release delay alone 0.73 mm (the locked arm turns about joint 1 and leaves the line on a "
