@@ -32,7 +32,7 @@ def _cmd_reproduce(args) -> int:
             bar.print(line)
             bar.advance()
 
-        reproduce(args.out, pole_rad_s=args.pole, keys=keys, progress=done)
+        reproduce(args.out, pole_rad_s=args.pole, keys=keys, progress=done, budget=args.budget)
     print(f"wrote {Path(args.out) / 'summary.md'} and {Path(args.out) / 'summary.json'} "
           f"in {time.perf_counter() - t0:.1f} s")
     return 0
@@ -46,4 +46,7 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
     s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
     s.add_argument("--quiet", action="store_true", help="no progress bar on stderr (it is drawn only on a terminal)")
+    s.add_argument("--budget", choices=("fast", "full", "off"), default="fast",
+                   help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
+                        "every effect alone (full), or none (off)")
     s.set_defaults(func=_cmd_reproduce)
