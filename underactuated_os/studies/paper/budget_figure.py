@@ -29,6 +29,7 @@ def budget_figure(budget: dict, *, title: str = ""):
     bars = [*effects, "all", "paper"]
     fig, ax = plt.subplots(figsize=(9.5, 1.1 + 0.95 * len(exps)))
     height = 0.8 / len(bars)
+    labelled: set[str] = set()
     for row, x in enumerate(exps.values()):
         for k, name in enumerate(bars):
             if name == "paper":
@@ -41,16 +42,17 @@ def budget_figure(budget: dict, *, title: str = ""):
                 continue
             y = row + (k - (len(bars) - 1) / 2) * height
             mm = max(value * 1e3, FLOOR_MM)
+            label = None if name in labelled else name.replace("_", " ") + (" alone" if name in effects else "")
+            labelled.add(name)
             ax.barh(y, mm, height=height * 0.9, color=_COLOURS[name], left=FLOOR_MM / 2,
-                    hatch="//" if name == "paper" else None, alpha=0.5 if name == "paper" else 1.0,
-                    label=(name.replace("_", " ") + (" alone" if name in effects else "")) if row == 0 else None)
+                    hatch="//" if name == "paper" else None, alpha=0.5 if name == "paper" else 1.0, label=label)
             ax.text(mm * 1.1, y, f"{value * 1e3:.2g}", va="center", fontsize=7)
     ax.set_xscale("log")
     ax.set_yticks(np.arange(len(exps)), [f"{k}\n({x['metric']})" for k, x in exps.items()], fontsize=8)
     ax.invert_yaxis()
     ax.set_xlabel("error measured by the arm's encoders [mm] (log scale)")
     ax.grid(True, axis="x", which="major", alpha=0.3)
-    ax.legend(fontsize=7, loc="lower right", ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     if title:
         fig.suptitle(title, fontsize=10)
