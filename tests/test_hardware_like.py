@@ -1,13 +1,12 @@
 """The hardware-like runs and their error budget (studies/paper/hardware_like.py, budget.py): the assumptions turn
 into the stated plant friction, encoders, motors and brake delays; the measured error is the one the quantized
 readings give (recomputed here from the true angles through the encoder's rounding), the true one is the forward
-kinematics' of the true angles; and (slow) the main job's budget exists in summary.json beside the paper's numbers,
-each entry within a factor 3 of the paper's or named with its reason.
+kinematics' of the true angles. (The main job's budget in summary.json, beside the paper's numbers, is checked on
+tests/test_paper.py's reproduction.)
 """
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -15,7 +14,7 @@ import pytest
 
 from underactuated_os.coordinates import Cartesian
 from underactuated_os.exceptions import InvalidArgument
-from underactuated_os.studies.paper.budget import BUDGET_KEYS, OUTSIDE_FACTOR_3, run_hardware_like
+from underactuated_os.studies.paper.budget import run_hardware_like
 from underactuated_os.studies.paper.hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 
 
@@ -70,23 +69,3 @@ def test_measured_error_is_the_encoders_reading(arai):
     # quantization: the measured steady error is of the order of joint 2's cell at the tip, far above the ideal
     cell_m = steps[1] * 0.3
     assert 0.05 * cell_m < numbers["measured_m"] < 3 * cell_m
-
-
-@pytest.mark.slow
-def test_main_job_budget_beside_the_paper(tmp_path):
-    from underactuated_os.studies.paper.experiments import reproduce
-
-    reproduce(tmp_path, keys=["hardware_like"], progress=lambda line: None)
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    hw = summary["hardware_like"]
-    assert set(hw["experiments"]) == set(BUDGET_KEYS)
-    assert hw["friction_compensation"] is None and hw["assumptions"] == ASSUMPTIONS.to_json()
-    for key, e in hw["experiments"].items():
-        assert e["budget"] and "encoders" in e["budget"] and (tmp_path / e["plot"]).stat().st_size > 10_000
-        assert e["all"]["measured_m"] > 1e-6  # far above the nominal runs' 1e-7 mm
-        inside = 1 / 3 <= e["all"]["measured_m"] / e["paper_m"] <= 3
-        assert inside == (key not in OUTSIDE_FACTOR_3), (key, e["ratio_to_paper"])
-        assert inside or e["why_outside_factor_3"] == OUTSIDE_FACTOR_3[key]
-    md = (tmp_path / "summary.md").read_text()
-    assert "Hardware-like runs and their error budget" in md and "0.14 mm" in md and "0.72 mm" in md
-    assert (tmp_path / hw["budget_plot"]).stat().st_size > 10_000

@@ -74,3 +74,24 @@ def test_reproduce_numbers(reproduction):
     assert e["p2p"]["final_tip_error_m"] < 1e-4 and e["p2p"]["final_max_speed_rad_s"] < 1e-6
     assert e["fig10a"]["max_deviation_m"] < 0.05e-3 and e["fig10b"]["max_deviation_m"] < 0.05e-3
     assert not e["vertical2_below"]["reached_end"] and e["vertical2_above"]["reached_end"]
+
+
+def test_hardware_like_budget_beside_the_paper(reproduction):
+    """The main job's hardware-like runs: each with its budget, within 3x of the paper's number or listed with why."""
+    from underactuated_os.studies.paper.budget import BUDGET_KEYS, OUTSIDE_FACTOR_3
+    from underactuated_os.studies.paper.hardware_like import ASSUMPTIONS
+
+    tmp_path, _, _ = reproduction
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    hw = summary["hardware_like"]
+    assert set(hw["experiments"]) == set(BUDGET_KEYS)
+    assert hw["friction_compensation"] is None and hw["assumptions"] == ASSUMPTIONS.to_json()
+    for key, e in hw["experiments"].items():
+        assert e["budget"] and "encoders" in e["budget"] and (tmp_path / e["plot"]).stat().st_size > 10_000
+        assert e["all"]["measured_m"] > 1e-6  # far above the nominal runs' 1e-7 mm
+        inside = 1 / 3 <= e["all"]["measured_m"] / e["paper_m"] <= 3
+        assert inside == (key not in OUTSIDE_FACTOR_3), (key, e["ratio_to_paper"])
+        assert inside or e["why_outside_factor_3"] == OUTSIDE_FACTOR_3[key]
+    md = (tmp_path / "summary.md").read_text()
+    assert "Hardware-like runs and their error budget" in md and "0.14 mm" in md and "0.72 mm" in md
+    assert (tmp_path / hw["budget_plot"]).stat().st_size > 10_000
