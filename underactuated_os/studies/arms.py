@@ -33,13 +33,18 @@ class ArmScenario:
     step_m: float = 0.01
     move_s: float = 0.5
     duration_s: float = 1.5
+    friction: float | None = None
+    """Coulomb friction loaded in place of the URDF's [N m] (None: the URDF's; 0: none)."""
 
 
 ARM_SCENARIOS = {
     "ur5": ArmScenario("ur5", ("wrist_3_joint",), (0.04, 1.35, -1.07, 1.35, -0.56, -0.23)),
     "panda": ArmScenario("panda", ("panda_joint1",), (0.01, -1.45, -0.02, 1.41, -0.64, 0.74, -0.17)),
     "kinova": ArmScenario("kinova", ("j2s6s200_joint_6",), (0.04, 1.35, -1.07, 1.35, -0.56, -0.23)),
-    "z1": ArmScenario("z1", ("joint6",), (0.04, 1.35, -1.07, 1.35, -0.56, -0.23)),
+    # z1's URDF declares 1-2 N m of Coulomb friction on every joint: its light passive wrist then sticks (the
+    # coupling torque stays below breakaway, and the move ends 0.4 mm off with or without compensation). The
+    # scenario shows the coupling on the ideal arm; `uos simulate z1` runs it on its URDF friction (docs/arms.md).
+    "z1": ArmScenario("z1", ("joint6",), (0.04, 1.35, -1.07, 1.35, -0.56, -0.23), friction=0.0),
     "so101": ArmScenario("so101", ("wrist_roll",), (0.04, 1.35, -1.07, 1.35, -0.56)),
 }
 
@@ -86,7 +91,8 @@ def with_orientation_components(robot: Robot, coords, names):
 def run_arm_scenario(name: str, *, pole_rad_s: float = 10.0) -> tuple[SimulationLog, Robot, OperationalSpaceController]:
     """Run the scenario of :data:`ARM_SCENARIOS` and return (log, robot, controller)."""
     sc = ARM_SCENARIOS[name]
-    robot = load_robot(sc.robot, passive=list(sc.passive))
+    robot = load_robot(sc.robot, passive=list(sc.passive),
+                       **({} if sc.friction is None else {"friction": sc.friction}))
     coords = arm_coordinates(robot)
     ctrl = OperationalSpaceController(robot, coords, list(coords.names[: robot.n_active]),
                                       PIDGains.triple_pole(pole_rad_s))
