@@ -19,6 +19,14 @@ exactly at the dynamic singularities :math:`\det(M_p H_p) = 0` of Sec. II-D. The
 with every command is the coupling measure of :func:`underactuated_os.singularity.coupling_measure`,
 :math:`\sigma_{\min}(\hat M_p N)` with N a basis of the null space of :math:`J_x`: free of units, in [0, 1], and 0
 exactly at a dynamic singularity.
+
+**Locked joints.** :attr:`OperationalSpaceController.locked_joints` names passive joints that do not move (held by
+their dry friction, see :mod:`.passive_stuck`). While it is not empty the law drops their columns (they do not
+accelerate): the unknowns are the accelerations :math:`\ddot q_{ns}` of the other joints, the equations
+:math:`J_x[:, ns]\,\ddot q_{ns} = \ddot x_c - (\dot J v)_x` and, for the passive joints still free,
+:math:`M[fp, ns]\,\ddot q_{ns} + b_{fp} = 0`; :math:`\tau = M[a, ns]\,\ddot q_{ns} + b_a` (the same
+:func:`~.law.square_system` on the sliced matrices; the fast path is off meanwhile). The measures are those of the
+sliced system (the coupling measure is 1 when no passive joint is free).
 """
 
 from __future__ import annotations
@@ -158,6 +166,8 @@ class OperationalSpaceController:
         self.row_scale = typical_row_scale(coords, self.active_rows)
         """Typical norm of each active Jacobian row over the workspace (the kinematic measure's scale), or None."""
         self._set_pool: SetPool | None = None  # the advisor's candidate sets, built at the first singularity
+        self._locked: tuple[str, ...] = ()
+        self._locked_slices: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (locked, ns, free passive rows)
         self.fast = self._build_fast()
         """The lean evaluation of the law for the common coordinates (:class:`~.fast.LeanLaw`), or None."""
 
@@ -168,6 +178,36 @@ class OperationalSpaceController:
         if type(self).model_terms is not OperationalSpaceController.model_terms:
             return None
         return LeanLaw.build(self)
+
+    @property
+    def locked_joints(self) -> tuple[str, ...]:
+        """Passive joints the law takes as not moving (module doc, "Locked joints"); empty: the normal law.
+
+        Set it to a sequence of passive joint names (empty to release them); while it is not empty every command
+        takes the general path.
+        """
+        return self._locked
+
+    @locked_joints.setter
+    def locked_joints(self, joints) -> None:
+        names = tuple(joints) if joints is not None else ()
+        if names == self._locked:
+            return
+        robot = self.robot
+        bad = [n for n in names if n not in robot.passive_joints]
+        if bad or len(set(names)) != len(names):
+            raise InvalidArgument("locked_joints", list(names), f"every locked joint must be one passive joint of "
+                                  f"{robot.name} ({list(robot.passive_joints)}), once",
+                                  "Pass passive joint names, e.g. the stuck ones a PassiveStuckDetector reports.")
+        self._locked = names
+        if not names:
+            self._locked_slices = None
+            return
+        passive = [str(n) for n in robot.passive_joints]
+        locked = np.array([robot.passive_idx[passive.index(n)] for n in names], dtype=int)
+        ns = np.setdiff1d(np.arange(robot.nv), locked)
+        fp = np.array([k for k, j in enumerate(robot.passive_idx) if j not in locked], dtype=int)
+        self._locked_slices = (np.sort(locked), ns, fp)
 
     @property
     def gains(self) -> PIDGains:
@@ -242,7 +282,7 @@ class OperationalSpaceController:
             DynamicSingularityError: the measure is below ``singularity_threshold``.
         """
         fast = self.fast
-        if fast is not None:
+        if fast is not None and not self._locked:
             step = fast.tip_step  # the paper's case as one closure (see LeanLaw), else the lean law
             if step is None:
                 lean = fast(self, q, v, x_des, xd_des, xdd_des)
@@ -263,7 +303,12 @@ class OperationalSpaceController:
         e = self.coords.error(desired, state.value)[rows]
         ed = xd_des - state.velocity[rows]
         J_x = state.jacobian[rows]
-        kinematic, measure = singularity_measures(J_x, terms.M_p, self.row_scale)
+        M_a, M_p, b_p = terms.M_a, terms.M_p, terms.b_p
+        sliced = self._locked_slices
+        if sliced is not None:  # locked joints: their columns out, their passive rows out (module doc)
+            _, ns, fp = sliced
+            J_x, M_a, M_p, b_p = J_x[:, ns], M_a[:, ns], M_p[np.ix_(fp, ns)], b_p[fp]
+        kinematic, measure = _measures(J_x, M_p, self.row_scale)
         if kinematic < self.kinematic_threshold or kinematic == 0.0:
             raise KinematicSingularityError(
                 f"the active components {list(self.active)} are kinematically singular (measure {kinematic:.3e} < "
@@ -275,7 +320,11 @@ class OperationalSpaceController:
             raise DynamicSingularityError(q, v, measure, self.singularity_threshold, t,
                                           regular=self.regular_sets(q, terms.M_p))
         xdd_cmd = self.pid.acceleration(xdd_des, e, ed, self.dt)  # only commands that are issued advance it
-        tau, qdd = square_system(J_x, state.bias[rows], terms.M_a, terms.b_a, terms.M_p, terms.b_p, xdd_cmd)
+        tau, qdd = square_system(J_x, state.bias[rows], M_a, terms.b_a, M_p, b_p, xdd_cmd)
+        if sliced is not None:
+            full = np.zeros(self.robot.nv)
+            full[sliced[1]] = qdd
+            qdd = full
         return ControlCommand(tau, qdd, xdd_cmd, state.value, e, measure)
 
     def torque(self, q, v, x_des, xd_des=None, xdd_des=None) -> np.ndarray:
@@ -326,3 +375,16 @@ class OperationalSpaceController:
     def __repr__(self) -> str:
         return (f"OperationalSpaceController({self.robot.name!r}, coords={list(self.coords.names)}, "
                 f"active={list(self.active)})")
+
+
+def _measures(J_x: np.ndarray, M_p: np.ndarray, row_scale) -> tuple[float, float]:
+    """:func:`~underactuated_os.singularity.singularity_measures`, with a coupling measure of 1 when no passive row
+    is left (every passive joint locked: the sliced system is the fully actuated arm's).
+    """
+    if M_p.shape[0]:
+        return singularity_measures(J_x, M_p, row_scale)
+    if not J_x.size:
+        return 1.0, 1.0
+    scaled = J_x / (row_scale[:, None] if row_scale is not None else np.maximum(np.linalg.norm(J_x, axis=1),
+                                                                                 1e-300)[:, None])
+    return float(np.linalg.svd(scaled, compute_uv=False)[-1]), 1.0

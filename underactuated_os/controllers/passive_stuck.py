@@ -34,7 +34,13 @@ soon as its measured speed exceeds :math:`v_{tol}`. While the brakes hold the pa
   of every cycle. Events ``{"kind": "dither", ...}`` at its start, with the amplitude;
 - ``"brake"``: engage the passive brakes (``brake_command=True``) and hold the active joints where they are for the
   rest of the run (as the tracking supervisor's singularity policy ``"brake"``); an event
-  ``{"kind": "stuck_policy", "policy": "brake", ...}``.
+  ``{"kind": "stuck_policy", "policy": "brake", ...}``;
+- ``"locked"``: while passive joints are reported stuck, the wrapped supervisor's controllers run their law with
+  those joints locked (:attr:`~.operational_space.OperationalSpaceController.locked_joints`: their columns out of
+  the square system, the passive rows of the joints still free kept, the controller's own PID and integral), from
+  the period after the report; when the detector reports a joint released the law takes it back. Events
+  ``{"kind": "stuck_policy", "policy": "locked", "joints": [...]}`` whenever the locked set changes (``[]``: the
+  normal law again). The predictions of the joints still free are then made with the stuck ones held.
 """
 
 from __future__ import annotations
@@ -52,22 +58,30 @@ from .supervisor import BrakedJointControl, Supervisor
 
 __all__ = ["STUCK_POLICIES", "PassiveStuckDetector", "StuckPassiveSupervisor", "predicted_accelerations"]
 
-STUCK_POLICIES = ("wait", "dither", "brake")
+STUCK_POLICIES = ("wait", "dither", "brake", "locked")
 """What :class:`StuckPassiveSupervisor` does while a passive joint is stuck."""
 
 
-def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.ndarray, data=None) -> np.ndarray:
+def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.ndarray, data=None,
+                            held=None) -> np.ndarray:
     r"""The controller's model's accelerations :math:`M^{-1}([\tau; 0] - b)` under the active torques ``tau`` at
     the measured state (its law's terms, friction compensation included), shape (nv,).
 
     For a controller on its robot's own dynamics this is one ``pin.aba`` (on ``data``, a Pinocchio data of the
     robot's model, default a new one) with the viscous friction and the compensation moved to the torque side;
-    a controller that overrides ``model_terms`` (an identified payload) gets the solve on its terms.
+    a controller that overrides ``model_terms`` (an identified payload) gets the solve on its terms. ``held``
+    (joint indices): those joints held still (their accelerations 0, the others' from the rows and columns left).
     """
     robot = controller.robot
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
     u = np.zeros(robot.nv)
     u[robot.active_idx] = tau
+    if held is not None and len(held):
+        terms = controller.law_terms(q, v)
+        ns = np.setdiff1d(np.arange(robot.nv), np.asarray(held, dtype=int))
+        out = np.zeros(robot.nv)
+        out[ns] = np.linalg.solve(terms.M[np.ix_(ns, ns)], (u - terms.b)[ns])
+        return out
     if type(controller).model_terms is OperationalSpaceController.model_terms:
         u -= robot.damping * v
         comp = controller.friction_compensation
@@ -162,7 +176,7 @@ class StuckPassiveSupervisor(Supervisor):
     def __init__(self, inner: Supervisor, *, policy: str = "wait", detector: PassiveStuckDetector | None = None,
                  dither_hz: float = 25.0, dither_margin: float = 2.0, dither_N_m=None,
                  joint_control: BrakedJointControl | None = None):
-        check_choice("policy", policy, STUCK_POLICIES, "Pass policy='wait', 'dither' or 'brake'.")
+        check_choice("policy", policy, STUCK_POLICIES, "Pass policy='wait', 'dither', 'brake' or 'locked'.")
         if not isinstance(inner, Supervisor) or not inner.controllers():
             raise InvalidArgumentType("inner", inner, "it must be a supervisor with an operational-space controller",
                                       "Wrap e.g. TrackingSupervisor(controller, reference).")
@@ -206,6 +220,7 @@ class StuckPassiveSupervisor(Supervisor):
         self._braked = False
         self._hold: np.ndarray | None = None
         self._dither: tuple[float, np.ndarray] | None = None  # (t0, amplitude (r,)) while dithering
+        self._lock(())
 
     # ------------------------------------------------------------------ the policies
     def dither_amplitude(self, q: np.ndarray, stuck: np.ndarray) -> np.ndarray:
@@ -230,8 +245,20 @@ class StuckPassiveSupervisor(Supervisor):
         z = np.zeros_like(self._hold)
         return self.joint_control.torque(q, v, self._hold, z, z)
 
+    def _lock(self, joints: tuple[str, ...]) -> list[dict]:
+        """Give every controller of the wrapped supervisor the locked joints; an event when the set changes."""
+        changed = tuple(joints) != tuple(self.controller.locked_joints)
+        for ctrl in self.inner.controllers():
+            ctrl.locked_joints = joints
+        return [{"kind": "stuck_policy", "policy": "locked", "joints": list(joints)}] if changed else []
+
     def step(self, t, q, v, brake_engaged):
+        lock_events = []
+        if self.policy == "locked":  # the joints reported stuck up to the last period are locked in the law
+            lock_events = self._lock(() if brake_engaged else self.detector.stuck_joints)
         out = self.inner.step(t, q, v, brake_engaged)
+        if lock_events:
+            out.events = out.events + lock_events
         if self._braked:
             out.tau, out.mode = self._hold_torque(q, v), "braked"
             return out
@@ -239,7 +266,8 @@ class StuckPassiveSupervisor(Supervisor):
             self.detector.reset()
             self._dither = None
             return out
-        qdd = predicted_accelerations(self.controller, q, v, np.asarray(out.tau, dtype=float), self._data)
+        held = (np.asarray(self.detector.idx)[self.detector.stuck] if self.policy == "locked" else None)
+        qdd = predicted_accelerations(self.controller, q, v, np.asarray(out.tau, dtype=float), self._data, held)
         dt = self.controller.dt
         events = self.detector.update(t, v, qdd, dt)
         stuck = self.detector.stuck
