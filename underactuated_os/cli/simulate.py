@@ -47,6 +47,11 @@ def _cmd_simulate(args) -> int:
     if move.meta.get("controller") == "SampledDampingController":
         print("the law's model takes the viscous friction over the control period (SampledDampingController: the "
               "plant's damped modes are fast against it)")
+    if move.meta.get("stuck_policy"):
+        print(f"a passive joint has dry friction: the move ran in StuckPassiveSupervisor(policy="
+              f"{move.meta['stuck_policy']!r}) (while it sticks the law takes it as locked); "
+              f"{len(log.events_of('passive_stuck'))} stuck report(s), {len(log.events_of('passive_released'))} "
+              "release(s)")
     print(f"wrote {stem.with_suffix('.npz')}, .csv, .png; replay it in 3-D: uos view {stem.with_suffix('.npz')} "
           f"(--html OUT.html for a file)")
     return 0

@@ -9,6 +9,12 @@ that ends closest. When none stays regular and the singularity policy is ``"rais
 :class:`~underactuated_os.exceptions.NoRegularChoice` says so and why, set by set (with another policy the run
 goes on with the best-ranked). The first active component moves by ``step_m`` (a minimum-jerk reference in
 0.5 s), the others hold.
+
+When a passive joint has dry friction (``robot.dry_friction``) the move, its look-aheads and its run, is wrapped in
+:class:`~underactuated_os.controllers.StuckPassiveSupervisor` with the ``"locked"`` policy (:data:`STUCK_POLICY`):
+while the joint sticks the law takes it as locked instead of waiting for the integral to make up for it. It wraps
+the whole move, the :class:`~underactuated_os.controllers.settle.SettlingSupervisor` included (once the settling
+brakes hold the passive joints the detector rests and the locked arm's torque is the settling one).
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import numpy as np
 
 from ..advisor import Choice, advise
 from ..controllers import OperationalSpaceController, PIDGains, SampledDampingController, needs_sampled_damping
+from ..controllers.passive_stuck import StuckPassiveSupervisor
 from ..controllers.settle import SettlingSupervisor
 from ..controllers.supervisor import TrackingSupervisor
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
@@ -30,10 +37,14 @@ from ..singularity import typical_row_scale
 from ..sizes import SizeLimits
 from .arms import ArmScenario, arm_coordinates, with_orientation_components
 
-__all__ = ["AdvisedChoice", "TipMove", "simulate_tip_move"]
+__all__ = ["STUCK_POLICY", "AdvisedChoice", "TipMove", "simulate_tip_move", "stuck_policy"]
 
 ADVISOR_TRIES = 20
 """How many of the advisor's best choices a look-ahead on the model tries, in rank order, for one that converges."""
+
+STUCK_POLICY = "locked"
+"""The :class:`~underactuated_os.controllers.StuckPassiveSupervisor` policy of a move whose passive joints have dry
+friction (see :func:`stuck_policy`)."""
 
 CONVERGED_TOL = 1e-4
 """A run has converged when its active components end within this of their target [m or rad]."""
@@ -153,19 +164,33 @@ def controller_class(robot: Robot, q: np.ndarray) -> type[OperationalSpaceContro
     return SampledDampingController if needs_sampled_damping(robot, q, CONTROL_DT_S) else OperationalSpaceController
 
 
+def stuck_policy(robot: Robot) -> str | None:
+    """:data:`STUCK_POLICY` when a passive joint of ``robot`` has dry friction (a breakaway level > 0), else None."""
+    fr = robot.dry_friction
+    if fr is None or robot.n_passive == 0:
+        return None
+    return STUCK_POLICY if bool(np.any(np.asarray(fr.static_N_m)[robot.passive_idx] > 0)) else None
+
+
 def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequence[str], q: np.ndarray,
                     reference, pole_rad_s: float, *, settle: bool, policy: str = "raise",
-                    switch_to: Sequence[str] | None = None):
+                    switch_to: Sequence[str] | None = None, stuck: str | None = None):
     """The move's controller (:func:`controller_class`), wrapped in a
-    :class:`~underactuated_os.controllers.settle.SettlingSupervisor` when ``settle``; returns (controller,
-    what ``simulate`` runs).
+    :class:`~underactuated_os.controllers.settle.SettlingSupervisor` when ``settle``, and that (or the tracking
+    supervisor) in a :class:`~underactuated_os.controllers.StuckPassiveSupervisor` of policy ``stuck`` when it is
+    given; returns (controller, what ``simulate`` runs: the controller itself when neither wraps it, then
+    ``simulate`` needs the reference and the policy, else a supervisor that holds them).
     """
     ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s))
     ctrl.dt = CONTROL_DT_S
-    if not settle:
+    if not settle and stuck is None:
         return ctrl, ctrl
-    inner = TrackingSupervisor(ctrl, reference, policy=policy, switch_to=switch_to)
-    return ctrl, SettlingSupervisor(inner, reference.t0 + reference.duration)
+    run = TrackingSupervisor(ctrl, reference, policy=policy, switch_to=switch_to)
+    if settle:
+        run = SettlingSupervisor(run, reference.t0 + reference.duration)
+    if stuck is not None:
+        run = StuckPassiveSupervisor(run, policy=stuck)
+    return ctrl, run
 
 
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
@@ -179,11 +204,14 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
     """
     advice = advise(robot, axes=axes, starts=starts, orientation=orientation)
     rejected, regular = [], None
+    stuck = stuck_policy(robot)
     for k, c in enumerate(advice.choices[:tries], 1):
-        ctrl = move_supervisor(robot, c.coords, c.components, c.q, None, pole_rad_s, settle=False)[0]
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
+        ctrl, run = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=False,
+                                    stuck=stuck)
         try:
-            pred = look_ahead(ctrl, c.q, None, duration_s, reference=reference, on_crossing="ignore")
+            pred = look_ahead(run, c.q, None, duration_s, reference=reference if run is ctrl else None,
+                              on_crossing="ignore")
         except KinematicSingularityError as e:  # raised by the controller itself: the simulator gives it no log
             rejected.append((tuple(c.components), "kinematic", f"meets a kinematic singularity (measure "
                                                                f"{e.measure:.2e})" if e.measure is not None else
@@ -222,7 +250,8 @@ def _settled_choice(robot: Robot, advice, rejected: list, step_m: float, duratio
         if any(tuple(c.components) == comp and kind in ("dynamic", "kinematic") for comp, kind, _ in rejected):
             continue  # singular before the move ends: the brakes come too late
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
-        ctrl, sup = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=True)
+        ctrl, sup = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=True,
+                                    stuck=stuck_policy(robot))
         try:
             pred = look_ahead(sup, c.q, None, duration_s, on_crossing="ignore")
         except KinematicSingularityError:
@@ -326,11 +355,13 @@ def simulate_tip_move(
     settle = advised is not None and advised.settle
     rows = OperationalSpaceController(robot, coords, names, PIDGains()).active_rows
     reference = step_reference(coords.value(q_start)[rows], step_m, duration_s)
+    stuck = stuck_policy(robot)
     ctrl, run = move_supervisor(robot, coords, names, q_start, reference, pole_rad_s, settle=settle, policy=policy,
-                                switch_to=switch_to)
+                                switch_to=switch_to, stuck=stuck)
+    bare = run is ctrl  # else the supervisor holds the reference and the policy
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
-    log = simulate(robot, run, q_start, None, duration_s, CONTROL_DT_S, reference=None if settle else reference,
-                   policy="raise" if settle else policy, switch_to=None if settle else switch_to, engine=engine,
+    log = simulate(robot, run, q_start, None, duration_s, CONTROL_DT_S, reference=reference if bare else None,
+                   policy=policy if bare else "raise", switch_to=switch_to if bare else None, engine=engine,
                    substeps=substeps, limits=limits)
     return TipMove(robot, coords, tuple(names), np.array(ctrl.active_rows), q_start, reference.goal.copy(), log,
-                   engine, advised, meta={"controller": type(ctrl).__name__})
+                   engine, advised, meta={"controller": type(ctrl).__name__, "stuck_policy": stuck})
