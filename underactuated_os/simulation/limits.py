@@ -61,7 +61,7 @@ class TorqueLimit:
             values = tau.tolist()
             if len(values) == len(bounds):
                 for x, lim in zip(values, bounds, strict=True):
-                    if not -lim < x < lim:  # at or beyond the limit, or NaN: the array path decides (-0.0 at 0)
+                    if not -lim <= x <= lim or lim == 0.0:  # beyond it, NaN, or a zero limit (np.clip gives +0.0)
                         break
                 else:
                     return tau, False
