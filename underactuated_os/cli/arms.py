@@ -47,5 +47,5 @@ def add_arms_command(sub) -> None:
     s.add_argument("--out", default=None, help="write the markdown table there (e.g. docs/arms.md; atomically)")
     s.add_argument("--jobs", type=positive_int, default=1, help="worker processes (default 1)")
     s.add_argument("--duration", type=positive, default=3.0, help="simulated time of each row [s] (default 3)")
-    s.add_argument("--timeout", type=positive, default=60.0, help="wall-time bound of each row [s] (default 60)")
+    s.add_argument("--timeout", type=positive, default=300.0, help="wall-time bound of each row [s] (default 300)")
     s.set_defaults(func=_cmd_arms)

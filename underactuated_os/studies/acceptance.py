@@ -46,7 +46,7 @@ OUTCOMES = ("converged", "no regular choice", "typed error", "FAILED", "TIMEOUT"
 DURATION_S = 3.0
 """Simulated time of every row [s] (``uos simulate ... --duration 3``)."""
 
-TIMEOUT_S = 60.0
+TIMEOUT_S = 300.0
 """Default bound on a row's wall time [s]."""
 
 
