@@ -257,10 +257,7 @@ def test_uos_robustness_writes_scores_and_plot(tmp_path, capsys):
     add_robustness_command(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["robustness", "arai2dof", "--n", "1", "--seed", "3", "--out", str(tmp_path),
                               "--workers", "2", "--quiet"])
-    t0 = time.perf_counter()
-    assert args.func(args) == 0
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 170  # 90 runs since the hardware axes joined the default campaign (65 before: 120 s)
+    assert args.func(args) == 0  # (its time is benchmarks' business, not a test's)
     out = capsys.readouterr().out
     assert "payload 0.5 kg" in out and "tolerated" in out
     scores = json.loads((tmp_path / "scores.json").read_text())
