@@ -43,6 +43,14 @@ def _ratio(x: np.ndarray) -> np.ndarray:
     return np.where(small, 1.0 + x / 2, safe / -np.expm1(-safe))
 
 
+def _whitened(M: np.ndarray, damping: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(L, S): M = L L^T and the symmetric S = L^-1 diag(d) L^-T, whose eigenvalues are the rates of M^-1 D."""
+    L = np.linalg.cholesky(M)
+    Linv = np.linalg.inv(L)
+    S = Linv @ (damping[:, None] * Linv.T)
+    return L, (S + S.T) / 2
+
+
 def effective_mass(M: np.ndarray, damping: np.ndarray, h: float) -> np.ndarray:
     r""":math:`M_{eff} = M\,[(hA)^{-1}(I - e^{-hA})]^{-1}` with :math:`A = M^{-1}\mathrm{diag}(d)`, shape (nv, nv).
 
@@ -51,10 +59,8 @@ def effective_mass(M: np.ndarray, damping: np.ndarray, h: float) -> np.ndarray:
         damping: viscous friction per joint [N m s/rad or N s/m], shape (nv,), >= 0.
         h: the control period [s].
     """
-    L = np.linalg.cholesky(M)
-    Linv = np.linalg.inv(L)
-    S = Linv @ (damping[:, None] * Linv.T)
-    lam, U = np.linalg.eigh((S + S.T) / 2)
+    L, S = _whitened(M, damping)
+    lam, U = np.linalg.eigh(S)
     LU = L @ U
     out = (LU * _ratio(h * np.maximum(lam, 0.0))) @ LU.T
     return (out + out.T) / 2
@@ -65,11 +71,8 @@ def fastest_damping_rate(robot: Robot, q: np.ndarray) -> float:
     d = np.asarray(robot.damping, dtype=float)
     if not np.any(d > 0):
         return 0.0
-    M = robot.terms(q, np.zeros(robot.nv)).M
-    L = np.linalg.cholesky(M)
-    Linv = np.linalg.inv(L)
-    S = Linv @ (d[:, None] * Linv.T)
-    return float(np.linalg.eigvalsh((S + S.T) / 2).max())
+    _, S = _whitened(robot.terms(q, np.zeros(robot.nv)).M, d)
+    return float(np.linalg.eigvalsh(S).max())
 
 
 def needs_sampled_damping(robot: Robot, q: np.ndarray, control_dt: float) -> bool:

@@ -80,7 +80,9 @@ class SettlingSupervisor(Supervisor):
         v_locked[r.passive_idx] = 0.0
         state = self.coords.evaluate(q, v_locked)
         x = state.value[rows]
-        e = self.coords.error(self._full(state.value, rows, x_des), state.value)[rows]
+        desired = state.value.copy()
+        desired[rows] = x_des
+        e = self.coords.error(desired, state.value)[rows]
         ed = xd_des - state.velocity[rows]
         xdd = self.pid.acceleration(xdd_des, e, ed, self.dt)
         J_xa = state.jacobian[np.ix_(rows, ia)]
@@ -93,12 +95,6 @@ class SettlingSupervisor(Supervisor):
         terms = r.terms(q, v_locked, check=False)
         tau = terms.M[np.ix_(ia, ia)] @ qdd_a + terms.b_a
         return StepOutput(tau, "braked", state.value, x_des, xd_des, x_des - x)
-
-    @staticmethod
-    def _full(value, rows, x_rows):
-        out = np.array(value, dtype=float)
-        out[rows] = x_rows
-        return out
 
     def step(self, t, q, v, brake_engaged):
         if brake_engaged and self._commanded:

@@ -353,7 +353,7 @@ def simulate_tip_move(
         else:  # the all-zero pose is singular for most arms (stretched out): start from a generic posture
             q_start = robot.configuration(np.full(robot.nv, 0.4))
     settle = advised is not None and advised.settle
-    rows = OperationalSpaceController(robot, coords, names, PIDGains()).active_rows
+    rows = coords.index(names)  # the controller's active_rows
     reference = step_reference(coords.value(q_start)[rows], step_m, duration_s)
     stuck = stuck_policy(robot)
     ctrl, run = move_supervisor(robot, coords, names, q_start, reference, pole_rad_s, settle=settle, policy=policy,
