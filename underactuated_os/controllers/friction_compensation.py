@@ -37,6 +37,12 @@ tests/test_friction_compensation.py). The smooth form is continuous in v, so vel
 dead band :math:`v_d` above the velocity's noise level with a measured (encoder-differenced) velocity; it keeps the
 rise continuous (the tanh starts from zero at :math:`v_d`).
 
+**Breakaway** (``breakaway=True``, :mod:`.breakaway`): an active joint at rest that the law asks to move (its
+:math:`\ddot q_i` from the square system) gets its static level :math:`F_{s,i}` in the commanded direction
+instead, with a hysteresis, until it moves; then the smooth form above again. It is added to the law's torque after
+the square system (:meth:`breakaway_torque`, called by the controller once per issued command), which is exact:
+the active joints' compensation changes only :math:`\tau = M_a\ddot q + b_a`, not :math:`\ddot q`.
+
 The fast path (:class:`~.fast.LeanLaw`) includes the compensation (the same torque, added to its b); the compiled
 law (:mod:`underactuated_os.engines.compiled`) refuses a compensating controller.
 """
@@ -48,6 +54,7 @@ import numpy as np
 from ..checks import check_vector
 from ..exceptions import InvalidArgument, InvalidArgumentType
 from ..model import DryFriction, Robot, Terms
+from .breakaway import DEFAULT_REQUEST_RAD_S2, DEFAULT_REST_SPEED_RAD_S, BreakawayState
 
 __all__ = ["FrictionCompensation"]
 
@@ -64,14 +71,21 @@ class FrictionCompensation:
         smoothing_rad_s: :math:`v_\epsilon > 0` [rad/s or m/s], a number or one per joint; default the friction
             model's ``smoothing_rad_s``.
         friction: the dry friction to compensate (default ``robot.dry_friction``).
+        breakaway: the active joints' static level while at rest and asked to move (:mod:`.breakaway`; default
+            off: the compensation is a function of the measured velocity alone).
+        rest_speed_rad_s: with ``breakaway``: :math:`v_{rest}` [rad/s or m/s], a measured speed at most this is at
+            rest (above the velocity's noise and quantization).
+        request_rad_s2: with ``breakaway``: :math:`a_{on}` [rad/s^2 or m/s^2], the law's acceleration of a joint at
+            rest from which its static level is added.
 
     Raises:
         InvalidArgument: no dry friction to compensate, nothing to compensate (``active`` and ``passive`` both
-            False), or a velocity out of its domain.
+            False), ``breakaway`` without ``active``, or a velocity out of its domain.
     """
 
     def __init__(self, robot: Robot, *, active: bool = True, passive: bool = True, dead_band_rad_s=0.0,
-                 smoothing_rad_s=None, friction: DryFriction | None = None):
+                 smoothing_rad_s=None, friction: DryFriction | None = None, breakaway: bool = False,
+                 rest_speed_rad_s: float = DEFAULT_REST_SPEED_RAD_S, request_rad_s2: float = DEFAULT_REQUEST_RAD_S2):
         if not isinstance(robot, Robot):
             raise InvalidArgumentType("robot", robot, f"it must be a Robot, not a {type(robot).__name__}",
                                       "Pass the controller's robot.")
@@ -85,6 +99,9 @@ class FrictionCompensation:
         if not (active or passive):
             raise InvalidArgument("active", active, "with passive=False too there is nothing to compensate",
                                   "Pass active=True and/or passive=True, or no compensation at all.")
+        if breakaway and not active:
+            raise InvalidArgument("breakaway", breakaway, "the breakaway level is for the active joints, and "
+                                  "active=False", "Pass active=True with breakaway=True, or breakaway=False.")
         nv = robot.nv
         self.robot = robot
         self.friction = friction
@@ -108,6 +125,12 @@ class FrictionCompensation:
         self._plain = not self.dead_band_rad_s.any()
         self._weight = mask.astype(float)
         self._level = None if friction.stribeck_rad_s.any() else friction.coulomb_N_m * self._weight
+        self.breakaway: BreakawayState | None = BreakawayState(
+            friction, robot.active_idx, rest_speed_rad_s=rest_speed_rad_s, request_rad_s2=request_rad_s2) \
+            if breakaway else None
+        """The breakaway hysteresis of the active joints (:mod:`.breakaway`), or None (off)."""
+        self.last_breakaway_N_m: np.ndarray | None = None
+        """What :meth:`breakaway_torque` returned last, shape (nv,) (None before any command, after :meth:`reset`)."""
 
     def torque(self, v: np.ndarray) -> np.ndarray:
         r"""The compensation :math:`\hat\tau_f(v)` [N m or N], shape (nv,), zero on the joints not compensated."""
@@ -118,6 +141,28 @@ class FrictionCompensation:
         beyond = np.maximum(np.abs(v) - self.dead_band_rad_s, 0.0)
         return level * np.sign(v) * np.tanh(beyond / self.smoothing_rad_s)
 
+    def breakaway_torque(self, v: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        r"""What the breakaway adds to the law's torque at the measured v for the law's accelerations qdd, shape
+        (nv,) [N m or N] (zero without ``breakaway``): on each active joint with a breakaway level, the breakaway
+        compensation (:meth:`.BreakawayState.step`: :math:`F_s s` at rest when asked to move, the sliding level
+        when moving, 0 at rest otherwise) minus the smooth form :math:`\hat\tau_f(v)` already in the law's b; 0
+        elsewhere. It advances the hysteresis: call it once per issued command (the controller does).
+        """
+        state = self.breakaway
+        if state is None:
+            return np.zeros(self.robot.nv)
+        j = state.joints
+        extra = state.step(v, qdd)
+        extra[j] -= self.torque(v)[j]
+        self.last_breakaway_N_m = extra
+        return extra
+
+    def reset(self) -> None:
+        """Forget the breakaway hysteresis (a new run; the controller's ``reset`` calls it)."""
+        if self.breakaway is not None:
+            self.breakaway.reset()
+        self.last_breakaway_N_m = None
+
     def apply(self, terms: Terms, v: np.ndarray) -> Terms:
         """``terms`` with the compensation at v added to b (a new :class:`Terms`; M is shared)."""
         b = terms.b + self.torque(v)
@@ -126,4 +171,5 @@ class FrictionCompensation:
 
     def __repr__(self) -> str:
         return (f"FrictionCompensation({self.robot.name!r}, active={self.active}, passive={self.passive}, "
-                f"dead_band_rad_s={self.dead_band_rad_s.tolist()}, smoothing_rad_s={self.smoothing_rad_s.tolist()})")
+                f"dead_band_rad_s={self.dead_band_rad_s.tolist()}, smoothing_rad_s={self.smoothing_rad_s.tolist()}"
+                + (f", breakaway={self.breakaway!r}" if self.breakaway is not None else "") + ")")

@@ -228,6 +228,8 @@ class OperationalSpaceController:
         """Clear the integrator (and the coordinates' memory, such as a path's last arc length)."""
         self.pid.reset()
         self.coords.reset_hint()
+        if self.friction_compensation is not None:
+            self.friction_compensation.reset()
 
     def model_terms(self, q: np.ndarray, v: np.ndarray) -> Terms:
         """The dynamics terms of the controller's model at a validated state (q, v); the law uses these.
@@ -282,6 +284,7 @@ class OperationalSpaceController:
             DynamicSingularityError: the measure is below ``singularity_threshold``.
         """
         fast = self.fast
+        cmd = None
         if fast is not None and not self._locked:
             step = fast.tip_step  # the paper's case as one closure (see LeanLaw), else the lean law
             if step is None:
@@ -289,8 +292,13 @@ class OperationalSpaceController:
             else:
                 lean = step(self, q, v, x_des, xd_des, xdd_des)
             if lean is not None:
-                return _NEW_TUPLE(ControlCommand, lean)  # ControlCommand(*lean), without its __new__ call
-        return self._command(q, v, x_des, xd_des, xdd_des, t)
+                cmd = _NEW_TUPLE(ControlCommand, lean)  # ControlCommand(*lean), without its __new__ call
+        if cmd is None:
+            cmd = self._command(q, v, x_des, xd_des, xdd_des, t)
+        comp = self.friction_compensation
+        if comp is not None and comp.breakaway is not None:  # after the law: it changes tau only (breakaway.py)
+            cmd = cmd._replace(tau=cmd.tau + comp.breakaway_torque(v, cmd.qdd)[self.robot.active_idx])
+        return cmd
 
     def _command(self, q, v, x_des, xd_des, xdd_des, t) -> ControlCommand:
         """The general path of :meth:`command`: every input validated, any coordinates, the typed errors."""

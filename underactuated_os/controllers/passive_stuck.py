@@ -76,6 +76,9 @@ def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.nd
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
     u = np.zeros(robot.nv)
     u[robot.active_idx] = tau
+    comp = getattr(controller, "friction_compensation", None)
+    if comp is not None and comp.last_breakaway_N_m is not None:  # the static level the law expects at rest
+        u -= comp.last_breakaway_N_m
     if held is not None and len(held):
         terms = controller.law_terms(q, v)
         ns = np.setdiff1d(np.arange(robot.nv), np.asarray(held, dtype=int))
@@ -84,7 +87,6 @@ def predicted_accelerations(controller, q: np.ndarray, v: np.ndarray, tau: np.nd
         return out
     if type(controller).model_terms is OperationalSpaceController.model_terms:
         u -= robot.damping * v
-        comp = controller.friction_compensation
         if comp is not None:
             u -= comp.torque(v)
         return pin.aba(robot.model, robot.model.createData() if data is None else data, q, v, u)

@@ -25,19 +25,32 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..advisor import Choice, advise
-from ..controllers import OperationalSpaceController, PIDGains, SampledDampingController, needs_sampled_damping
+from ..controllers import (
+    FrictionCompensation,
+    OperationalSpaceController,
+    PIDGains,
+    SampledDampingController,
+    needs_sampled_damping,
+)
 from ..controllers.passive_stuck import StuckPassiveSupervisor
 from ..controllers.settle import SettlingSupervisor
 from ..controllers.supervisor import TrackingSupervisor
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
-from ..exceptions import KinematicSingularityError, NoRegularChoice
+from ..exceptions import InvalidArgument, KinematicSingularityError, NoRegularChoice
 from ..model import Robot
 from ..simulation import MinimumJerk, SimulationLog, look_ahead, simulate
 from ..singularity import typical_row_scale
 from ..sizes import SizeLimits
 from .arms import ArmScenario, arm_coordinates, with_orientation_components
 
-__all__ = ["STUCK_POLICY", "AdvisedChoice", "TipMove", "simulate_tip_move", "stuck_policy"]
+__all__ = ["COMPENSATIONS", "DEFAULT_COMPENSATION", "STUCK_POLICY", "AdvisedChoice", "TipMove", "move_compensation",
+           "simulate_tip_move", "stuck_policy"]
+
+COMPENSATIONS = ("none", "smooth", "breakaway")
+"""The dry-friction compensations of a move (:func:`move_compensation`)."""
+
+DEFAULT_COMPENSATION = "none"
+"""The compensation ``uos simulate`` uses on an arm with dry friction (see :func:`move_compensation`)."""
 
 ADVISOR_TRIES = 20
 """How many of the advisor's best choices a look-ahead on the model tries, in rank order, for one that converges."""
@@ -172,16 +185,31 @@ def stuck_policy(robot: Robot) -> str | None:
     return STUCK_POLICY if bool(np.any(np.asarray(fr.static_N_m)[robot.passive_idx] > 0)) else None
 
 
+def move_compensation(robot: Robot, kind: str) -> FrictionCompensation | None:
+    """The controller's dry-friction compensation of a move: ``"none"`` (None), ``"smooth"``
+    (:class:`~underactuated_os.controllers.FrictionCompensation`'s tanh form on the active and the passive joints) or
+    ``"breakaway"`` (the same with the active joints' static level at rest, ``breakaway=True``); None whatever
+    ``kind`` when the robot has no dry friction. A new object per controller (the breakaway's state is its own).
+    """
+    if kind not in COMPENSATIONS:
+        raise InvalidArgument("compensation", kind, f"it must be one of {list(COMPENSATIONS)}",
+                              "Pass compensation='none', 'smooth' or 'breakaway'.")
+    if kind == "none" or robot.dry_friction is None:
+        return None
+    return FrictionCompensation(robot, breakaway=kind == "breakaway")
+
+
 def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequence[str], q: np.ndarray,
                     reference, pole_rad_s: float, *, settle: bool, policy: str = "raise",
-                    switch_to: Sequence[str] | None = None, stuck: str | None = None):
+                    switch_to: Sequence[str] | None = None, stuck: str | None = None, compensation: str = "none"):
     """The move's controller (:func:`controller_class`), wrapped in a
     :class:`~underactuated_os.controllers.settle.SettlingSupervisor` when ``settle``, and that (or the tracking
     supervisor) in a :class:`~underactuated_os.controllers.StuckPassiveSupervisor` of policy ``stuck`` when it is
     given; returns (controller, what ``simulate`` runs: the controller itself when neither wraps it, then
     ``simulate`` needs the reference and the policy, else a supervisor that holds them).
     """
-    ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s))
+    ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s),
+                                      friction_compensation=move_compensation(robot, compensation))
     ctrl.dt = CONTROL_DT_S
     if not settle and stuck is None:
         return ctrl, ctrl
@@ -195,7 +223,7 @@ def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequenc
 
 def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarray], step_m: float, duration_s: float,
                    pole_rad_s: float, tries: int = ADVISOR_TRIES, tolerance: float = CONVERGED_TOL,
-                   brakes: bool = True, orientation: bool = False) -> AdvisedChoice:
+                   brakes: bool = True, orientation: bool = False, compensation: str = "none") -> AdvisedChoice:
     """The advisor's first choice (of its ``tries`` best) whose run, predicted on the model by a look-ahead, stays
     regular and ends within ``tolerance`` of its target (``verified`` and ``converges``); else, when the engine
     has brakes (``brakes``), the first whose run does so ending with the passive brakes engaged once the move is
@@ -208,7 +236,7 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
     for k, c in enumerate(advice.choices[:tries], 1):
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
         ctrl, run = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=False,
-                                    stuck=stuck)
+                                    stuck=stuck, compensation=compensation)
         try:
             pred = look_ahead(run, c.q, None, duration_s, reference=reference if run is ctrl else None,
                               on_crossing="ignore")
@@ -230,7 +258,8 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
         if np.isfinite(err) and (regular is None or err < regular[2]):
             regular = (c, k, err)
     if brakes:
-        settled = _settled_choice(robot, advice, rejected, step_m, duration_s, pole_rad_s, tries, tolerance)
+        settled = _settled_choice(robot, advice, rejected, step_m, duration_s, pole_rad_s, tries, tolerance,
+                                  compensation)
         if settled is not None:
             return settled
     if regular is not None:  # regular, but it does not settle within the tolerance: the closest
@@ -240,7 +269,7 @@ def advised_choice(robot: Robot, *, axes: str | None, starts: Sequence[np.ndarra
 
 
 def _settled_choice(robot: Robot, advice, rejected: list, step_m: float, duration_s: float, pole_rad_s: float,
-                    tries: int, tolerance: float) -> AdvisedChoice | None:
+                    tries: int, tolerance: float, compensation: str = "none") -> AdvisedChoice | None:
     """The first of the advisor's ``tries`` best choices whose predicted run converges when the passive brakes
     engage after the move (:class:`~underactuated_os.controllers.settle.SettlingSupervisor`), or None.
     """
@@ -251,7 +280,7 @@ def _settled_choice(robot: Robot, advice, rejected: list, step_m: float, duratio
             continue  # singular before the move ends: the brakes come too late
         reference = step_reference(c.coords.value(c.q), step_m, duration_s)
         ctrl, sup = move_supervisor(robot, c.coords, c.components, c.q, reference, pole_rad_s, settle=True,
-                                    stuck=stuck_policy(robot))
+                                    stuck=stuck_policy(robot), compensation=compensation)
         try:
             pred = look_ahead(sup, c.q, None, duration_s, on_crossing="ignore")
         except KinematicSingularityError:
@@ -290,6 +319,7 @@ def simulate_tip_move(
     on_advice: Callable[[AdvisedChoice], None] | None = None,
     limits: SizeLimits | None = None,
     orientation: bool = False,
+    compensation: str | None = None,
 ) -> TipMove:
     """Step the first active component of an arm by ``step_m`` and hold: what ``uos simulate`` runs.
 
@@ -313,6 +343,8 @@ def simulate_tip_move(
         limits: the most memory and time the run may need (:class:`~underactuated_os.sizes.SizeLimits`).
         orientation: let the advisor also offer the tip's roll, pitch and yaw (see
             :func:`~underactuated_os.advisor.advise`).
+        compensation: the controller's dry-friction compensation (:func:`move_compensation`; default
+            :data:`DEFAULT_COMPENSATION`), in the advisor's look-aheads too; nothing on an arm without dry friction.
 
     Returns:
         :class:`TipMove`.
@@ -324,12 +356,15 @@ def simulate_tip_move(
         :class:`~underactuated_os.exceptions.CoordinateError` for active components that do not exist or cannot be
         active together.
     """
+    compensation = DEFAULT_COMPENSATION if compensation is None else compensation
+    move_compensation(robot, compensation)  # checks the name before any work
     scenario_start = scenario is not None and list(scenario.passive) == list(robot.passive_joints)
     advised = None
     if not active and q0 is None:  # the advisor chooses the active components and the start posture
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
-                                 pole_rad_s=pole_rad_s, brakes=engine != "mujoco", orientation=orientation)
+                                 pole_rad_s=pole_rad_s, brakes=engine != "mujoco", orientation=orientation,
+                                 compensation=compensation)
         if policy == "raise" and not advised.verified:
             # the model predicts that every tried choice's run stops at a singularity or diverges: say so, set by set
             raise NoRegularChoice(robot.name, robot.passive_joints, advised.rejected, tolerance=CONVERGED_TOL,
@@ -357,11 +392,12 @@ def simulate_tip_move(
     reference = step_reference(coords.value(q_start)[rows], step_m, duration_s)
     stuck = stuck_policy(robot)
     ctrl, run = move_supervisor(robot, coords, names, q_start, reference, pole_rad_s, settle=settle, policy=policy,
-                                switch_to=switch_to, stuck=stuck)
+                                switch_to=switch_to, stuck=stuck, compensation=compensation)
     bare = run is ctrl  # else the supervisor holds the reference and the policy
     # "compiled": the plant's period in C, the loop (singularity checks and policies included) in Python
     log = simulate(robot, run, q_start, None, duration_s, CONTROL_DT_S, reference=reference if bare else None,
                    policy=policy if bare else "raise", switch_to=switch_to if bare else None, engine=engine,
                    substeps=substeps, limits=limits)
     return TipMove(robot, coords, tuple(names), np.array(ctrl.active_rows), q_start, reference.goal.copy(), log,
-                   engine, advised, meta={"controller": type(ctrl).__name__, "stuck_policy": stuck})
+                   engine, advised, meta={"controller": type(ctrl).__name__, "stuck_policy": stuck,
+                                          "compensation": compensation if ctrl.friction_compensation else "none"})
