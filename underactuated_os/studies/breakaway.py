@@ -54,11 +54,16 @@ class BreakawayRow:
     """Per tolerance [m or rad]: the time from which the error stays within it [s] (inf: not by the end)."""
     kicks: int
     """How many times an active joint at rest left rest (the plant's velocity went from exactly 0 to non-zero)."""
+    tail_kicks: int
+    """How many of them in the run's last 0.5 s (a converged run that keeps kicking its joints hunts)."""
+    torque_steps: int
+    """How many periods of the last 0.5 s an active torque jumped by more than half the largest static level."""
 
     def to_json(self) -> dict:
         return {"case": self.case, "mode": self.mode, "plant_scale": self.plant_scale,
                 "final_error": self.final_error, "tail_error": self.tail_error,
-                "settle_s": {f"{k:g}": v for k, v in self.settle_s.items()}, "kicks": self.kicks}
+                "settle_s": {f"{k:g}": v for k, v in self.settle_s.items()}, "kicks": self.kicks,
+                "tail_kicks": self.tail_kicks, "torque_steps": self.torque_steps}
 
 
 TOLERANCES = (1e-4, 1e-5, 1e-6)
@@ -82,12 +87,15 @@ def with_scaled_friction(robot: Robot, scale: float) -> Robot:
     return robot.copy(dry_friction=fr.with_levels(coulomb_N_m=fr.coulomb_N_m * scale, static_N_m=fr.static_N_m * scale))
 
 
-def _row(case: str, mode: str, scale: float, log: SimulationLog, final_error: float, active_idx) -> BreakawayRow:
-    tail = float(np.abs(log.error[log.t >= log.t[-1] - 0.5 - 1e-12]).max())
-    va = log.v[:, active_idx]
-    kicks = int(np.count_nonzero((va[:-1] == 0.0) & (va[1:] != 0.0)))
-    return BreakawayRow(case, mode, float(scale), float(final_error), tail,
-                        {tol: settle_time(log.t, log.error, tol) for tol in TOLERANCES}, kicks)
+def _row(case: str, mode: str, scale: float, log: SimulationLog, final_error: float, robot: Robot) -> BreakawayRow:
+    tail = log.t >= log.t[-1] - 0.5 - 1e-12
+    va = log.v[:, robot.active_idx]
+    left = (va[:-1] == 0.0) & (va[1:] != 0.0)
+    jump = 0.5 * float(robot.dry_friction.static_N_m.max())
+    steps = np.abs(np.diff(log.tau, axis=0)) > jump
+    return BreakawayRow(case, mode, float(scale), float(final_error), float(np.abs(log.error[tail]).max()),
+                        {tol: settle_time(log.t, log.error, tol) for tol in TOLERANCES}, int(np.count_nonzero(left)),
+                        int(np.count_nonzero(left[tail[1:]])), int(np.count_nonzero(steps[tail[1:]].any(axis=1))))
 
 
 def arai_case(mode: str, *, scale: float = 1.0, duration_s: float = 4.0, pole_rad_s: float = 10.0) -> BreakawayRow:
@@ -99,7 +107,7 @@ def arai_case(mode: str, *, scale: float = 1.0, duration_s: float = 4.0, pole_ra
     ctrl = OperationalSpaceController(model, s.controller.coords, ["y"], PIDGains.triple_pole(pole_rad_s),
                                       friction_compensation=move_compensation(model, mode))
     log = simulate(plant, ctrl, s.q0, reference=s.reference, duration=duration_s)
-    return _row("arai2dof fig6a", mode, scale, log, float(abs(log.error[-1, 0])), model.active_idx)
+    return _row("arai2dof fig6a", mode, scale, log, float(abs(log.error[-1, 0])), model)
 
 
 def arm_case(arm: str, passive: str, modes=MODES, scales=(1.0, 1.2, 0.8), duration_s: float = 3.0) -> list[BreakawayRow]:
@@ -121,5 +129,5 @@ def arm_case(arm: str, passive: str, modes=MODES, scales=(1.0, 1.2, 0.8), durati
                                         stuck=stuck_policy(model), compensation=mode)
             log = simulate(plant, run, q0, None, duration_s, CONTROL_DT_S, reference=reference if run is ctrl else None)
             err = component_error(coords, rows, reference.goal, log.q[-1])
-            out.append(_row(f"{arm} passive {passive}", mode, scale, log, err, model.active_idx))
+            out.append(_row(f"{arm} passive {passive}", mode, scale, log, err, model))
     return out
