@@ -94,7 +94,7 @@ def test_hysteresis_the_growth_and_the_sliding_level():
            (0.6, 0.0)]
     for a, expected in seq:
         assert st.step(rest, np.array([a, 5.0]))[0] == pytest.approx(expected, rel=1e-15, abs=0.0), (a, expected)
-    for k in range(30):  # held at rest: the growth stops at twice the level
+    for _ in range(30):  # held at rest: the growth stops at twice the level
         out = st.step(rest, np.array([2.0, 0.0]))[0]
     assert out == 2.0 * FS and st.last_N_m[1] == 0.0
     assert st.step(np.array([0.01, 0.0]), np.array([3.0, 0.0]))[0] == FC  # driven on: the whole Coulomb level

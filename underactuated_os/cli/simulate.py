@@ -29,6 +29,7 @@ def _cmd_simulate(args) -> int:
                              switch_to=args.switch_to, q0=args.q0, step_m=args.step, duration_s=args.duration,
                              pole_rad_s=args.pole, policy=args.policy, engine=args.engine, substeps=args.substeps,
                              limits=limits_from_args(args), orientation=args.orientation,
+                             compensation=args.friction_compensation,
                              on_advice=lambda a: print(a.describe(args.robot)))
     log = move.log
     # --out DIR: one stable name, DIR/simulate.*; by default every run its own name (never overwritten)
@@ -52,6 +53,9 @@ def _cmd_simulate(args) -> int:
               f"{move.meta['stuck_policy']!r}) (while it sticks the law takes it as locked); "
               f"{len(log.events_of('passive_stuck'))} stuck report(s), {len(log.events_of('passive_released'))} "
               "release(s)")
+    if move.meta.get("compensation", "none") != "none":
+        print(f"the controller compensates the arm's dry friction ({move.meta['compensation']}: "
+              "FrictionCompensation" + ("(breakaway=True)" if move.meta["compensation"] == "breakaway" else "") + ")")
     print(f"wrote {stem.with_suffix('.npz')}, .csv, .png; replay it in 3-D: uos view {stem.with_suffix('.npz')} "
           f"(--html OUT.html for a file)")
     return 0
@@ -102,6 +106,10 @@ def add_simulate_command(sub) -> None:
                    help="output directory; files DIR/simulate.npz, .csv, .png (one stable name). Default: "
                         f"{DEFAULT_OUT}/ with files named after the run, "
                         "simulate-ROBOT-passive-JOINTS-YYYYMMDDTHHMMSS.*")
+    s.add_argument("--friction-compensation", choices=["none", "smooth", "breakaway"], default=None,
+                   help="the controller's compensation of the arm's dry friction (default none): the smooth tanh "
+                        "form, or with the active joints' static level at rest when the law asks them to move "
+                        "(docs/breakaway.md); nothing on an arm without dry friction")
     s.add_argument("--quiet", action="store_true", help="no progress line on stderr (the first compile)")
     add_limits_arg(s)
     s.set_defaults(func=_cmd_simulate)

@@ -71,7 +71,8 @@ TOLERANCES = (1e-4, 1e-5, 1e-6)
 
 def settle_time(t: np.ndarray, error: np.ndarray, tol: float) -> float:
     """The time from which ``max |error|`` (per sample, over its components) stays within ``tol`` [s] (inf when
-    the last sample is beyond it)."""
+    the last sample is beyond it).
+    """
     e = np.abs(np.asarray(error, dtype=float).reshape(len(t), -1)).max(axis=1)
     out = np.flatnonzero(e > tol)
     if out.size == 0:
@@ -100,7 +101,8 @@ def _row(case: str, mode: str, scale: float, log: SimulationLog, final_error: fl
 
 def arai_case(mode: str, *, scale: float = 1.0, duration_s: float = 4.0, pole_rad_s: float = 10.0) -> BreakawayRow:
     """Fig. 6(a)'s step (y, 0.05 m) on arai2dof with :data:`ARAI_FRICTION` in the model, ``scale`` times it in
-    the plant."""
+    the plant.
+    """
     model = load_robot("arai2dof", friction=ARAI_FRICTION["coulomb"], static_friction=ARAI_FRICTION["static"])
     plant = model if scale == 1.0 else with_scaled_friction(model, scale)
     s = setup_experiment("fig6a", robot=model, pole_rad_s=pole_rad_s)
@@ -110,7 +112,8 @@ def arai_case(mode: str, *, scale: float = 1.0, duration_s: float = 4.0, pole_ra
     return _row("arai2dof fig6a", mode, scale, log, float(abs(log.error[-1, 0])), model)
 
 
-def arm_case(arm: str, passive: str, modes=MODES, scales=(1.0, 1.2, 0.8), duration_s: float = 3.0) -> list[BreakawayRow]:
+def arm_case(arm: str, passive: str, modes=MODES, scales=(1.0, 1.2, 0.8),
+             duration_s: float = 3.0) -> list[BreakawayRow]:
     """``uos simulate ARM --passive PASSIVE --duration 3``'s move with each compensation of ``modes`` on plants
     with ``scales`` times the URDF's friction. The advisor chooses once, with no compensation, and its choice
     (active components, start posture, settling brakes) is kept for every run.
