@@ -1,6 +1,6 @@
 """The breakaway-aware compensation measured: final error and settling time of moves on arms whose active joints
 have dry friction, with no compensation, the smooth one and the breakaway-aware one, on the nominal plant and on
-plants whose friction is 20 % higher or lower than the controller's model (docs/breakaway.md is made from it).
+plants whose friction is 20 % higher or lower than the controller's model (its numbers are in docs/breakaway.md).
 
 Cases: the paper's Fig. 6(a) step on arai2dof with 1.0 N m Coulomb / 1.3 N m static friction on the motor and
 0.01 / 0.012 N m on the passive elbow (:func:`arai_case`), and the ``uos simulate`` move on an arm with its URDF's
