@@ -160,3 +160,18 @@ def test_closed_loop_steady_and_with_model_error():
         if scale != 1.0:
             smooth = arai_case("smooth", scale=scale)
             assert smooth.tail_error > 5e-4, smooth
+
+
+def test_the_moves_compensation_by_name(sticky, arai):
+    """``uos simulate``'s choice: none (no object), smooth (no breakaway), breakaway (a new state per call); nothing
+    on an arm without dry friction; an unknown name refused with the valid ones."""
+    from underactuated_os.studies.tip_move import DEFAULT_COMPENSATION, move_compensation
+    assert DEFAULT_COMPENSATION == "none" and move_compensation(sticky, "none") is None
+    smooth = move_compensation(sticky, "smooth")
+    assert isinstance(smooth, uos.FrictionCompensation) and smooth.breakaway is None
+    a, b = move_compensation(sticky, "breakaway"), move_compensation(sticky, "breakaway")
+    assert a.breakaway is not None and a.breakaway is not b.breakaway
+    assert a.breakaway.joints.tolist() == [0]  # the motor; the passive elbow is not kicked
+    assert move_compensation(arai, "breakaway") is None
+    with pytest.raises(InvalidArgument, match="compensation"):
+        move_compensation(sticky, "tanh")

@@ -37,11 +37,12 @@ tests/test_friction_compensation.py). The smooth form is continuous in v, so vel
 dead band :math:`v_d` above the velocity's noise level with a measured (encoder-differenced) velocity; it keeps the
 rise continuous (the tanh starts from zero at :math:`v_d`).
 
-**Breakaway** (``breakaway=True``, :mod:`.breakaway`): an active joint at rest that the law asks to move (its
-:math:`\ddot q_i` from the square system) gets its static level :math:`F_{s,i}` in the commanded direction
-instead, with a hysteresis, until it moves; then the smooth form above again. It is added to the law's torque after
-the square system (:meth:`breakaway_torque`, called by the controller once per issued command), which is exact:
-the active joints' compensation changes only :math:`\tau = M_a\ddot q + b_a`, not :math:`\ddot q`.
+**Breakaway** (``breakaway=True``, :mod:`.breakaway`; off by default, docs/breakaway.md for its measurements): an
+active joint at rest that the law asks to move (its :math:`\ddot q_i` from the square system) gets its static level
+:math:`F_{s,i}` in the commanded direction instead, with a hysteresis, until it moves; moving, the whole sliding
+level while the law drives the motion on, the smooth form above while it brakes it. It is added to the law's torque
+after the square system (:meth:`breakaway_torque`, called by the controller once per issued command), which is
+exact: the active joints' compensation changes only :math:`\tau = M_a\ddot q + b_a`, not :math:`\ddot q`.
 
 The fast path (:class:`~.fast.LeanLaw`) includes the compensation (the same torque, added to its b); the compiled
 law (:mod:`underactuated_os.engines.compiled`) refuses a compensating controller.
