@@ -15,8 +15,8 @@ import numpy as np
 
 from ..exceptions import InvalidArgument
 
-__all__ = ["add_limits_arg", "add_robot_args", "input_file", "limits_from_args", "load_from_args", "output_dir",
-           "output_file", "positive", "positive_int"]
+__all__ = ["add_limits_arg", "add_physics_args", "add_robot_args", "input_file", "limits_from_args", "load_from_args",
+           "output_dir", "output_file", "physics_from_args", "positive", "positive_int", "robot_options"]
 
 
 def _reason(e: OSError) -> str:
@@ -80,6 +80,22 @@ def add_robot_args(p: argparse.ArgumentParser) -> None:
                    "and friction from the spec, as a failed motor does)")
     p.add_argument("--tip", help="end-effector frame (overrides the sidecar spec)")
     p.add_argument("--payload-kg", type=float, default=None, help="point mass attached at the tip [kg]")
+    add_physics_args(p)
+
+
+def add_physics_args(p: argparse.ArgumentParser) -> None:
+    """``--gravity GX GY GZ``, ``--friction``, ``--static-friction``: the arm's world and dry friction, passed to
+    :func:`~underactuated_os.model.load_robot` by :func:`physics_from_args`.
+    """
+    p.add_argument("--gravity", nargs="+", metavar=("GX", "GY GZ"), default=None,
+                   help="gravity in the world frame [m/s^2], 3 numbers (default: the sidecar's, else 0 0 -9.81; "
+                        "e.g. --gravity 0 0 0 for none, --gravity 0 -9.81 0 for an arm drawn in the x-y plane)")
+    p.add_argument("--friction", nargs="+", metavar="N_M|JOINT=N_M", default=None,
+                   help="Coulomb (dry, sliding) friction [N m (N)]: one number for every joint, or JOINT=VALUE ... "
+                        "(overrides the URDF's <dynamics friction> and the sidecar's [friction])")
+    p.add_argument("--static-friction", nargs="+", metavar="N_M|JOINT=N_M", default=None,
+                   help="breakaway friction [N m (N)], >= the Coulomb level: one number or JOINT=VALUE ... (default: "
+                        "the Coulomb level)")
 
 
 def add_limits_arg(p: argparse.ArgumentParser) -> None:
@@ -104,7 +120,71 @@ def load_from_args(args):
     if scenario is not None and args.passive is None:
         args.passive = list(scenario.passive)  # the arm's scenario: a passive joint that works
     payload = Payload(args.payload_kg, frame=args.tip or "tip") if args.payload_kg else None
-    return load_robot(args.robot, passive=args.passive, tip=args.tip, payload=payload)
+    return load_robot(args.robot, passive=args.passive, tip=args.tip, payload=payload, **physics_from_args(args))
+
+
+def physics_from_args(args) -> dict:
+    """``gravity=``, ``friction=``, ``static_friction=`` of :func:`~underactuated_os.model.load_robot` from the
+    options of :func:`add_physics_args` (None where not given); malformed values are refused with
+    :class:`~underactuated_os.exceptions.InvalidArgument` naming the option.
+    """
+    return {"gravity": _gravity(getattr(args, "gravity", None)),
+            "friction": _per_joint_option(getattr(args, "friction", None), "--friction"),
+            "static_friction": _per_joint_option(getattr(args, "static_friction", None), "--static-friction")}
+
+
+def robot_options(args) -> dict:
+    """The robot options of ``args`` other than the robot and ``--passive``, as ``{option name: value}`` for a child
+    ``uos`` command (``VirtualArmProcess(**options)``): the child loads the same arm.
+    """
+    names = ("tip", "payload_kg", "gravity", "friction", "static_friction")
+    return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
+
+
+def _gravity(tokens) -> np.ndarray | None:
+    """``--gravity GX GY GZ`` as 3 finite numbers [m/s^2] (None when not given)."""
+    if tokens is None:
+        return None
+    fix = "Pass --gravity GX GY GZ, 3 finite numbers in the world frame [m/s^2], e.g. --gravity 0 0 -9.81."
+    values = []
+    for t in tokens:
+        try:
+            values.append(float(t))
+        except ValueError:
+            raise InvalidArgument("--gravity", " ".join(tokens), f"{t!r} is not a number", fix) from None
+    if len(values) != 3:
+        raise InvalidArgument("--gravity", " ".join(tokens), f"it must be 3 numbers [m/s^2], got {len(values)}", fix)
+    if not np.isfinite(values).all():
+        raise InvalidArgument("--gravity", " ".join(tokens), "every entry must be finite [m/s^2]", fix)
+    return np.array(values)
+
+
+def _per_joint_option(tokens, option: str) -> float | dict[str, float] | None:
+    """``OPTION VALUE`` (every joint) or ``OPTION JOINT=VALUE ...`` as a number or ``{joint: number}`` (None when not
+    given); the joint names and the values' signs are checked by :func:`~underactuated_os.model.load_robot`.
+    """
+    if tokens is None:
+        return None
+    fix = f"Pass {option} VALUE (every joint) or {option} JOINT=VALUE ... [N m (N)], finite and >= 0."
+
+    def number(text: str, field: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise InvalidArgument(field, text, "it is not a number", fix) from None
+        if not np.isfinite(x):
+            raise InvalidArgument(field, text, "it must be finite [N m (N)]", fix)
+        return x
+
+    if len(tokens) == 1 and "=" not in tokens[0]:
+        return number(tokens[0], option)
+    table: dict[str, float] = {}
+    for t in tokens:
+        joint, eq, value = t.partition("=")
+        if not eq or not joint:
+            raise InvalidArgument(option, " ".join(tokens), f"{t!r} is not JOINT=VALUE", fix)
+        table[joint] = number(value, f"{option} {joint}")
+    return table
 
 
 def positive_int(text: str) -> int:

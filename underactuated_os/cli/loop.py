@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_args, load_from_args, output_dir, positive, positive_int
+from .common import add_robot_args, load_from_args, output_dir, positive, positive_int, robot_options
 
 __all__ = ["add_loop_command"]
 
@@ -42,6 +42,7 @@ def _cmd_loop(args) -> int:
         port = args.port
         if port is None:
             child = VirtualArmProcess(args.robot, passive=robot.passive_joints, period_s=args.period,
+                                      **robot_options(args),  # the child loads the same arm
                                       loss=args.loss or None, delay=args.delay or None, reorder=args.reorder or None)
             port = child.start()
             print(f"started the virtual arm (pid {child.pid}) on 127.0.0.1:{port}")

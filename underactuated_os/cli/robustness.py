@@ -22,7 +22,7 @@ from ..studies.robustness import (
     process_pool,
     robustness_campaign,
 )
-from .common import add_limits_arg, limits_from_args, output_dir
+from .common import add_limits_arg, add_physics_args, limits_from_args, output_dir, physics_from_args
 
 __all__ = ["add_robustness_command"]
 
@@ -61,7 +61,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     axes = args.axes or list(AXES)
     perts = default_perturbations(axes, adaptive=not args.no_adaptive, sizes=sizes)
     payload = Payload(args.payload_kg, frame="tip") if args.payload_kg else None
-    robot = load_robot(args.robot, passive=args.passive, payload=payload)
+    robot = load_robot(args.robot, passive=args.passive, payload=payload, **physics_from_args(args))
     out = output_dir(args.out)
     results = output_dir(args.results, "--results") if args.results else out / "runs"
     executor = None
@@ -131,6 +131,7 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("robot", nargs="?", default="arai2dof", help="bundled arm, URDF path or example-robot-data name")
     s.add_argument("--passive", nargs="+", metavar="JOINT", help="passive joints (overrides the sidecar spec)")
     s.add_argument("--payload-kg", type=float, default=None, help="known payload in the nominal model [kg]")
+    add_physics_args(s)
     s.add_argument("--scenario", choices=list(SCENARIOS), default="step",
                    help="step = Fig. 6(a), ramp = Fig. 7(a), path = Fig. 10(a) (default: step)")
     s.add_argument("--axes", nargs="+", metavar="AXIS", choices=list(AXES),
