@@ -5,7 +5,7 @@ stiffness.
 
 from ..controllers.references import Constant, MinimumJerk, Ramp, Step
 from .delay import DelayLine
-from .disturbance import Disturbance, wrench_at
+from .disturbance import Disturbance, Wrench, wrench_at
 from .hardware import Encoder, Hardware, Motor
 from .integrators import lock_impact
 from .log import SimulationLog
@@ -40,6 +40,7 @@ __all__ = [
     "StepControl",
     "StickSlip",
     "Stiffness",
+    "Wrench",
     "closed_loop_pole",
     "check_run_size",
     "component_unit",

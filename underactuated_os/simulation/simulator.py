@@ -31,7 +31,7 @@ from ..kinematics import Launch
 from ..model import Robot
 from ..sizes import SizeLimits
 from .arguments import check_brakes, check_run
-from .disturbance import Disturbance
+from .disturbance import Disturbance, Wrench
 from .hardware import Hardware
 from .hardware_run import hardware_plant, start_hardware
 from .limits import LimitMonitor, TorqueLimit, effort_limits
@@ -155,7 +155,7 @@ def simulate(
     switch_to: Sequence[str] | None = None,
     engine: str | Plant = "pinocchio",
     limits: SizeLimits | None = None,
-    disturbance: Callable | None = None,
+    disturbance: Callable | Wrench | Sequence[Wrench] | None = None,
     hardware: Hardware | None = None,
 ) -> SimulationLog:
     """Run a closed loop and return its log.
@@ -192,7 +192,9 @@ def simulate(
             2 GB and a day; ``UNLIMITED`` lifts them), checked before the log is allocated.
         disturbance: ``disturbance(t, q, v) -> (nv,)`` generalized forces [N m or N] on every joint added to the
             plant's, evaluated at each period's start on the plant's state and held over the period
-            (:mod:`underactuated_os.simulation.disturbance`; engines ``"pinocchio"`` and ``"mujoco"``).
+            (:mod:`underactuated_os.simulation.disturbance`; engines ``"pinocchio"`` and ``"mujoco"``). Or a wrench at
+            a frame: ``Wrench(frame, force_N, torque_N_m, t_start_s, t_end_s)`` (world axes, entering as ``J^T w``),
+            a list of them, or ``f(t, q, v) -> Wrench``.
         hardware: motors (torque limit, lag, noise, rotor inertia), encoders and delays per joint
             (:class:`~underactuated_os.simulation.hardware.Hardware`; default None, the ideal). ``log.meta
             ["hardware"]`` records it, ``log.tau_applied`` the torque the plant got.
