@@ -112,7 +112,9 @@ class PayloadEstimatingController(OperationalSpaceController):
     (:meth:`model_terms`; ``robot`` is not modified). :meth:`reset_estimate` goes back to ``initial_mass``.
     :meth:`reset` (called by the simulator at the start of a run and by the supervisor when the brakes are
     released) clears the integrator and the finite-difference memory but keeps the estimate, so a braked launch
-    does not lose what was learnt.
+    does not lose what was learnt; a new run (``simulate``, ``ControlLoop``) starts from ``initial_mass`` again
+    (:func:`~underactuated_os.controllers.supervisor.start_run` calls :meth:`reset_estimate`; to carry an estimate
+    into the next run, set ``initial_mass`` to it).
 
     Args:
         robot: the controller's model, without the payload.

@@ -25,7 +25,20 @@ from .gains import PIDGains
 from .operational_space import OperationalSpaceController
 from .prediction import predict_loop
 
-__all__ = ["POLICIES", "BrakedJointControl", "StepOutput", "Supervisor", "TrackingSupervisor"]
+__all__ = ["POLICIES", "BrakedJointControl", "StepOutput", "Supervisor", "TrackingSupervisor", "start_run"]
+
+
+def start_run(sup) -> None:
+    """A run's start (``simulate``, ``ControlLoop``): the supervisor's :meth:`reset`, and every controller's on-line
+    estimate back to its initial value (its ``reset_estimate``, e.g. the payload estimator's ``initial_mass``), so
+    that two runs on the same controller are the same run; ``reset`` alone (a brake release within a run) keeps
+    what was learnt.
+    """
+    sup.reset()
+    for c in sup.controllers() if hasattr(sup, "controllers") else []:
+        reset_estimate = getattr(c, "reset_estimate", None)
+        if callable(reset_estimate):
+            reset_estimate()
 
 
 @dataclass

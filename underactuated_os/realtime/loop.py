@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import check_choice, check_int, check_number
+from ..controllers.supervisor import start_run
 from ..exceptions import DynamicSingularityError, KinematicSingularityError
 from ..simulation.limits import LimitMonitor, effort_limits
 from ..simulation.log import SimulationLog
@@ -157,7 +158,7 @@ class ControlLoop:
             timing = TimingStats(n_steps + 1, dt)
             watchdog = SensorWatchdog(self.watchdog_s)
             monitor = LimitMonitor(robot)
-            sup.reset()
+            start_run(sup)  # as simulate: the controllers' on-line estimates start again
             rows, reason, fault = 0, COMPLETED, False
             with realtime_priority(self.priority) as granted:
                 log.meta["priority_granted"] = granted

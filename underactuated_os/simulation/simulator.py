@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..controllers.operational_space import OperationalSpaceController
-from ..controllers.supervisor import POLICIES, Supervisor, TrackingSupervisor
+from ..controllers.supervisor import POLICIES, Supervisor, TrackingSupervisor, start_run
 from ..exceptions import (
     DynamicSingularityError,
     EngineError,
@@ -259,7 +259,7 @@ def simulate(
         commands.append((float(brakes.engage_at), True))
     commands.sort()
     sensor_state = SensorState(sensor, plant, control_dt)
-    sup.reset()
+    start_run(sup)  # the supervisor reset, the controllers' on-line estimates back to their initial values
     eps = 1e-9 * control_dt
     count = 0
 
