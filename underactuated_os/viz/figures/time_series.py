@@ -251,8 +251,31 @@ def _square_window(ax, pts: np.ndarray) -> None:
 def plot_response(log: SimulationLog, path: str | os.PathLike, **kwargs) -> Path:
     """Write :func:`response_figure` (same keyword arguments: ``title``, ``nominal``, ``nominal_label``, ``robot``,
     ``plane``) to ``path`` (PNG, atomically); returns the path.
+
+    The options of the four-panel figure it replaced are gone: ``unit_scale=`` (each axis now has its own unit,
+    mm for lengths, rad for angles, chosen from the quantity) and ``xy=("x", "y")`` (now ``plane=(0, 1)``,
+    world axes as indices into ``"xyz"``; default the tip's plane of motion). Passing one raises
+    :class:`~underactuated_os.exceptions.InvalidArgument` with its replacement.
     """
+    _refuse_old_options(kwargs)
     return finish(response_figure(log, **kwargs), path)
+
+
+def _refuse_old_options(kwargs: dict) -> None:
+    from ...exceptions import InvalidArgument
+
+    if "unit_scale" in kwargs:
+        raise InvalidArgument("plot_response(unit_scale=...)", kwargs["unit_scale"], "the option is gone: every axis "
+                              "has its own unit (mm for lengths, rad for angles), chosen from the quantity",
+                              "Drop unit_scale=.")
+    if "xy" in kwargs:
+        xy = kwargs["xy"]
+        hint = ("Drop xy= (the tip path is drawn in its plane of motion), or pass plane=(i, j), world axes as "
+                "indices into 'xyz'")
+        if isinstance(xy, tuple | list) and len(xy) == 2 and all(c in ("x", "y", "z") for c in xy):
+            hint += f": here plane={tuple('xyz'.index(c) for c in xy)}"
+        raise InvalidArgument("plot_response(xy=...)", xy, "the option is gone: the tip path is in world axes",
+                              hint + ".")
 
 
 def modes_figure(log: SimulationLog, *, title: str = ""):
