@@ -16,23 +16,46 @@ import numpy as np
 from ..exceptions import InvalidArgument
 
 __all__ = ["add_limits_arg", "add_physics_args", "add_robot_args", "input_file", "limits_from_args", "load_from_args",
-           "output_dir", "output_file", "physics_from_args", "positive", "positive_int", "robot_options"]
+           "output_dir", "output_file", "physics_from_args", "port_number", "positive", "positive_int",
+           "remove_created_dirs", "robot_options"]
 
 
 def _reason(e: OSError) -> str:
     return e.strerror or str(e)
 
 
+_CREATED: list[Path] = []
+"""The directories :func:`output_dir` created in this process, parents first."""
+
+
+def remove_created_dirs() -> list[Path]:
+    """Remove the directories :func:`output_dir` created that are still empty (a failed command leaves none
+    behind), deepest first; returns the removed ones.
+    """
+    removed = []
+    while _CREATED:
+        d = _CREATED.pop()
+        try:
+            d.rmdir()  # only when empty
+            removed.append(d)
+        except OSError:
+            pass
+    return removed
+
+
 def output_dir(path, option: str = "--out") -> Path:
     """The output directory ``path``, created now (with its parents) so that an unusable one is refused before the
-    work starts.
+    work starts; the directories it creates are removed by :func:`remove_created_dirs` if the command then fails
+    before writing there.
     """
     p = Path(path).expanduser()
     if p.exists() and not p.is_dir():
         raise InvalidArgument(option, str(path), "it exists and is not a directory",
                               f"Pass a directory for {option} (or remove the file).")
+    missing = [d for d in (p, *p.parents) if not d.exists()][::-1]  # parents first
     try:
         p.mkdir(parents=True, exist_ok=True)
+        _CREATED.extend(d.absolute() for d in missing)
     except OSError as e:
         raise InvalidArgument(option, str(path), f"the directory cannot be created ({_reason(e)})",
                               f"Pass a writable directory for {option}.") from None
@@ -195,6 +218,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
     if n < 1:
         raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return n
+
+
+def port_number(text: str) -> int:
+    """An argparse type: a UDP port, an integer in 0..65535 (0: any free one)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if not 0 <= n <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a UDP port in 0..65535 (0: any free one), got {text}")
     return n
 
 

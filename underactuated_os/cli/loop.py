@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import add_robot_args, load_from_args, output_dir, positive, positive_int, robot_options
+from .common import add_robot_args, load_from_args, output_dir, port_number, positive, positive_int, robot_options
 
 __all__ = ["add_loop_command"]
 
@@ -83,7 +83,8 @@ def add_loop_command(sub) -> None:
     add_robot_args(s)
     s.add_argument("--arm", choices=["sim", "mujoco", "virtual"], default="virtual",
                    help="the arm: in-process simulator, MuJoCo, or the virtual arm over UDP (default)")
-    s.add_argument("--port", type=int, default=None, help="a running `uos virtual-arm`'s port (default: start one)")
+    s.add_argument("--port", type=port_number, default=None,
+                   help="a running `uos virtual-arm`'s port (default: start one)")
     s.add_argument("--ideal", action="store_true", help="with --arm sim/mujoco: ideal timing (no waiting)")
     s.add_argument("--experiment", choices=["fig6a", "fig6b"], default="fig6a", help="arai2dof's step experiment")
     s.add_argument("--q0", type=float, nargs="+", help="start angles [rad] (other arms; default 0.4 each)")

@@ -10,6 +10,7 @@ from ..exceptions import UnderactuatedError
 from .advise import add_advise_command
 from .arms import add_arms_command
 from .bench import add_bench_command
+from .common import remove_created_dirs
 from .info import add_info_commands
 from .loop import add_loop_command
 from .models import add_models_command
@@ -23,9 +24,16 @@ from .virtual_arm import add_virtual_arm_command
 __all__ = ["build_parser", "main"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, as every other error of ``uos`` (exit 2)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"uos: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``uos``."""
-    p = argparse.ArgumentParser(
+    """The argument parser of ``uos`` (its subcommands' parsers are of the same class)."""
+    p = _Parser(
         prog="uos",
         description="underactuated_os: operational-space control of arms with passive joints "
                     "(Arai, Tanie & Tachi 1993).",
@@ -112,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # every error: one line (the typed ones carry their fix)
         if args.debug:
             raise
+        remove_created_dirs()  # the output directories this run created and left empty
         try:
             return _error_exit(e)
         except BrokenPipeError:  # pragma: no cover - stderr gone too

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
+from ..exceptions import InvalidArgument
 from ..progress import progress_bar, set_quiet
 from .common import output_dir, positive
 
@@ -19,8 +19,8 @@ def _cmd_reproduce(args) -> int:
     if keys:
         unknown = [k for k in keys if k not in all_keys()]
         if unknown:
-            print(f"unknown experiment(s) {unknown}; choose among {all_keys()}", file=sys.stderr)
-            return 2
+            raise InvalidArgument("--only", " ".join(unknown), f"unknown experiment(s) {unknown}",
+                                  f"Choose among {', '.join(all_keys())}.")
     output_dir(args.out)
     t0 = time.perf_counter()
     print(f"reproducing Arai, Tanie & Tachi (1993) Sec. V on arai2dof into {args.out}/ "

@@ -19,12 +19,12 @@ def _cmd_simulate(args) -> int:
     from ..viz import plot_response
 
     set_quiet(args.quiet)
-    out = output_dir(args.out if args.out is not None else DEFAULT_OUT)
-    robot = load_from_args(args)
     if args.policy == "switch" and not args.switch_to:
         print("uos: error: --policy switch needs --switch-to COMPONENT ... (the components to make active)",
               file=sys.stderr)
         return 2
+    out = output_dir(args.out if args.out is not None else DEFAULT_OUT)
+    robot = load_from_args(args)
     move = simulate_tip_move(robot, scenario=ARM_SCENARIOS.get(args.robot), axes=args.axes, active=args.active,
                              switch_to=args.switch_to, q0=args.q0, step_m=args.step, duration_s=args.duration,
                              pole_rad_s=args.pole, policy=args.policy, engine=args.engine, substeps=args.substeps,

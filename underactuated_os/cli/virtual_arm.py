@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 
-from .common import add_robot_args, load_from_args, positive, positive_int
+from .common import add_robot_args, load_from_args, port_number, positive, positive_int
 
 __all__ = ["add_virtual_arm_command"]
 
@@ -55,7 +55,8 @@ def add_virtual_arm_command(sub) -> None:
     s = sub.add_parser("virtual-arm", help="serve a simulated arm in real time over UDP on 127.0.0.1 (for "
                                            "`uos loop --arm virtual --port PORT`)")
     add_robot_args(s)
-    s.add_argument("--port", type=int, default=47800, help="UDP port on 127.0.0.1 (0: any free one; it is printed)")
+    s.add_argument("--port", type=port_number, default=47800,
+                   help="UDP port on 127.0.0.1 (0: any free one; it is printed)")
     s.add_argument("--period", type=positive, default=0.002, help="the plant's period and state rate [s]")
     s.add_argument("--engine", choices=["pinocchio", "compiled", "mujoco"], default="pinocchio")
     s.add_argument("--substeps", type=positive_int, default=None, help="integration steps per period")

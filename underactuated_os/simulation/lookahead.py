@@ -94,7 +94,8 @@ def look_ahead(controller, q0, v0=None, duration: float = 1.0, *, reference=None
     place = ", ".join(f"{n} = {v:.4f}" for n, v in zip(names, p, strict=True)) if p is not None else "start"
     message = (f"the planned motion is predicted to meet a {kind} singularity at t = {t:.3f} s, at {place} "
                f"(q = {np.array2string(np.asarray(q), precision=4)})")
-    result = LookAhead(False, t, q, p, kind, min_measure, float(log.t[k]), log, message)
+    t_min = float(log.t[k]) if len(log) else 0.0  # a run that failed at its first period has no row
+    result = LookAhead(False, t, q, p, kind, min_measure, t_min, log, message)
     if on_crossing == "warn":
         warnings.warn(message, SingularityWarning, stacklevel=2)
     elif on_crossing == "error":

@@ -30,7 +30,7 @@ from ..controllers.passive_stuck import StuckPassiveSupervisor
 from ..controllers.settle import SettlingSupervisor
 from ..controllers.supervisor import TrackingSupervisor
 from ..coordinates import Cartesian, JointCoordinates, OperationalCoordinates, Stack
-from ..exceptions import KinematicSingularityError, NoRegularChoice
+from ..exceptions import InvalidArgument, KinematicSingularityError, NoRegularChoice
 from ..model import Robot
 from ..simulation import MinimumJerk, SimulationLog, look_ahead, simulate
 from ..singularity import typical_row_scale
@@ -131,6 +131,34 @@ class TipMove:
                 + (f"; the law's model takes the viscous friction over the {CONTROL_DT_S * 1e3:g} ms period "
                    "(SampledDampingController: the damped modes are fast against it)"
                    if self.meta.get("controller") == "SampledDampingController" else ""))
+
+
+def check_reach(robot: Robot, name: str | None, q_start: np.ndarray | None, step_m: float) -> None:
+    """Refuse a tip step that no posture reaches, before any run: a step longer than the arm's span (two tip
+    points are at most ``2 robot.reach()`` apart) when the component is not chosen yet (``name`` None), or, for the
+    tip's ``x``, ``y`` or ``z`` from ``q_start``, a target farther from the base than ``robot.reach()``. Arms with a
+    prismatic joint are not checked (their reach is not bounded by the neutral posture's).
+
+    Raises:
+        InvalidArgument: the target is out of reach (the message gives the reach and the largest step that fits).
+    """
+    if robot.prismatic.any() or (name is not None and name not in ("x", "y", "z")):
+        return
+    reach = robot.reach()
+    fix = "Pass a smaller --step (step_m) [m]; to move a joint instead, name it with --active JOINT."
+    if name is None:
+        if abs(step_m) > 2.0 * reach:
+            raise InvalidArgument("step_m (--step)", step_m, f"a tip move of {abs(step_m):g} m is out of reach: two "
+                                  f"tip points of {robot.name} are at most 2 x its reach = {2 * reach:.4g} m apart",
+                                  fix)
+        return
+    tip = robot.frame_placement(q_start).translation
+    target = tip.copy()
+    target["xyz".index(name)] += step_m
+    if np.linalg.norm(target) > reach * (1.0 + 1e-9):
+        raise InvalidArgument("step_m (--step)", step_m, f"the tip's target {name} = {target['xyz'.index(name)]:.4g} "
+                              f"m (at {np.array2string(target, precision=4)} m) lies {np.linalg.norm(target):.4g} m "
+                              f"from the base, beyond the reach of {robot.name} ({reach:.4g} m)", fix)
 
 
 def step_reference(x0: np.ndarray, step_m: float, duration_s: float) -> MinimumJerk:
@@ -327,6 +355,7 @@ def simulate_tip_move(
     scenario_start = scenario is not None and list(scenario.passive) == list(robot.passive_joints)
     advised = None
     if not active and q0 is None:  # the advisor chooses the active components and the start posture
+        check_reach(robot, None, None, step_m)
         starts = [np.array(scenario.q0)] if scenario_start else []
         advised = advised_choice(robot, axes=axes, starts=starts, step_m=step_m, duration_s=duration_s,
                                  pole_rad_s=pole_rad_s, brakes=engine != "mujoco", orientation=orientation)
@@ -354,6 +383,8 @@ def simulate_tip_move(
             q_start = robot.configuration(np.full(robot.nv, 0.4))
     settle = advised is not None and advised.settle
     rows = coords.index(names)  # the controller's active_rows
+    if advised is None and isinstance(coords, Cartesian | Stack):
+        check_reach(robot, names[0], q_start, step_m)
     reference = step_reference(coords.value(q_start)[rows], step_m, duration_s)
     stuck = stuck_policy(robot)
     ctrl, run = move_supervisor(robot, coords, names, q_start, reference, pole_rad_s, settle=settle, policy=policy,
