@@ -46,7 +46,7 @@ def test_usage_singularity_policy_block_runs_as_written(tmp_path, monkeypatch):
     assert ev and ev[0]["policy"] == "brake" and ev[0]["t"] == pytest.approx(0.412, abs=0.01)
 
 
-@pytest.mark.parametrize("doc", ["README.md", "docs/usage.md"])
+@pytest.mark.parametrize("doc", ["README.md", pytest.param("docs/usage.md", marks=pytest.mark.slow)])  # ~8 s
 def test_every_python_block_runs_in_order(tmp_path, monkeypatch, doc):
     """Each document's blocks, one after the other in one namespace as a reader runs them (the live meshcat
     ``play`` left out: it serves a viewer)."""
