@@ -70,11 +70,25 @@ def _cmd_loop(args) -> int:
     print(f"{arm.name}, law {args.law}, period {args.period * 1e3:g} ms: {timing['periods']} periods, latency p50 "
           f"{ms(lat['p50'])} / p99 {ms(lat['p99'])} / max {ms(lat['max'])} ms, jitter p99 {ms(jit['p99'])} / max "
           f"{ms(jit['max'])} ms, {timing['overruns']} overruns")
+    warning = skipped_warning(timing)
+    if warning:
+        print(warning)
     if len(result.log):
         print(f"final error {np.abs(result.log.error[-1]).max():.3e}")
     print(f"stopped: {result.reason}; safe state {'commanded' if result.safe else 'NOT confirmed'}; "
           f"wrote {result.path}")
     return result.exit_code
+
+
+def skipped_warning(timing: dict, fraction: float = 0.05) -> str | None:
+    """A warning line when more than ``fraction`` of the run's deadlines were skipped after overruns, else None."""
+    skipped = int(timing.get("skipped_deadlines", 0))
+    planned = int(timing["periods"]) + skipped
+    if planned == 0 or skipped <= fraction * planned:
+        return None
+    return (f"warning: {skipped} of {planned} deadlines skipped ({100 * skipped / planned:.0f} %): this machine did "
+            f"not keep the {timing['period_s'] * 1e3:g} ms period; raise --period, use --priority (SCHED_FIFO) or "
+            f"unload the machine before trusting the run")
 
 
 def add_loop_command(sub) -> None:
