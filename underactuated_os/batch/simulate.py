@@ -19,7 +19,6 @@ controller, other engines, branched arms, other joints) is refused up front with
 
 from __future__ import annotations
 
-import importlib.util
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -29,13 +28,15 @@ from ..controllers.operational_space import OperationalSpaceController
 from ..controllers.supervisor import TrackingSupervisor
 from ..exceptions import BatchUnsupported, StiffnessError, UnderactuatedError
 from ..model import Robot
-from ..simulation import Sensor, SimulationLog, StepControl, closed_loop_pole, simulate
+from ..simulation import Sensor, SimulationLog, StepControl, simulate
 from ..simulation.limits import LimitMonitor, effort_limits
 from ..simulation.run_size import check_run_size
 from ..simulation.simulator import prepare_run
 from ..sizes import SizeLimits
 from .dynamics import check_kinematics, joint_axes
+from .compiled import require_numba, run_group_compiled
 from .law import BatchLaw
+from .logs import plant_log
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
 
@@ -113,9 +114,10 @@ def simulate_batch(
         reference: ``reference(t) -> (x_d, xd_d, xdd_d)``, one for all or a sequence of N.
         sensor: a :class:`Sensor` for all, or a sequence of N (``None`` entries: exact measurements).
         torque_limit: as for ``simulate``, for all, or a list of N of them (``None`` entries: the URDF's).
-        jit: advance the plants' periods in numba-compiled code (:mod:`.jit`, the ``batch-jit`` extra): the same
-            arithmetic, some 2x (2 joints) to 5x (6 joints) faster per plant, after a compilation of some 5 to 20 s
-            once per process; worth it for thousands of runs. False: numpy only.
+        jit: run the whole loop compiled with numba (:mod:`.compiled`, the ``batch-jit`` extra; or ``"jit"``):
+            the periods, sensors, law, guards and logging of every plant in one compiled function, the same
+            arithmetic (each log still equal to its own ``simulate``); the compilation (some 10 to 60 s per arm and
+            coordinate set) is cached on disk, later processes load it in well under a second. False: numpy only.
 
     Returns:
         A :class:`BatchResult`: each plant's log and error as its own ``simulate`` gives them.
@@ -125,6 +127,8 @@ def simulate_batch(
         InvalidArgument, DurationMismatch, ResourceLimitError: as ``simulate`` for any plant's arguments.
     """
     plants = list(plants)
+    if jit:
+        require_numba()
     if not plants:
         raise BatchUnsupported("plants", plants, "at least one plant", "Pass a list of Robot objects.")
     N = len(plants)
@@ -190,10 +194,10 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
     """The plants ``idx`` (all with ``m`` substeps) stepped together; their logs, or their reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
-    if jit and importlib.util.find_spec("numba") is None:
-        raise BatchUnsupported("jit", True, "numba installed (the batch-jit extra)",
-                               "pip install 'underactuated_os[batch-jit]', or pass jit=False.")
-    dyn = TapedPlants(group, jit=jit)
+    if jit:
+        run_group_compiled(plants, runs, steps, idx, m, law, sensors, n_steps, dt, result, meta0)
+        return
+    dyn = TapedPlants(group)
     ref_plant = group[0]
     n, r = ref_plant.nv, ref_plant.n_active
     rows = n_steps + 1
@@ -259,14 +263,7 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             if i and i % steps[idx[0]].recheck_periods == 0:
                 _recheck(dyn, steps, idx, q, v, u, i, q_checked, estimated_at, ok, drop, h)
             q0_, v0_ = q, v
-            compiled = dyn.period(q, v, u, h, m) if dyn.period_kernel is not None else None
-            if compiled is not None:
-                q, v, kin, pot = compiled
-                energy = (kin + pot, kin)
-                if pending is not None:
-                    drop(_rejected(pending, energy, q0_, active), "the energy guard would reject a period")
-                pending = (energy[0], energy[1], q0_, tau)
-            for s in range(0 if compiled is not None else m):
+            for s in range(m):
                 a1, kin, pot = dyn.forward(q, v, u)
                 if s == 0:
                     energy = (kin + pot, kin)
@@ -288,25 +285,9 @@ def _run_group(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps
             result.rerun[i] = reasons.get(k, "left the batch")
             continue
         steps[i].period = n_steps
-        sup, plant = runs[i]["sup"], plants[i]
-        poles = [closed_loop_pole(c.pid) for c in sup.controllers() if getattr(c, "pid", None) is not None]
-        lim = runs[i]["limit"]
-        log = SimulationLog.empty(plant, sup, rows, {
-            **meta0, "engine": "pinocchio", "closed_loop_pole_rad_s": max(poles) if poles else None,
-            "torque_limit_source": runs[i]["source"],
-            "torque_limit_N_m": None if lim is None else [float(x) if np.isfinite(x) else None for x in lim],
-            **steps[i].meta})
-        log.t[:] = np.arange(rows) * dt
-        log.q[:], log.v[:], log.tau[:], log.p[:] = log_q[:, k], log_v[:, k], log_tau[:, k], log_p[:, k]
-        log.x_des[:] = log_xd[:, k]
-        log.xd_des[:] = log_xdd[:, k]
-        log.error[:], log.measure[:], log.saturated[:] = log_e[:, k], log_meas[:, k], log_sat[:, k]
-        log.mode[:] = "operational"
-        log.events += monitors[k].events
-        log.meta.update(steps[i].meta)
-        log.meta["saturated_samples"] = int(np.count_nonzero(log.saturated))
-        log.meta.update(monitors[k].meta())
-        result.logs[i] = log
+        result.logs[i] = plant_log(plants[i], runs[i], steps[i], monitors[k], dt, meta0, {
+            "q": log_q[:, k], "v": log_v[:, k], "tau": log_tau[:, k], "p": log_p[:, k], "x_des": log_xd[:, k],
+            "xd_des": log_xdd[:, k], "error": log_e[:, k], "measure": log_meas[:, k], "saturated": log_sat[:, k]})
 
 
 def _position_bounds(monitors, nq: int) -> tuple[np.ndarray, np.ndarray]:

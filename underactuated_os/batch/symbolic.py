@@ -15,7 +15,6 @@ import numpy as np
 
 from ..model import Robot
 from .dynamics import joint_axes
-from .jit import period_kernel
 from .tape import Tape, cos, sin
 
 __all__ = ["TapedModel", "TapedPlants"]
@@ -156,11 +155,11 @@ def _inertia_params(robot: Robot) -> list:
 
 class TapedPlants:
     r"""The forward dynamics of N plants of one arm, their parameters inputs: ``forward(q, v, u) -> (qdd, kinetic,
-    potential)`` with q, v, u (N, n) and results (N, n), (N,), (N,) [J]; with ``jit`` (numba installed) also
-    :meth:`period`, a whole RK4 control period compiled (:mod:`.jit`).
+    potential)`` with q, v, u (N, n) and results (N, n), (N,), (N,) [J]; :meth:`scalar_source` is the same tape as
+    the source of one plant's scalar function (the compiled run of :mod:`.compiled`).
     """
 
-    def __init__(self, plants: list[Robot], *, jit: bool = False):
+    def __init__(self, plants: list[Robot]):
         robot = plants[0]
         n = robot.nv
         self.n = n
@@ -174,8 +173,7 @@ class TapedPlants:
         qdd = _ldl_solve(M, [u[i] - b[i] - damp[i] * v[i] for i in range(n)])
         kinetic = 0.5 * _dot(v, [_dot(M[i], v) for i in range(n)])
         self.f = t.function(qdd + [kinetic, potential])
-        stage = t.scalar_function(qdd + [kinetic, potential], [n, n, n, t.n_inputs - 3 * n]) if jit else None
-        self.period_kernel = None if stage is None else period_kernel(stage, n)
+        self.tape, self.outputs, self.groups = t, qdd + [kinetic, potential], [n, n, n, t.n_inputs - 3 * n]
         rows = []
         for p in plants:
             vals = []
@@ -188,21 +186,14 @@ class TapedPlants:
     def subset(self, rows) -> TapedPlants:
         """The same tape for the plants ``rows`` only (their parameters)."""
         out = object.__new__(TapedPlants)
-        out.n, out.f, out.period_kernel = self.n, self.f, self.period_kernel
+        out.n, out.f, out.tape, out.outputs, out.groups = self.n, self.f, self.tape, self.outputs, self.groups
         out.params = [p[rows] for p in self.params]
         out.param_rows = self.param_rows[rows]
         return out
 
-    def period(self, q: np.ndarray, v: np.ndarray, u: np.ndarray, h: float, m: int):
-        """(q, v) after m RK4 steps of h [s] under u, and the (kinetic, potential) energies at the start, compiled
-        (None without numba).
-        """
-        if self.period_kernel is None:
-            return None
-        q1, v1 = np.array(q, dtype=float), np.array(v, dtype=float)
-        E = np.empty((len(q1), 2))
-        self.period_kernel(q1, v1, np.ascontiguousarray(u, dtype=float), self.param_rows, float(h), int(m), E)
-        return q1, v1, E[:, 0], E[:, 1]
+    def scalar_source(self, name: str) -> str:
+        """``name(q, v, u, params, out)``: one plant's accelerations (n), kinetic and potential energy [J] into out."""
+        return self.tape.scalar_source(name, self.outputs, self.groups)
 
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
@@ -239,6 +230,13 @@ class TapedModel:
             vp = _add(V[3:], _cross(w, p))
             outs += _add(_add(Ang[3:], _cross(Ang[:3], p)), _cross(w, vp))
         self.f = t.function(outs)
+        self.tape, self.outputs, self.n_outputs = t, outs, len(outs)
+
+    def scalar_source(self, name: str) -> str:
+        """``name(q, v, out)``: the flattened outputs of :meth:`terms` of one state (M row-major, b, then p, J
+        row-major and Jdot v when there is a point) into out.
+        """
+        return self.tape.scalar_source(name, self.outputs, [self.n, self.n])
 
     def terms(self, q: np.ndarray, v: np.ndarray):
         n, N = self.n, q.shape[0]

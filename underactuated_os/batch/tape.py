@@ -64,16 +64,14 @@ class Tape:
         keep.reverse()
         return keep, [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
 
-    def scalar_function(self, outputs: Sequence, groups: Sequence[int]):
-        """The tape as one numba-compiled function of one plant: ``f(*arrays, out)``, the inputs in ``groups``
-        consecutive arrays of those lengths (in input order), the outputs written to ``out``; None without numba.
+    def scalar_source(self, name: str, outputs: Sequence, groups: Sequence[int]) -> str:
+        """The tape as the Python source of one scalar function of one plant: ``name(*arrays, out)``, the inputs in
+        ``groups`` consecutive arrays of those lengths (in input order), the outputs written to ``out``; only the
+        operations the outputs need, in straight-line code (``math`` for the functions).
         """
-        numba = _numba()
-        if numba is None:
-            return None
         keep, outs = self._program(outputs)
         names = [f"x{g}" for g in range(len(groups))]
-        lines = [f"def f({', '.join(names)}, out):"]
+        lines = [f"def {name}({', '.join(names)}, out):"]
         i = 0
         for g, width in enumerate(groups):
             lines += [f"    r{i + c} = x{g}[{c}]" for c in range(width)]
@@ -82,13 +80,7 @@ class Tape:
             text = [repr(float(a[1])) if isinstance(a, tuple) else f"r{a}" for a in args]
             lines.append(f"    r{reg} = " + _JIT_OPS[f.__name__].format(*text))
         lines += [f"    out[{j}] = " + (f"r{x}" if is_sym else repr(float(x))) for j, (is_sym, x) in enumerate(outs)]
-        source = "\n".join(lines)
-        fn = _KERNELS.get(source)
-        if fn is None:
-            namespace: dict = {"math": math}
-            exec(source, namespace)  # noqa: S102 - code generated here from the tape's own operations
-            fn = _KERNELS[source] = numba.njit(cache=False, fastmath=False)(namespace["f"])
-        return fn
+        return "\n".join(lines) + "\n"
 
     def function(self, outputs: Sequence):
         """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
@@ -144,17 +136,6 @@ class Tape:
         program = keep
         evaluate.n_ops = len(program)
         return evaluate
-
-
-_KERNELS: dict[str, object] = {}  # compiled loops by source, for this process
-
-
-def _numba():
-    try:
-        import numba
-    except ImportError:
-        return None
-    return numba
 
 
 _JIT_OPS = {"add": "{} + {}", "subtract": "{} - {}", "multiply": "{} * {}", "divide": "{} / {}", "negative": "-{}",

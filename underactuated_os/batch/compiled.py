@@ -1,0 +1,159 @@
+"""The batch's whole run compiled (``simulate_batch(..., jit=True)``, the optional ``batch-jit`` extra): the Python
+side prepares the inputs, one numba function runs every plant's loop, and the logs are wrapped as the numpy path's.
+
+Per arm and controller model, a module is generated: the loop of :mod:`.kernel_loop` (read as text) followed by the
+arm's scalar functions recorded on tapes (:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as
+inputs; :meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in). It is written once under the
+package's ``batch/__pycache__`` (or the temporary directory when that is not writable), named by the hash of its
+text, and compiled by numba with ``cache=True``: the first process compiles (some 10 to 60 s), later ones load the
+machine code from numba's cache next to it.
+
+Before the loop: each distinct reference is evaluated on the run's time grid, the sensors' noise is drawn
+(:class:`~.sensing.BatchSensors`), the limits and the stiffness state of every plant are gathered. After it: the
+joint-limit monitors replay the logged states (the rows where a limit is crossed), and the plants that left the
+batch (a reason code of :mod:`.kernel_loop`) go to ``simulate``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..exceptions import BatchUnsupported
+from ..io import atomic_write_text
+from ..simulation.limits import LimitMonitor
+from .law import BatchLaw
+from .logs import plant_log
+from .sensing import BatchSensors
+from .symbolic import TapedPlants
+
+__all__ = ["kernel_module", "require_numba", "run_group_compiled"]
+
+_LOOP = Path(__file__).with_name("kernel_loop.py")
+_MODULES: dict[str, object] = {}  # the generated modules loaded in this process, by their text's hash
+_MARGIN = 1e-9  # the law's threshold margin (law.py)
+_ENERGY_REL, _ENERGY_ABS, _GUARD_MARGIN, _SCREEN_MARGIN = 0.05, 1e-10, 1e-12, 1e-3  # as simulate.py
+
+
+def require_numba() -> None:
+    """BatchUnsupported naming the extra when numba is not installed."""
+    if importlib.util.find_spec("numba") is None:
+        raise BatchUnsupported("jit", True, "numba installed (the batch-jit extra)",
+                               "pip install 'underactuated_os[batch-jit]', or pass jit=False.")
+
+
+def _cache_dir() -> Path:
+    here = Path(__file__).parent / "__pycache__"
+    try:
+        here.mkdir(exist_ok=True)
+        if os.access(here, os.W_OK):
+            return here
+    except OSError:
+        pass
+    out = Path(tempfile.gettempdir()) / "underactuated_os_batch"
+    out.mkdir(exist_ok=True)
+    return out
+
+
+def kernel_module(plants: TapedPlants, law: BatchLaw):
+    """The generated module of this arm and controller model (see the module doc), loaded once per process."""
+    text = _LOOP.read_text()
+    text += "\n\n# ---- generated: the arm's plants and the controller's model\n"
+    text += "@numba.njit(cache=True)\n" + plants.scalar_source("plant_stage") + "\n\n"
+    text += "@numba.njit(cache=True)\n" + law.model.scalar_source("model_terms")
+    key = hashlib.sha256(text.encode()).hexdigest()[:24]
+    module = _MODULES.get(key)
+    if module is not None:
+        return module
+    path = _cache_dir() / f"uos_batch_{key}.py"
+    if not path.exists() or path.read_text() != text:  # an unchanged file keeps numba's cache valid
+        atomic_write_text(path, text)
+    spec = importlib.util.spec_from_file_location(f"uos_batch_{key}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    _MODULES[key] = module
+    return module
+
+
+def _references(runs, idx, rows: int, dt: float, r: int):
+    """(REF (n_refs, rows, 3, r): x_d, xd_d, xdd_d of each distinct reference on the time grid, ref_of (G,))."""
+    tables, ref_of, seen = [], np.empty(len(idx), dtype=np.int64), {}
+    for k, i in enumerate(idx):
+        ref = runs[i]["sup"].reference
+        if id(ref) not in seen:
+            seen[id(ref)] = len(tables)
+            table = np.empty((rows, 3, r))
+            for row in range(rows):
+                for c, a in enumerate(ref(row * dt)):
+                    table[row, c] = np.asarray(a, dtype=float).reshape(-1)
+            tables.append(table)
+        ref_of[k] = seen[id(ref)]
+    return np.ascontiguousarray(np.stack(tables)), ref_of
+
+
+def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors, n_steps: int, dt: float,
+                       result, meta0: dict) -> None:
+    """The plants ``idx`` (all with ``m`` substeps) run by the compiled loop; their logs, or reruns, into result."""
+    G = len(idx)
+    group = [plants[i] for i in idx]
+    dyn = TapedPlants(group)
+    module = kernel_module(dyn, law)
+    ref_plant = group[0]
+    n, r = ref_plant.nv, ref_plant.n_active
+    rows = n_steps + 1
+    ctrl, s0 = law.ctrl, steps[idx[0]]
+    REF, ref_of = _references(runs, idx, rows, dt, r)
+    sensing = BatchSensors([sensors[i] for i in idx], group, dt, rows)
+    limit = np.array([np.full(r, np.inf) if runs[i]["limit"] is None else runs[i]["limit"] for i in idx], dtype=float)
+    has_limit = np.array([runs[i]["limit"] is not None for i in idx])
+    comp = np.zeros((2, law.k), dtype=np.int64)
+    for c, a in law.cart:
+        comp[:, c] = (0, a)
+    for c, iv in law.joint:
+        comp[:, c] = (1, iv)
+    ints = np.array([r, n - r, law.k, law.has_frame, law.row_scale is not None, s0.recheck_periods, m, n_steps],
+                    dtype=np.int64)
+    floats = np.array([ctrl.singularity_threshold, ctrl.kinematic_threshold, _MARGIN, _ENERGY_REL, _ENERGY_ABS,
+                       _GUARD_MARGIN, _SCREEN_MARGIN, s0.h_lambda_max, s0.recheck_rad])
+    gains = np.array([np.broadcast_to(g, (r,)) for g in (law.kp, law.kv, law.ki)], dtype=float)
+    row_scale = np.ones(r) if law.row_scale is None else np.asarray(law.row_scale, dtype=float)
+    out = {"q": np.zeros((G, rows, n)), "v": np.zeros((G, rows, n)), "tau": np.zeros((G, rows, r)),
+           "p": np.zeros((G, rows, law.k)), "error": np.zeros((G, rows, r)), "measure": np.zeros((G, rows)),
+           "saturated": np.zeros((G, rows), dtype=np.bool_)}
+    reason = np.zeros(G, dtype=np.int64)
+    q0 = np.array([runs[i]["q"] for i in idx], dtype=float)
+    v0 = np.array([runs[i]["v"] for i in idx], dtype=float)
+    rate = np.array([steps[i].rate_max_1_s for i in idx], dtype=float)
+    step_q = np.where(np.isfinite(sensing.step), sensing.step, 1.0)
+    module.run_batch(q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q,
+                     sensing.noisy, sensing.quantized, limit, has_limit, rate, ints, floats, gains, comp,
+                     np.asarray(law.active, dtype=np.int64), np.asarray(law.passive, dtype=np.int64),
+                     np.asarray(law.rows, dtype=np.int64), row_scale, law.model.n_outputs, out["q"], out["v"],
+                     out["tau"], out["p"], out["error"], out["measure"], out["saturated"], reason)
+    for k, i in enumerate(idx):
+        if reason[k] != module.C_OK:
+            result.rerun[i] = module.REASONS[int(reason[k])]
+            continue
+        monitor = LimitMonitor(plants[i])
+        _replay_limits(monitor, out["q"][k], out["v"][k], dt)
+        steps[i].period = n_steps
+        table = REF[ref_of[k]]
+        result.logs[i] = plant_log(plants[i], runs[i], steps[i], monitor, dt, meta0, {
+            **{name: arr[k] for name, arr in out.items()}, "x_des": table[:, 0], "xd_des": table[:, 1]})
+
+
+def _replay_limits(monitor: LimitMonitor, q: np.ndarray, v: np.ndarray, dt: float) -> None:
+    """The monitor's checks of the rows where a velocity or position limit is crossed (the others report nothing)."""
+    if not monitor.active:
+        return
+    flag = (np.abs(v) > monitor.v_limit).any(axis=1)
+    if len(monitor.idx_q):
+        x = q[:, monitor.idx_q]
+        flag |= (x < monitor.lower).any(axis=1) | (x > monitor.upper).any(axis=1)
+    for row in np.flatnonzero(flag):
+        monitor.check(row * dt, q[row], v[row])

@@ -1,0 +1,369 @@
+r"""The whole batched run as numba-compiled loops: the source of the module :mod:`.compiled` generates per arm.
+
+This file is not imported: :mod:`.compiled` reads it as text and appends the arm's two generated scalar functions,
+``plant_stage(q, v, u, params, out)`` (a plant's accelerations, kinetic and potential energy, its parameters as
+inputs: :meth:`~.symbolic.TapedPlants.scalar_source`) and ``model_terms(q, v, out)`` (the controller's model:
+:meth:`~.symbolic.TapedModel.scalar_source`), which replace the two placeholders below; numba resolves them when it
+compiles, and caches the result next to the generated file.
+
+Per plant (the plants are independent: one plant's whole run, then the next), per control period, the arithmetic
+of :func:`~.simulate.simulate_batch`'s numpy path: the sensors (noise drawn in advance by
+:class:`~.sensing.BatchSensors`, encoders rounded half to even as ``np.round``), the reference (evaluated in
+advance on the run's time grid), the law of :class:`~.law.BatchLaw` with its threshold margins, the torque limit,
+the log row, the stiffness re-check screen, the RK4 substeps and the energy guard. A plant that leaves the batch's
+exact envelope stops there with a reason code (:data:`REASONS`) and is run again by ``simulate``.
+"""
+
+import math
+
+import numba
+import numpy as np
+
+plant_stage = None  # replaced by the generated module's function of the arm (see the module doc)
+model_terms = None  # replaced by the generated module's function of the controller's model
+
+C_OK, C_REF, C_SINGULAR, C_STIFF, C_ENERGY, C_FINITE = 0, 1, 2, 3, 4, 5
+REASONS = {C_REF: "a reference that is not finite", C_SINGULAR: "the controller meets a singularity threshold",
+           C_STIFF: "the stiffness re-check would estimate the stiffness again",
+           C_ENERGY: "the energy guard would reject a period", C_FINITE: "the state is no longer finite"}
+
+# floats: the law's and the guards' constants, by index
+F_SING, F_KIN, F_MARGIN, F_EREL, F_EABS, F_GMARGIN, F_SMARGIN, F_HLMAX, F_RECHECK_RAD = range(9)
+# ints: the run's sizes and switches, by index
+I_R, I_M, I_K, I_HAS_FRAME, I_USE_SCALE, I_RECHECK, I_SUBSTEPS, I_NSTEPS = range(8)
+
+
+@numba.njit(cache=True)
+def _solve(A, x, n):
+    """A y = x by Gaussian elimination with partial pivoting, in place (A is destroyed, x becomes y); det(A)."""
+    det = 1.0
+    for c in range(n):
+        p = c
+        big = abs(A[c, c])
+        for r in range(c + 1, n):
+            if abs(A[r, c]) > big:
+                big = abs(A[r, c])
+                p = r
+        if p != c:
+            for j in range(n):
+                A[c, j], A[p, j] = A[p, j], A[c, j]
+            x[c], x[p] = x[p], x[c]
+            det = -det
+        piv = A[c, c]
+        det *= piv
+        if piv == 0.0:
+            return 0.0
+        for r in range(c + 1, n):
+            f = A[r, c] / piv
+            if f != 0.0:
+                for j in range(c + 1, n):
+                    A[r, j] -= f * A[c, j]
+                x[r] -= f * x[c]
+    for c in range(n - 1, -1, -1):
+        s = x[c]
+        for j in range(c + 1, n):
+            s -= A[c, j] * x[j]
+        x[c] = s / A[c, c]
+    return det
+
+
+@numba.njit(cache=True)
+def _above(G, r, c):
+    """Whether the symmetric G (r, r) minus c times the identity is positive definite (Cholesky's pivots), i.e.
+    whether G's smallest eigenvalue exceeds c.
+    """
+    L = np.zeros((r, r))
+    for j in range(r):
+        d = G[j, j] - c
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, r):
+            s = G[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    return True
+
+
+@numba.njit(cache=True)
+def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
+    """(whether the kinematic measure reaches ``kin_limit`` and is positive, the coupling measure) of J_x (r, n) and
+    M_p (m, n), as :meth:`~.law.BatchLaw.measures`.
+    """
+    Jn = np.empty((r, n))
+    rmin, rmax = np.inf, 0.0
+    for i in range(r):
+        s = 0.0
+        for j in range(n):
+            s += Jx[i, j] * Jx[i, j]
+        s = math.sqrt(s)
+        rmin, rmax = min(rmin, s), max(rmax, s)
+        d = s if s > 0 else 1.0
+        for j in range(n):
+            Jn[i, j] = Jx[i, j] / d
+    bad = rmin <= 1e-15 * max(rmax, 1e-300)
+    S = np.empty((r, n))
+    for i in range(r):
+        for j in range(n):
+            S[i, j] = Jx[i, j] / row_scale[i] if use_scale else Jn[i, j]
+    if r == 1:
+        s = 0.0
+        for j in range(n):
+            s += S[0, j] * S[0, j]
+        kin = math.sqrt(s)
+        kin_ok = kin >= kin_limit and kin > 0
+    else:
+        G = S @ S.T
+        kin_ok = _above(G, r, kin_limit * kin_limit) if kin_limit > 0 else _above(G, r, 0.0)
+    kin_ok = kin_ok and not bad
+    Mn = np.empty((m, n))
+    for i in range(m):
+        s = 0.0
+        for j in range(n):
+            s += Mp[i, j] * Mp[i, j]
+        s = math.sqrt(s)
+        for j in range(n):
+            Mn[i, j] = Mp[i, j] / s
+    if m == 1:
+        A = np.empty((n, n))
+        A[:r] = Jn
+        A[r:] = Mn
+        det_a = _solve(A, np.zeros(n), n)
+        det_g = 1.0
+        if r > 1:
+            Gn = Jn @ Jn.T
+            det_g = _solve(Gn, np.zeros(r), r)
+        if bad or not det_g > 1e-24:
+            return kin_ok, 0.0
+        return kin_ok, abs(det_a) / math.sqrt(det_g)
+    _, s, Vt = np.linalg.svd(Jn)
+    C = Mn @ Vt[r:].T.copy()
+    measure = np.linalg.svd(C)[1][-1]
+    if bad or s[-1] <= 1e-12:
+        measure = 0.0
+    return kin_ok, measure
+
+
+@numba.njit(cache=True)
+def _linearization_norm(q, v, u, p, n, out):
+    r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
+    (q, v, u) by central differences, as ``simulate._linearization_norm``.
+    """
+    sums = np.zeros(n)
+    X, ap = np.empty(n), np.empty(n)
+    for first in (True, False):
+        base = q if first else v
+        for j in range(n):
+            eps = 1e-6 * max(1.0, abs(base[j]))
+            for sign in (1.0, -1.0):
+                X[:] = base
+                X[j] += sign * eps
+                if first:
+                    plant_stage(X, v, u, p, out)
+                else:
+                    plant_stage(q, X, u, p, out)
+                if sign > 0:
+                    ap[:] = out[:n]
+            for i in range(n):
+                sums[i] += abs((ap[i] - out[i]) / (2 * eps))
+    return max(1.0, sums.max())
+
+
+@numba.njit(cache=True)
+def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
+    """Whether the energy guard would reject the period from q0 to q1, or is too close to its bound to tell."""
+    work = 0.0
+    for j in range(active.size):
+        work += tau[j] * (q1[active[j]] - q0[active[j]])
+    excess = e1 - e0 - work
+    bound = fl[F_EREL] * (t0 + t1) + fl[F_EABS] * (1.0 + abs(e0))
+    margin = fl[F_GMARGIN] * (1.0 + abs(e0) + abs(e1) + t0 + t1 + abs(work))
+    return not (excess <= bound - margin)
+
+
+@numba.njit(cache=True)
+def _law(qm, vm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
+         p_out, e_out):
+    """One period of the law for one plant: (tau (r), coupling measure, good); p_out (k) and e_out (r) filled."""
+    n, r, m, k = qm.size, it[I_R], it[I_M], it[I_K]
+    model_terms(qm, vm, mout)
+    o_b, o_p = n * n, n * n + n
+    o_J, o_c = o_p + 3, o_p + 3 + 3 * n
+    J = np.zeros((k, n))
+    bias = np.zeros(k)
+    for c in range(k):
+        idx = comp[1, c]
+        if comp[0, c] == 0:
+            p_out[c] = mout[o_p + idx]
+            for j in range(n):
+                J[c, j] = mout[o_J + idx * n + j]
+            bias[c] = mout[o_c + idx]
+        else:
+            p_out[c] = qm[idx]
+            J[c, idx] = 1.0
+    Jx = np.empty((r, n))
+    for a in range(r):
+        Jx[a] = J[rows[a]]
+    Mp = np.empty((m, n))
+    for a in range(m):
+        for j in range(n):
+            Mp[a, j] = mout[passive[a] * n + j]
+    kin_ok, measure = _measures(Jx, Mp, r, m, n, it[I_USE_SCALE] != 0, row_scale, fl[F_KIN] * (1 + fl[F_MARGIN]))
+    good = kin_ok and measure >= fl[F_SING] * (1 + fl[F_MARGIN]) and measure > 0
+    tau = np.empty(r)
+    if not good:
+        return tau, measure, False
+    A = np.empty((n, n))
+    rhs = np.empty(n)
+    for a in range(r):
+        e = xd[a] - p_out[rows[a]]
+        ed = 0.0
+        for j in range(n):
+            ed += Jx[a, j] * vm[j]
+        ed = xdd_d[a] - ed
+        integral[a] = integral[a] + e * dt
+        e_out[a] = e
+        acc = xddd[a] + gains[1, a] * ed + gains[0, a] * e + gains[2, a] * integral[a]
+        rhs[a] = acc - bias[rows[a]]
+        A[a] = Jx[a]
+    for a in range(m):
+        A[r + a] = Mp[a]
+        rhs[r + a] = -mout[o_b + passive[a]]
+    _solve(A, rhs, n)
+    for a in range(r):
+        s = 0.0
+        row = active[a]
+        for j in range(n):
+            s += mout[row * n + j] * rhs[j]
+        tau[a] = s + mout[o_b + row]
+    return tau, measure, True
+
+
+@numba.njit(cache=True)
+def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains, comp,
+             active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
+    """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed)."""
+    n, r = q.size, it[I_R]
+    n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
+    hh = 0.5 * h
+    integral = np.zeros(r)
+    qm, vm, prev = np.empty(n), np.empty(n), np.empty(n)
+    u = np.zeros(n)
+    out = np.empty(n + 2)
+    mout = np.empty(n_model)
+    a1, a2, a3 = np.empty(n), np.empty(n), np.empty(n)
+    qs, vs = np.empty(n), np.empty(n)
+    q_checked = q.copy()
+    estimated_at = 0
+    pending = False
+    e_prev, t_prev = 0.0, 0.0
+    q_prev, tau_prev = np.empty(n), np.empty(r)
+    p_row, e_row = np.zeros(LP.shape[2]), np.zeros(r)
+    for i in range(n_steps + 1):
+        if noisy:
+            for j in range(n):
+                ang = q[j] + POS[i, j]
+                if quant:
+                    ang = np.rint(ang / QSTEP[j]) * QSTEP[j]
+                    vm[j] = (ang - prev[j]) / dt if i > 0 else v[j]
+                    prev[j] = ang
+                else:
+                    vm[j] = v[j]
+                qm[j] = ang
+                vm[j] = vm[j] + VEL[i, j]
+        else:
+            qm[:] = q
+            vm[:] = v
+        for c in range(3):
+            for a in range(r):
+                if not np.isfinite(REF[i, c, a]):
+                    return C_REF
+        tau, measure, good = _law(qm, vm, REF[i, 0], REF[i, 1], REF[i, 2], integral, dt, it, fl, gains, comp,
+                                  active, passive, rows, row_scale, mout, p_row, e_row)
+        if not good:
+            return C_SINGULAR
+        sat = False
+        for a in range(r):
+            t = tau[a]
+            if t > limit[a]:
+                t = limit[a]
+            elif t < -limit[a]:
+                t = -limit[a]
+            if t != tau[a]:
+                sat = True
+            tau[a] = t
+        LSAT[kp, i] = has_limit and sat
+        LQ[kp, i] = q
+        LV[kp, i] = v
+        LTAU[kp, i] = tau
+        LP[kp, i] = p_row
+        LE[kp, i] = e_row
+        LMEAS[kp, i] = measure
+        if i == n_steps:
+            break
+        for a in range(r):
+            u[active[a]] = tau[a]
+        if i > 0 and i % every == 0:
+            moved = 0.0
+            for j in range(n):
+                moved = max(moved, abs(q[j] - q_checked[j]))
+            thin = rate * h > 0.5 * fl[F_HLMAX]
+            if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
+                norm = _linearization_norm(q, v, u, P, n, out)
+                q_checked[:] = q
+                estimated_at = i
+                if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
+                    return C_STIFF
+        for s in range(m):
+            plant_stage(q, v, u, P, out)
+            for j in range(n):
+                a1[j] = out[j]
+            if s == 0:
+                if pending and _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active,
+                                         fl):
+                    return C_ENERGY
+                pending = True
+                e_prev, t_prev = out[n] + out[n + 1], out[n]
+                q_prev[:] = q
+                tau_prev[:] = tau
+            for j in range(n):
+                qs[j] = q[j] + hh * v[j]
+                vs[j] = v[j] + hh * a1[j]
+            plant_stage(qs, vs, u, P, out)
+            for j in range(n):
+                a2[j] = out[j]
+                qs[j] = q[j] + hh * v[j] + hh * hh * a1[j]
+                vs[j] = v[j] + hh * a2[j]
+            plant_stage(qs, vs, u, P, out)
+            for j in range(n):
+                a3[j] = out[j]
+                qs[j] = q[j] + h * v[j] + h * hh * a2[j]
+                vs[j] = v[j] + h * a3[j]
+            plant_stage(qs, vs, u, P, out)
+            for j in range(n):
+                q[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
+                v[j] = v[j] + (h / 6.0) * (a1[j] + 2 * a2[j] + 2 * a3[j] + out[j])
+        for j in range(n):
+            if not (np.isfinite(q[j]) and np.isfinite(v[j])):
+                return C_FINITE
+    if pending and n_steps > 0:
+        plant_stage(q, v, np.zeros(n), P, out)
+        if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
+            return C_ENERGY
+    return C_OK
+
+
+@numba.njit(cache=True)
+def run_batch(Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it, fl, gains,
+              comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, reason):
+    """Every plant's run (see the module doc): logs (N, rows, ...) filled, reason (N,) the codes of :data:`REASONS`
+    (C_OK for the plants whose logs stand). POS, VEL: (rows, N, n) sensor noise; REF (n_refs, rows, 3, r).
+    """
+    for kp in range(Q0.shape[0]):
+        reason[kp] = _run_one(kp, Q0[kp].copy(), V0[kp].copy(), P[kp], h, dt, REF[ref_of[kp]], POS[:, kp],
+                              VEL[:, kp], QSTEP[kp], noisy[kp], quant[kp], LIMIT[kp], has_limit[kp], RATE[kp], it,
+                              fl, gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE,
+                              LMEAS, LSAT)
