@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -64,8 +65,8 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     """The generated module of this arm and controller model (see the module doc), loaded once per process."""
     text = _LOOP.read_text()
     text += "\n\n# ---- generated: the arm's plants and the controller's model\n"
-    text += "@numba.njit(cache=True)\n" + plants.scalar_source("plant_stage") + "\n\n"
-    text += "@numba.njit(cache=True)\n" + law.model.scalar_source("model_terms")
+    text += "@numba.njit(cache=True, error_model=\"numpy\")\n" + plants.scalar_source("plant_stage") + "\n\n"
+    text += "@numba.njit(cache=True, error_model=\"numpy\")\n" + law.model.scalar_source("model_terms")
     key = hashlib.sha256(text.encode()).hexdigest()[:24]
     module = _MODULES.get(key)
     if module is not None:
@@ -73,8 +74,10 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     path = _cache_dir() / f"uos_batch_{key}.py"
     if not path.exists() or path.read_text() != text:  # an unchanged file keeps numba's cache valid
         atomic_write_text(path, text)
-    spec = importlib.util.spec_from_file_location(f"uos_batch_{key}", path)
+    name = f"uos_batch_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # numba's cache finds the module by its name when it loads the machine code
     spec.loader.exec_module(module)
     _MODULES[key] = module
     return module

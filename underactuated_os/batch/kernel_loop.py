@@ -1,8 +1,8 @@
 r"""The whole batched run as numba-compiled loops: the source of the module :mod:`.compiled` generates per arm.
 
 This file is not imported: :mod:`.compiled` reads it as text and appends the arm's two generated scalar functions,
-``plant_stage(q, v, u, params, out)`` (a plant's accelerations, kinetic and potential energy, its parameters as
-inputs: :meth:`~.symbolic.TapedPlants.scalar_source`) and ``model_terms(q, v, out)`` (the controller's model:
+``plant_stage(z, out)`` (a plant's accelerations, kinetic and potential energy at z = (q, v, u, its parameters):
+:meth:`~.symbolic.TapedPlants.scalar_source`) and ``model_terms(z, out)`` (the controller's model at z = (q, v):
 :meth:`~.symbolic.TapedModel.scalar_source`), which replace the two placeholders below; numba resolves them when it
 compiles, and caches the result next to the generated file.
 
@@ -33,7 +33,7 @@ F_SING, F_KIN, F_MARGIN, F_EREL, F_EABS, F_GMARGIN, F_SMARGIN, F_HLMAX, F_RECHEC
 I_R, I_M, I_K, I_HAS_FRAME, I_USE_SCALE, I_RECHECK, I_SUBSTEPS, I_NSTEPS = range(8)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _solve(A, x, n):
     """A y = x by Gaussian elimination with partial pivoting, in place (A is destroyed, x becomes y); det(A)."""
     det = 1.0
@@ -67,12 +67,11 @@ def _solve(A, x, n):
     return det
 
 
-@numba.njit(cache=True)
-def _above(G, r, c):
-    """Whether the symmetric G (r, r) minus c times the identity is positive definite (Cholesky's pivots), i.e.
-    whether G's smallest eigenvalue exceeds c.
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _above(G, L, r, c):
+    """Whether the symmetric G (r, r) minus c times the identity is positive definite (Cholesky's pivots, L the
+    work array), i.e. whether G's smallest eigenvalue exceeds c.
     """
-    L = np.zeros((r, r))
     for j in range(r):
         d = G[j, j] - c
         for k in range(j):
@@ -88,12 +87,24 @@ def _above(G, r, c):
     return True
 
 
-@numba.njit(cache=True)
-def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _gram(X, G, r, n):
+    """G = X X^T of the rows of X (r, n)."""
+    for i in range(r):
+        for j in range(i + 1):
+            s = 0.0
+            for c in range(n):
+                s += X[i, c] * X[j, c]
+            G[i, j] = s
+            G[j, i] = s
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit, W):
     """(whether the kinematic measure reaches ``kin_limit`` and is positive, the coupling measure) of J_x (r, n) and
-    M_p (m, n), as :meth:`~.law.BatchLaw.measures`.
+    M_p (m, n), as :meth:`~.law.BatchLaw.measures`; W the work arrays (Jn, S, Mn, A, G, L, x).
     """
-    Jn = np.empty((r, n))
+    Jn, S, Mn, A, G, L, x = W
     rmin, rmax = np.inf, 0.0
     for i in range(r):
         s = 0.0
@@ -105,7 +116,6 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
         for j in range(n):
             Jn[i, j] = Jx[i, j] / d
     bad = rmin <= 1e-15 * max(rmax, 1e-300)
-    S = np.empty((r, n))
     for i in range(r):
         for j in range(n):
             S[i, j] = Jx[i, j] / row_scale[i] if use_scale else Jn[i, j]
@@ -116,10 +126,9 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
         kin = math.sqrt(s)
         kin_ok = kin >= kin_limit and kin > 0
     else:
-        G = S @ S.T
-        kin_ok = _above(G, r, kin_limit * kin_limit) if kin_limit > 0 else _above(G, r, 0.0)
+        _gram(S, G, r, n)
+        kin_ok = _above(G, L, r, kin_limit * kin_limit)
     kin_ok = kin_ok and not bad
-    Mn = np.empty((m, n))
     for i in range(m):
         s = 0.0
         for j in range(n):
@@ -128,14 +137,15 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
         for j in range(n):
             Mn[i, j] = Mp[i, j] / s
     if m == 1:
-        A = np.empty((n, n))
-        A[:r] = Jn
-        A[r:] = Mn
-        det_a = _solve(A, np.zeros(n), n)
+        for j in range(n):
+            for i in range(r):
+                A[i, j] = Jn[i, j]
+            A[r, j] = Mn[0, j]
+        det_a = _solve(A, x, n)
         det_g = 1.0
         if r > 1:
-            Gn = Jn @ Jn.T
-            det_g = _solve(Gn, np.zeros(r), r)
+            _gram(Jn, G, r, n)
+            det_g = _solve(G, x, r)
         if bad or not det_g > 1e-24:
             return kin_ok, 0.0
         return kin_ok, abs(det_a) / math.sqrt(det_g)
@@ -147,32 +157,29 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit):
     return kin_ok, measure
 
 
-@numba.njit(cache=True)
-def _linearization_norm(q, v, u, p, n, out):
+@numba.njit(cache=True, error_model="numpy")
+def _linearization_norm(z, n, out, ap):
     r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
-    (q, v, u) by central differences, as ``simulate._linearization_norm``.
+    the stage input z = (q, v, u, params) by central differences, as ``simulate._linearization_norm`` (z is
+    restored; ap: work array (n)).
     """
     sums = np.zeros(n)
-    X, ap = np.empty(n), np.empty(n)
-    for first in (True, False):
-        base = q if first else v
-        for j in range(n):
-            eps = 1e-6 * max(1.0, abs(base[j]))
-            for sign in (1.0, -1.0):
-                X[:] = base
-                X[j] += sign * eps
-                if first:
-                    plant_stage(X, v, u, p, out)
-                else:
-                    plant_stage(q, X, u, p, out)
-                if sign > 0:
-                    ap[:] = out[:n]
-            for i in range(n):
-                sums[i] += abs((ap[i] - out[i]) / (2 * eps))
+    for j in range(2 * n):
+        x = z[j]
+        eps = 1e-6 * max(1.0, abs(x))
+        z[j] = x + eps
+        plant_stage(z, out)
+        for i in range(n):
+            ap[i] = out[i]
+        z[j] = x - eps
+        plant_stage(z, out)
+        z[j] = x
+        for i in range(n):
+            sums[i] += abs((ap[i] - out[i]) / (2 * eps))
     return max(1.0, sums.max())
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
     """Whether the energy guard would reject the period from q0 to q1, or is too close to its bound to tell."""
     work = 0.0
@@ -184,16 +191,18 @@ def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
     return not (excess <= bound - margin)
 
 
-@numba.njit(cache=True)
-def _law(qm, vm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
-         p_out, e_out):
-    """One period of the law for one plant: (tau (r), coupling measure, good); p_out (k) and e_out (r) filled."""
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _law(qm, vm, zm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
+         p_out, e_out, tau, V, W):
+    """One period of the law for one plant: (coupling measure, good); tau (r), p_out (k), e_out (r) filled. V: the
+    work arrays (J, bias, Jx, Mp, rhs), W those of :func:`_measures`.
+    """
     n, r, m, k = qm.size, it[I_R], it[I_M], it[I_K]
-    model_terms(qm, vm, mout)
+    J, bias, Jx, Mp, rhs = V
+    A = W[3]
+    model_terms(zm, mout)
     o_b, o_p = n * n, n * n + n
     o_J, o_c = o_p + 3, o_p + 3 + 3 * n
-    J = np.zeros((k, n))
-    bias = np.zeros(k)
     for c in range(k):
         idx = comp[1, c]
         if comp[0, c] == 0:
@@ -203,21 +212,20 @@ def _law(qm, vm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, pas
             bias[c] = mout[o_c + idx]
         else:
             p_out[c] = qm[idx]
+            for j in range(n):
+                J[c, j] = 0.0
             J[c, idx] = 1.0
-    Jx = np.empty((r, n))
+            bias[c] = 0.0
     for a in range(r):
-        Jx[a] = J[rows[a]]
-    Mp = np.empty((m, n))
+        for j in range(n):
+            Jx[a, j] = J[rows[a], j]
     for a in range(m):
         for j in range(n):
             Mp[a, j] = mout[passive[a] * n + j]
-    kin_ok, measure = _measures(Jx, Mp, r, m, n, it[I_USE_SCALE] != 0, row_scale, fl[F_KIN] * (1 + fl[F_MARGIN]))
+    kin_ok, measure = _measures(Jx, Mp, r, m, n, it[I_USE_SCALE] != 0, row_scale, fl[F_KIN] * (1 + fl[F_MARGIN]), W)
     good = kin_ok and measure >= fl[F_SING] * (1 + fl[F_MARGIN]) and measure > 0
-    tau = np.empty(r)
     if not good:
-        return tau, measure, False
-    A = np.empty((n, n))
-    rhs = np.empty(n)
+        return measure, False
     for a in range(r):
         e = xd[a] - p_out[rows[a]]
         ed = 0.0
@@ -228,9 +236,11 @@ def _law(qm, vm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, pas
         e_out[a] = e
         acc = xddd[a] + gains[1, a] * ed + gains[0, a] * e + gains[2, a] * integral[a]
         rhs[a] = acc - bias[rows[a]]
-        A[a] = Jx[a]
+        for j in range(n):
+            A[a, j] = Jx[a, j]
     for a in range(m):
-        A[r + a] = Mp[a]
+        for j in range(n):
+            A[r + a, j] = Mp[a, j]
         rhs[r + a] = -mout[o_b + passive[a]]
     _solve(A, rhs, n)
     for a in range(r):
@@ -239,10 +249,10 @@ def _law(qm, vm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, pas
         for j in range(n):
             s += mout[row * n + j] * rhs[j]
         tau[a] = s + mout[o_b + row]
-    return tau, measure, True
+    return measure, True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains, comp,
              active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
     """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed)."""
@@ -255,13 +265,20 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
     out = np.empty(n + 2)
     mout = np.empty(n_model)
     a1, a2, a3 = np.empty(n), np.empty(n), np.empty(n)
-    qs, vs = np.empty(n), np.empty(n)
+    z = np.zeros(3 * n + P.size)  # the stage's input: q, v, u, the plant's parameters
+    z[3 * n:] = P
+    zm = np.empty(2 * n)  # the model's input: the measured q, v
     q_checked = q.copy()
     estimated_at = 0
     pending = False
     e_prev, t_prev = 0.0, 0.0
     q_prev, tau_prev = np.empty(n), np.empty(r)
-    p_row, e_row = np.zeros(LP.shape[2]), np.zeros(r)
+    k = LP.shape[2]
+    p_row, e_row, tau = np.zeros(k), np.zeros(r), np.zeros(r)
+    m_p = n - r
+    V = (np.zeros((k, n)), np.zeros(k), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros(n))
+    W = (np.zeros((r, n)), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros((n, n)), np.zeros((r, r)),
+         np.zeros((r, r)), np.zeros(n))
     for i in range(n_steps + 1):
         if noisy:
             for j in range(n):
@@ -275,14 +292,16 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
                 qm[j] = ang
                 vm[j] = vm[j] + VEL[i, j]
         else:
-            qm[:] = q
-            vm[:] = v
+            for j in range(n):
+                qm[j], vm[j] = q[j], v[j]
+        for j in range(n):
+            zm[j], zm[n + j] = qm[j], vm[j]
         for c in range(3):
             for a in range(r):
                 if not np.isfinite(REF[i, c, a]):
                     return C_REF
-        tau, measure, good = _law(qm, vm, REF[i, 0], REF[i, 1], REF[i, 2], integral, dt, it, fl, gains, comp,
-                                  active, passive, rows, row_scale, mout, p_row, e_row)
+        measure, good = _law(qm, vm, zm, REF[i, 0], REF[i, 1], REF[i, 2], integral, dt, it, fl, gains, comp, active,
+                             passive, rows, row_scale, mout, p_row, e_row, tau, V, W)
         if not good:
             return C_SINGULAR
         sat = False
@@ -306,19 +325,25 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
             break
         for a in range(r):
             u[active[a]] = tau[a]
+        for j in range(n):
+            z[2 * n + j] = u[j]
         if i > 0 and i % every == 0:
             moved = 0.0
             for j in range(n):
                 moved = max(moved, abs(q[j] - q_checked[j]))
             thin = rate * h > 0.5 * fl[F_HLMAX]
             if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
-                norm = _linearization_norm(q, v, u, P, n, out)
+                for j in range(n):
+                    z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
+                norm = _linearization_norm(z, n, out, a1)
                 q_checked[:] = q
                 estimated_at = i
                 if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
                     return C_STIFF
         for s in range(m):
-            plant_stage(q, v, u, P, out)
+            for j in range(n):
+                z[j], z[n + j] = q[j], v[j]
+            plant_stage(z, out)
             for j in range(n):
                 a1[j] = out[j]
             if s == 0:
@@ -327,22 +352,24 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
                     return C_ENERGY
                 pending = True
                 e_prev, t_prev = out[n] + out[n + 1], out[n]
-                q_prev[:] = q
-                tau_prev[:] = tau
+                for j in range(n):
+                    q_prev[j] = q[j]
+                for a in range(r):
+                    tau_prev[a] = tau[a]
             for j in range(n):
-                qs[j] = q[j] + hh * v[j]
-                vs[j] = v[j] + hh * a1[j]
-            plant_stage(qs, vs, u, P, out)
+                z[j] = q[j] + hh * v[j]
+                z[n + j] = v[j] + hh * a1[j]
+            plant_stage(z, out)
             for j in range(n):
                 a2[j] = out[j]
-                qs[j] = q[j] + hh * v[j] + hh * hh * a1[j]
-                vs[j] = v[j] + hh * a2[j]
-            plant_stage(qs, vs, u, P, out)
+                z[j] = q[j] + hh * v[j] + hh * hh * a1[j]
+                z[n + j] = v[j] + hh * a2[j]
+            plant_stage(z, out)
             for j in range(n):
                 a3[j] = out[j]
-                qs[j] = q[j] + h * v[j] + h * hh * a2[j]
-                vs[j] = v[j] + h * a3[j]
-            plant_stage(qs, vs, u, P, out)
+                z[j] = q[j] + h * v[j] + h * hh * a2[j]
+                z[n + j] = v[j] + h * a3[j]
+            plant_stage(z, out)
             for j in range(n):
                 q[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
                 v[j] = v[j] + (h / 6.0) * (a1[j] + 2 * a2[j] + 2 * a3[j] + out[j])
@@ -350,13 +377,15 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
             if not (np.isfinite(q[j]) and np.isfinite(v[j])):
                 return C_FINITE
     if pending and n_steps > 0:
-        plant_stage(q, v, np.zeros(n), P, out)
+        for j in range(n):
+            z[j], z[n + j], z[2 * n + j] = q[j], v[j], 0.0
+        plant_stage(z, out)
         if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
             return C_ENERGY
     return C_OK
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def run_batch(Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it, fl, gains,
               comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, reason):
     """Every plant's run (see the module doc): logs (N, rows, ...) filled, reason (N,) the codes of :data:`REASONS`

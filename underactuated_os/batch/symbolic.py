@@ -192,8 +192,10 @@ class TapedPlants:
         return out
 
     def scalar_source(self, name: str) -> str:
-        """``name(q, v, u, params, out)``: one plant's accelerations (n), kinetic and potential energy [J] into out."""
-        return self.tape.scalar_source(name, self.outputs, self.groups)
+        """``name(z, out)``: one plant's accelerations (n), kinetic and potential energy [J] at z = (q, v, u, its
+        parameters) into out.
+        """
+        return self.tape.scalar_source(name, self.outputs, [sum(self.groups)])
 
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
@@ -233,10 +235,10 @@ class TapedModel:
         self.tape, self.outputs, self.n_outputs = t, outs, len(outs)
 
     def scalar_source(self, name: str) -> str:
-        """``name(q, v, out)``: the flattened outputs of :meth:`terms` of one state (M row-major, b, then p, J
+        """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v) (M row-major, b, then p, J
         row-major and Jdot v when there is a point) into out.
         """
-        return self.tape.scalar_source(name, self.outputs, [self.n, self.n])
+        return self.tape.scalar_source(name, self.outputs, [2 * self.n])
 
     def terms(self, q: np.ndarray, v: np.ndarray):
         n, N = self.n, q.shape[0]
