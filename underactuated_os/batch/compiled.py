@@ -1,11 +1,12 @@
 """The batch's whole run compiled (``simulate_batch(..., jit=True)``, the optional ``batch-jit`` extra): the Python
 side prepares the inputs, one numba function runs every plant's loop, and the logs are wrapped as the numpy path's.
 
-Per arm and controller model, a module is generated: the loop of :mod:`.kernel_loop` (read as text) followed by the
-arm's scalar functions recorded on tapes (:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as
-inputs; :meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in). It is written once under the
-package's ``batch/__pycache__`` (or the temporary directory when that is not writable), named by the hash of its
-text, and compiled by numba with ``cache=True``: the first process compiles (some 10 to 60 s), later ones load the
+The loop (:mod:`.kernel_loop`) is compiled once per machine (numba's cache beside it). Per arm and controller
+model, a module of two numba ``cfunc`` is generated: the arm's scalar functions recorded on tapes
+(:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as inputs;
+:meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in), which the loop calls by address. It is
+written once under the package's ``batch/__pycache__`` (or the temporary directory when that is not writable),
+named by the hash of its text, and compiled with ``cache=True``: the first process compiles, later ones load the
 machine code from numba's cache next to it.
 
 Before the loop: each distinct reference is evaluated on the run's time grid, the sensors' noise is drawn
@@ -35,7 +36,6 @@ from .symbolic import TapedPlants
 
 __all__ = ["kernel_module", "require_numba", "run_group_compiled"]
 
-_LOOP = Path(__file__).with_name("kernel_loop.py")
 _MODULES: dict[str, object] = {}  # the generated modules loaded in this process, by their text's hash
 _MARGIN = 1e-9  # the law's threshold margin (law.py)
 _ENERGY_REL, _ENERGY_ABS, _GUARD_MARGIN, _SCREEN_MARGIN = 0.05, 1e-10, 1e-12, 1e-3  # as simulate.py
@@ -62,11 +62,13 @@ def _cache_dir() -> Path:
 
 
 def kernel_module(plants: TapedPlants, law: BatchLaw):
-    """The generated module of this arm and controller model (see the module doc), loaded once per process."""
-    text = _LOOP.read_text()
-    text += "\n\n# ---- generated: the arm's plants and the controller's model\n"
-    text += "@numba.njit(cache=True, error_model=\"numpy\")\n" + plants.scalar_source("plant_stage") + "\n\n"
-    text += "@numba.njit(cache=True, error_model=\"numpy\")\n" + law.model.scalar_source("model_terms")
+    """The generated module of this arm and controller model (see the module doc), loaded once per process: its
+    ``plant_stage`` and ``model_terms`` are numba ``cfunc`` objects (``.address`` for :mod:`.kernel_loop`).
+    """
+    head = "import math\n\nimport numba\n\nfrom underactuated_os.batch.kernel_loop import SIGNATURE\n\n"
+    deco = '@numba.cfunc(SIGNATURE, cache=True, error_model="numpy")\n'
+    text = (f"{head}\n{deco}" + plants.scalar_source("plant_stage") + f"\n\n{deco}"
+            + law.model.scalar_source("model_terms"))
     key = hashlib.sha256(text.encode()).hexdigest()[:24]
     module = _MODULES.get(key)
     if module is not None:
@@ -104,6 +106,8 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     """The plants ``idx`` (all with ``m`` substeps) run by the compiled loop; their logs, or reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
+    from . import kernel_loop  # numba: only here (simulate_batch checked that it is installed)
+
     dyn = TapedPlants(group)
     module = kernel_module(dyn, law)
     ref_plant = group[0]
@@ -133,14 +137,14 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     v0 = np.array([runs[i]["v"] for i in idx], dtype=float)
     rate = np.array([steps[i].rate_max_1_s for i in idx], dtype=float)
     step_q = np.where(np.isfinite(sensing.step), sensing.step, 1.0)
-    module.run_batch(q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q,
+    kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q,
                      sensing.noisy, sensing.quantized, limit, has_limit, rate, ints, floats, gains, comp,
                      np.asarray(law.active, dtype=np.int64), np.asarray(law.passive, dtype=np.int64),
                      np.asarray(law.rows, dtype=np.int64), row_scale, law.model.n_outputs, out["q"], out["v"],
                      out["tau"], out["p"], out["error"], out["measure"], out["saturated"], reason)
     for k, i in enumerate(idx):
-        if reason[k] != module.C_OK:
-            result.rerun[i] = module.REASONS[int(reason[k])]
+        if reason[k] != kernel_loop.C_OK:
+            result.rerun[i] = kernel_loop.REASONS[int(reason[k])]
             continue
         monitor = LimitMonitor(plants[i])
         _replay_limits(monitor, out["q"][k], out["v"][k], dt)

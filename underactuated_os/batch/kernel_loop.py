@@ -1,10 +1,10 @@
-r"""The whole batched run as numba-compiled loops: the source of the module :mod:`.compiled` generates per arm.
+r"""The whole batched run as numba-compiled loops (imported only with numba installed: :mod:`.compiled`).
 
-This file is not imported: :mod:`.compiled` reads it as text and appends the arm's two generated scalar functions,
-``plant_stage(z, out)`` (a plant's accelerations, kinetic and potential energy at z = (q, v, u, its parameters):
-:meth:`~.symbolic.TapedPlants.scalar_source`) and ``model_terms(z, out)`` (the controller's model at z = (q, v):
-:meth:`~.symbolic.TapedModel.scalar_source`), which replace the two placeholders below; numba resolves them when it
-compiles, and caches the result next to the generated file.
+The arm enters as two compiled scalar functions called through their addresses (:func:`call`): the plants' stage
+``(z, out)`` (accelerations, kinetic and potential energy at z = (q, v, u, the plant's parameters):
+:meth:`~.symbolic.TapedPlants.scalar_source`) and the controller's model ``(z, out)`` (at z = (q, v):
+:meth:`~.symbolic.TapedModel.scalar_source`), generated per arm by :mod:`.compiled`. So this loop is compiled once
+per machine (numba's cache beside this file), whatever the arm.
 
 Per plant (the plants are independent: one plant's whole run, then the next), per control period, the arithmetic
 of :func:`~.simulate.simulate_batch`'s numpy path: the sensors (noise drawn in advance by
@@ -18,14 +18,35 @@ import math
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
-plant_stage = None  # replaced by the generated module's function of the arm (see the module doc)
-model_terms = None  # replaced by the generated module's function of the controller's model
+SIGNATURE = types.void(types.CPointer(types.float64), types.CPointer(types.float64))
+"""The generated functions' C signature: ``void f(const double *z, double *out)``."""
 
 C_OK, C_REF, C_SINGULAR, C_STIFF, C_ENERGY, C_FINITE = 0, 1, 2, 3, 4, 5
 REASONS = {C_REF: "a reference that is not finite", C_SINGULAR: "the controller meets a singularity threshold",
            C_STIFF: "the stiffness re-check would estimate the stiffness again",
            C_ENERGY: "the energy guard would reject a period", C_FINITE: "the state is no longer finite"}
+
+
+
+@intrinsic
+def call(typingctx, address, z, out):
+    """Call the compiled ``void f(double *z, double *out)`` at ``address`` (an integer) on the arrays' data."""
+    sig = types.void(types.intp, z, out)
+
+    def codegen(context, builder, signature, args):
+        pointer = ir.DoubleType().as_pointer()
+        fn = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), [pointer, pointer]).as_pointer())
+        za = context.make_array(signature.args[1])(context, builder, args[1])
+        oa = context.make_array(signature.args[2])(context, builder, args[2])
+        builder.call(fn, [za.data, oa.data])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
 
 # floats: the law's and the guards' constants, by index
 F_SING, F_KIN, F_MARGIN, F_EREL, F_EABS, F_GMARGIN, F_SMARGIN, F_HLMAX, F_RECHECK_RAD = range(9)
@@ -158,7 +179,7 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit, W):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _linearization_norm(z, n, out, ap):
+def _linearization_norm(stage, z, n, out, ap):
     r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
     the stage input z = (q, v, u, params) by central differences, as ``simulate._linearization_norm`` (z is
     restored; ap: work array (n)).
@@ -168,11 +189,11 @@ def _linearization_norm(z, n, out, ap):
         x = z[j]
         eps = 1e-6 * max(1.0, abs(x))
         z[j] = x + eps
-        plant_stage(z, out)
+        call(stage, z, out)
         for i in range(n):
             ap[i] = out[i]
         z[j] = x - eps
-        plant_stage(z, out)
+        call(stage, z, out)
         z[j] = x
         for i in range(n):
             sums[i] += abs((ap[i] - out[i]) / (2 * eps))
@@ -192,7 +213,7 @@ def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _law(qm, vm, zm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
+def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
          p_out, e_out, tau, V, W):
     """One period of the law for one plant: (coupling measure, good); tau (r), p_out (k), e_out (r) filled. V: the
     work arrays (J, bias, Jx, Mp, rhs), W those of :func:`_measures`.
@@ -200,7 +221,7 @@ def _law(qm, vm, zm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active,
     n, r, m, k = qm.size, it[I_R], it[I_M], it[I_K]
     J, bias, Jx, Mp, rhs = V
     A = W[3]
-    model_terms(zm, mout)
+    call(model, zm, mout)
     o_b, o_p = n * n, n * n + n
     o_J, o_c = o_p + 3, o_p + 3 + 3 * n
     for c in range(k):
@@ -227,14 +248,14 @@ def _law(qm, vm, zm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active,
     if not good:
         return measure, False
     for a in range(r):
-        e = xd[a] - p_out[rows[a]]
+        e = REF[i, 0, a] - p_out[rows[a]]
         ed = 0.0
         for j in range(n):
             ed += Jx[a, j] * vm[j]
-        ed = xdd_d[a] - ed
+        ed = REF[i, 1, a] - ed
         integral[a] = integral[a] + e * dt
         e_out[a] = e
-        acc = xddd[a] + gains[1, a] * ed + gains[0, a] * e + gains[2, a] * integral[a]
+        acc = REF[i, 2, a] + gains[1, a] * ed + gains[0, a] * e + gains[2, a] * integral[a]
         rhs[a] = acc - bias[rows[a]]
         for j in range(n):
             A[a, j] = Jx[a, j]
@@ -253,7 +274,7 @@ def _law(qm, vm, zm, xd, xdd_d, xddd, integral, dt, it, fl, gains, comp, active,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains, comp,
+def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains, comp,
              active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
     """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed)."""
     n, r = q.size, it[I_R]
@@ -300,7 +321,7 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
             for a in range(r):
                 if not np.isfinite(REF[i, c, a]):
                     return C_REF
-        measure, good = _law(qm, vm, zm, REF[i, 0], REF[i, 1], REF[i, 2], integral, dt, it, fl, gains, comp, active,
+        measure, good = _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active,
                              passive, rows, row_scale, mout, p_row, e_row, tau, V, W)
         if not good:
             return C_SINGULAR
@@ -315,11 +336,12 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
                 sat = True
             tau[a] = t
         LSAT[kp, i] = has_limit and sat
-        LQ[kp, i] = q
-        LV[kp, i] = v
-        LTAU[kp, i] = tau
-        LP[kp, i] = p_row
-        LE[kp, i] = e_row
+        for j in range(n):
+            LQ[kp, i, j], LV[kp, i, j] = q[j], v[j]
+        for a in range(r):
+            LTAU[kp, i, a], LE[kp, i, a] = tau[a], e_row[a]
+        for c in range(k):
+            LP[kp, i, c] = p_row[c]
         LMEAS[kp, i] = measure
         if i == n_steps:
             break
@@ -335,7 +357,7 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
             if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
                 for j in range(n):
                     z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
-                norm = _linearization_norm(z, n, out, a1)
+                norm = _linearization_norm(stage, z, n, out, a1)
                 q_checked[:] = q
                 estimated_at = i
                 if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
@@ -343,7 +365,7 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
         for s in range(m):
             for j in range(n):
                 z[j], z[n + j] = q[j], v[j]
-            plant_stage(z, out)
+            call(stage, z, out)
             for j in range(n):
                 a1[j] = out[j]
             if s == 0:
@@ -359,17 +381,17 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
             for j in range(n):
                 z[j] = q[j] + hh * v[j]
                 z[n + j] = v[j] + hh * a1[j]
-            plant_stage(z, out)
+            call(stage, z, out)
             for j in range(n):
                 a2[j] = out[j]
                 z[j] = q[j] + hh * v[j] + hh * hh * a1[j]
                 z[n + j] = v[j] + hh * a2[j]
-            plant_stage(z, out)
+            call(stage, z, out)
             for j in range(n):
                 a3[j] = out[j]
                 z[j] = q[j] + h * v[j] + h * hh * a2[j]
                 z[n + j] = v[j] + h * a3[j]
-            plant_stage(z, out)
+            call(stage, z, out)
             for j in range(n):
                 q[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
                 v[j] = v[j] + (h / 6.0) * (a1[j] + 2 * a2[j] + 2 * a3[j] + out[j])
@@ -379,20 +401,20 @@ def _run_one(kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_
     if pending and n_steps > 0:
         for j in range(n):
             z[j], z[n + j], z[2 * n + j] = q[j], v[j], 0.0
-        plant_stage(z, out)
+        call(stage, z, out)
         if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
             return C_ENERGY
     return C_OK
 
 
 @numba.njit(cache=True, error_model="numpy")
-def run_batch(Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it, fl, gains,
+def run_batch(stage, model, Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it, fl, gains,
               comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, reason):
     """Every plant's run (see the module doc): logs (N, rows, ...) filled, reason (N,) the codes of :data:`REASONS`
     (C_OK for the plants whose logs stand). POS, VEL: (rows, N, n) sensor noise; REF (n_refs, rows, 3, r).
     """
     for kp in range(Q0.shape[0]):
-        reason[kp] = _run_one(kp, Q0[kp].copy(), V0[kp].copy(), P[kp], h, dt, REF[ref_of[kp]], POS[:, kp],
+        reason[kp] = _run_one(stage, model, kp, Q0[kp].copy(), V0[kp].copy(), P[kp], h, dt, REF[ref_of[kp]], POS[:, kp],
                               VEL[:, kp], QSTEP[kp], noisy[kp], quant[kp], LIMIT[kp], has_limit[kp], RATE[kp], it,
                               fl, gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE,
                               LMEAS, LSAT)
