@@ -8,20 +8,33 @@ import numpy as np
 
 from ..simulation import SimulationLog, closed_loop_pole
 
-__all__ = ["plant_log"]
+__all__ = ["closed_loop_poles", "plant_log"]
+
+
+def closed_loop_poles(runs) -> dict:
+    """The closed-loop pole [rad/s] of each run's supervisor (``run["pole"]``), computed once per set of
+    controllers (the plants of a batch share them).
+    """
+    seen: dict[tuple, float | None] = {}
+    for run in runs:
+        ctrls = [c for c in run["sup"].controllers() if getattr(c, "pid", None) is not None]
+        key = tuple(id(c) for c in ctrls)
+        if key not in seen:
+            seen[key] = max(closed_loop_pole(c.pid) for c in ctrls) if ctrls else None
+        run["pole"] = seen[key]
+    return seen
 
 
 def plant_log(plant, run: dict, step, monitor, dt: float, meta0: dict, rows: dict) -> SimulationLog:
-    """The log of ``plant``'s run (``run``: its supervisor, limit and limit source; ``step``: its StepControl;
+    """The log of ``plant``'s run (``run``: its supervisor, limit, limit source and pole; ``step``: its StepControl;
     ``monitor``: its LimitMonitor, its events so far) from ``rows``: arrays q, v, tau, p, x_des, xd_des, error,
     measure, saturated of its samples.
     """
     n_rows = len(rows["q"])
     sup = run["sup"]
-    poles = [closed_loop_pole(c.pid) for c in sup.controllers() if getattr(c, "pid", None) is not None]
     lim = run["limit"]
     log = SimulationLog.empty(plant, sup, n_rows, {
-        **meta0, "engine": "pinocchio", "closed_loop_pole_rad_s": max(poles) if poles else None,
+        **meta0, "engine": "pinocchio", "closed_loop_pole_rad_s": run["pole"],
         "torque_limit_source": run["source"],
         "torque_limit_N_m": None if lim is None else [float(x) if np.isfinite(x) else None for x in lim],
         **step.meta})

@@ -36,7 +36,7 @@ from ..sizes import SizeLimits
 from .dynamics import check_kinematics, joint_axes
 from .compiled import require_numba, run_group_compiled
 from .law import BatchLaw
-from .logs import plant_log
+from .logs import closed_loop_poles, plant_log
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
 
@@ -154,6 +154,7 @@ def simulate_batch(
             limit = effort_limits(plant)
             source = None if limit is None else "urdf effort"
         runs.append({"sup": sup, "q": q, "v": v, "limit": limit, "source": source, "ref": ref})
+    closed_loop_poles(runs)
     law = BatchLaw(runs[0]["sup"].controller)
     joint_axes(plants[0])  # refuses the joints and trees the batch does not take, before anything runs
     check_kinematics(plants)

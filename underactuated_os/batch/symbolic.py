@@ -153,6 +153,21 @@ def _inertia_params(robot: Robot) -> list:
     return out
 
 
+_PLANT_TAPES: dict[tuple, tuple] = {}  # (evaluator, tape, outputs, input groups) by the arm's kinematics
+
+
+def _kinematics_key(robot: Robot) -> tuple:
+    """What the plants' tape depends on: the joints' kinds and axes, their placements and gravity."""
+    m = robot.model
+    parts = [tuple(float(x) for x in m.gravity.linear)]
+    for revolute, axis in joint_axes(robot):
+        parts.append((revolute, *axis.tolist()))
+    for i in range(1, m.njoints):
+        pl = m.jointPlacements[i]
+        parts.append(tuple(np.asarray(pl.rotation).ravel().tolist()) + tuple(np.asarray(pl.translation).tolist()))
+    return tuple(parts)
+
+
 class TapedPlants:
     r"""The forward dynamics of N plants of one arm, their parameters inputs: ``forward(q, v, u) -> (qdd, kinetic,
     potential)`` with q, v, u (N, n) and results (N, n), (N,), (N,) [J]; :meth:`scalar_source` is the same tape as
@@ -163,17 +178,20 @@ class TapedPlants:
         robot = plants[0]
         n = robot.nv
         self.n = n
-        t = Tape()
-        q, v, u = t.inputs(n), t.inputs(n), t.inputs(n)
-        params = [(t.input(), t.inputs(3), t.inputs(6)) for _ in range(n)]
-        arm, damp = t.inputs(n), t.inputs(n)
-        M, b, potential, _, _ = _recursion(robot, q, v, params)
-        for i in range(n):
-            M[i][i] = M[i][i] + arm[i]
-        qdd = _ldl_solve(M, [u[i] - b[i] - damp[i] * v[i] for i in range(n)])
-        kinetic = 0.5 * _dot(v, [_dot(M[i], v) for i in range(n)])
-        self.f = t.function(qdd + [kinetic, potential])
-        self.tape, self.outputs, self.groups = t, qdd + [kinetic, potential], [n, n, n, t.n_inputs - 3 * n]
+        key = _kinematics_key(robot)
+        if key not in _PLANT_TAPES:  # the tape depends on the kinematics only: recorded once per arm and process
+            t = Tape()
+            q, v, u = t.inputs(n), t.inputs(n), t.inputs(n)
+            params = [(t.input(), t.inputs(3), t.inputs(6)) for _ in range(n)]
+            arm, damp = t.inputs(n), t.inputs(n)
+            M, b, potential, _, _ = _recursion(robot, q, v, params)
+            for i in range(n):
+                M[i][i] = M[i][i] + arm[i]
+            qdd = _ldl_solve(M, [u[i] - b[i] - damp[i] * v[i] for i in range(n)])
+            kinetic = 0.5 * _dot(v, [_dot(M[i], v) for i in range(n)])
+            outputs = qdd + [kinetic, potential]
+            _PLANT_TAPES[key] = (t.function(outputs), t, outputs, [n, n, n, t.n_inputs - 3 * n])
+        self.f, self.tape, self.outputs, self.groups = _PLANT_TAPES[key]
         rows = []
         for p in plants:
             vals = []
@@ -203,21 +221,32 @@ class TapedPlants:
         return np.stack(out[:n], axis=1), np.array(out[n], dtype=float), np.array(out[n + 1], dtype=float)
 
 
+_MODEL_TAPES: dict[tuple, tuple] = {}  # (evaluator, tape, outputs) by the model's fingerprint and point
+
+
 class TapedModel:
     """The controller's model (its parameters folded in): ``terms(q, v) -> (M (N, n, n), b (N, n) with friction,
     p (N, 3), J (N, 3, n), Jdot v (N, 3))`` of the point at ``offset`` on joint ``joint``'s body (or None).
     """
 
     def __init__(self, robot: Robot, joint: int | None, offset: np.ndarray | None):
+        self.n = robot.nv
+        self.has_point = joint is not None
+        key = (robot.fingerprint(), joint, None if offset is None else tuple(np.asarray(offset, float).tolist()))
+        if key not in _MODEL_TAPES:  # recorded once per model, point and process
+            _MODEL_TAPES[key] = self._record(robot, joint, offset)
+        self.f, self.tape, self.outputs = _MODEL_TAPES[key]
+        self.n_outputs = len(self.outputs)
+
+    @staticmethod
+    def _record(robot: Robot, joint: int | None, offset: np.ndarray | None) -> tuple:
         n = robot.nv
-        self.n = n
         t = Tape()
         q, v = t.inputs(n), t.inputs(n)
         M, b, _, states, minus_g = _recursion(robot, q, v, _inertia_params(robot))
         arm, damp = np.asarray(robot.model.armature, float), np.asarray(robot.damping, float)
         outs = [M[i][k] + (float(arm[i]) if i == k else 0.0) for i in range(n) for k in range(n)]
         outs += [b[i] + float(damp[i]) * v[i] for i in range(n)]
-        self.has_point = joint is not None
         if joint is not None:
             R, o, _, V, A = states[joint]
             p = _add(o, _mv(R, [float(x) for x in offset]))
@@ -231,8 +260,7 @@ class TapedModel:
             w = V[:3]
             vp = _add(V[3:], _cross(w, p))
             outs += _add(_add(Ang[3:], _cross(Ang[:3], p)), _cross(w, vp))
-        self.f = t.function(outs)
-        self.tape, self.outputs, self.n_outputs = t, outs, len(outs)
+        return t.function(outs), t, outs
 
     def scalar_source(self, name: str) -> str:
         """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v) (M row-major, b, then p, J
