@@ -11,12 +11,16 @@ import importlib.util
 
 import numpy as np
 import pytest
-from support.batch import assert_same_log, perturbed
+from support.batch import assert_close_records, assert_same_log, perturbed
 from support.robots import edited_robot
 
 import underactuated_os as uos
 from underactuated_os.batch import BatchUnsupported, simulate_batch
+from underactuated_os.batch.law import BatchLaw
+from underactuated_os.batch.symbolic import TapedPlants
 from underactuated_os.coordinates import Cartesian, JointCoordinates, Stack
+from underactuated_os.studies.robustness import Perturbation, SerialExecutor, batched, robustness_campaign
+from underactuated_os.studies.robustness.friction_axes import plant_friction
 from underactuated_os.studies.robustness.scenarios import SCENARIOS, StepScenario
 
 pytest.importorskip("numba")
@@ -143,14 +147,12 @@ def test_guards_send_plants_to_simulate(arai, monkeypatch, constant, reason):
 
 def test_generated_module_is_shared_by_perturbed_plants(arai):
     """The plants' parameters are inputs: other perturbations reuse the arm's generated module (no new compile)."""
-    sc = StepScenario(duration_s=0.01)
-    sup, q0 = sc.setup(arai.copy(), "nominal")
-    simulate_batch(perturbed(arai, np.random.default_rng(6), 2), sup, q0, None, 0.01, 0.002, jit=True)
-    before = dict(compiled._MODULES)
-    simulate_batch(perturbed(arai, np.random.default_rng(7), 3, size=0.1), sup, q0, None, 0.01, 0.002, jit=True)
-    assert compiled._MODULES == before and len(before) >= 1
-    for module in before.values():
-        assert module.__file__.endswith(".py") and "uos_batch_" in module.__file__
+    sup, _ = StepScenario(duration_s=0.01).setup(arai.copy(), "nominal")
+    law = BatchLaw(sup.controller)
+    first = compiled.kernel_module(TapedPlants(perturbed(arai, np.random.default_rng(6), 2)), law)
+    again = compiled.kernel_module(TapedPlants(perturbed(arai, np.random.default_rng(7), 3, size=0.1)), law)
+    assert again is first and "uos_batch_" in first.__file__
+    assert first.plant_stage.address != first.model_terms.address
 
 
 def test_missing_numba_is_refused(arai, monkeypatch):
@@ -159,3 +161,27 @@ def test_missing_numba_is_refused(arai, monkeypatch):
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "numba" else real(name, *a))
     with pytest.raises(BatchUnsupported, match="batch-jit"):
         simulate_batch([arai], sup, q0, None, 0.01, 0.002, jit=True)
+
+
+def test_dry_friction_is_refused(arai, monkeypatch):
+    """The batch integrates viscous friction only: a plant with dry friction is refused (simulate runs it event-exact),
+    and a campaign's chunk runs its dry-friction runs one by one, the others as a batch, with the per-run records.
+    """
+    sup, q0 = StepScenario(duration_s=0.01).setup(arai.copy(), "nominal")
+    rough = arai.perturbed(name="rough", dry_friction=plant_friction(arai, {"passive_coulomb": 0.05}))
+    for jit in (False, True):
+        with pytest.raises(BatchUnsupported, match="dry friction"):
+            simulate_batch([arai, rough], sup, q0, None, 0.01, 0.002, jit=jit)
+    sizes = []
+
+    def spy(plants, *args, **kwargs):
+        sizes.append(len(plants))
+        return simulate_batch(plants, *args, **kwargs)
+
+    monkeypatch.setattr(batched, "simulate_batch", spy)
+    scenario = StepScenario(duration_s=0.1, settle_s=0.05, window_s=0.05)
+    perts = [Perturbation("mass", 0.3), Perturbation("passive_coulomb", 0.05)]
+    runs = {b: robustness_campaign(arai, scenario, perts, 8, seed=3, executor=SerialExecutor(), batch=b,
+                                   chunk_size=16) for b in (False, "jit")}
+    assert sizes == [8] and len(runs["jit"].records) == 9
+    assert_close_records(runs[False].records, runs["jit"].records)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -36,3 +38,19 @@ def assert_same_log(a, b, tol: float = 1e-9) -> None:
             assert ea[key] == (pytest.approx(eb[key], abs=tol) if isinstance(eb[key], float) else eb[key]), key
     assert a.meta == b.meta
     assert a.component_names == b.component_names and a.active_components == b.active_components
+
+
+def assert_close_records(a, b, path: str = "") -> None:
+    """Nested records (dicts, lists, numbers) equal, their floats to 1e-9 (relative or absolute)."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for k in a:
+            assert_close_records(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_close_records(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), (path, a, b)
+    else:
+        assert a == b, (path, a, b)

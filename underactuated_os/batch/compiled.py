@@ -5,9 +5,9 @@ The loop (:mod:`.kernel_loop`) is compiled once per machine (numba's cache besid
 model, a module of two numba ``cfunc`` is generated: the arm's scalar functions recorded on tapes
 (:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as inputs;
 :meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in), which the loop calls by address. It is
-written once under the package's ``batch/__pycache__`` (or the temporary directory when that is not writable),
-named by the hash of its text, and compiled with ``cache=True``: the first process compiles, later ones load the
-machine code from numba's cache next to it.
+written once under the user's cache directory (``~/.cache/underactuated_os/batch``, or the temporary directory
+when that is not writable), named by the hash of its text, and compiled with ``cache=True``: the first process
+compiles, later ones load the machine code from numba's cache next to it.
 
 Before the loop: each distinct reference is evaluated on the run's time grid, the sensors' noise is drawn
 (:class:`~.sensing.BatchSensors`), the limits and the stiffness state of every plant are gathered. After it: the
@@ -49,16 +49,19 @@ def require_numba() -> None:
 
 
 def _cache_dir() -> Path:
-    here = Path(__file__).parent / "__pycache__"
-    try:
-        here.mkdir(exist_ok=True)
-        if os.access(here, os.W_OK):
-            return here
-    except OSError:
-        pass
-    out = Path(tempfile.gettempdir()) / "underactuated_os_batch"
-    out.mkdir(exist_ok=True)
-    return out
+    """Where the generated modules go: the user's cache (``$XDG_CACHE_HOME`` or ``~/.cache``, then
+    ``underactuated_os/batch``), else the temporary directory; numba's cache of each goes beside it.
+    """
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    for base in (Path(root), Path(tempfile.gettempdir())):
+        out = base / "underactuated_os" / "batch"
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(out, os.W_OK):
+            return out
+    raise OSError("no writable cache directory for the batch's generated modules (set XDG_CACHE_HOME)")
 
 
 def kernel_module(plants: TapedPlants, law: BatchLaw):
@@ -137,11 +140,12 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     v0 = np.array([runs[i]["v"] for i in idx], dtype=float)
     rate = np.array([steps[i].rate_max_1_s for i in idx], dtype=float)
     step_q = np.where(np.isfinite(sensing.step), sensing.step, 1.0)
-    kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q,
-                     sensing.noisy, sensing.quantized, limit, has_limit, rate, ints, floats, gains, comp,
-                     np.asarray(law.active, dtype=np.int64), np.asarray(law.passive, dtype=np.int64),
-                     np.asarray(law.rows, dtype=np.int64), row_scale, law.model.n_outputs, out["q"], out["v"],
-                     out["tau"], out["p"], out["error"], out["measure"], out["saturated"], reason)
+    kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, q0, v0, dyn.param_rows, dt / m, dt,
+                          REF, ref_of, sensing.pos, sensing.vel, step_q, sensing.noisy, sensing.quantized, limit,
+                          has_limit, rate, ints, floats, gains, comp, np.asarray(law.active, dtype=np.int64),
+                          np.asarray(law.passive, dtype=np.int64), np.asarray(law.rows, dtype=np.int64), row_scale,
+                          law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
+                          out["saturated"], reason)
     for k, i in enumerate(idx):
         if reason[k] != kernel_loop.C_OK:
             result.rerun[i] = kernel_loop.REASONS[int(reason[k])]

@@ -274,8 +274,8 @@ def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, p
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains, comp,
-             active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
+def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl,
+             gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
     """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed)."""
     n, r = q.size, it[I_R]
     n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
@@ -408,8 +408,8 @@ def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quan
 
 
 @numba.njit(cache=True, error_model="numpy")
-def run_batch(stage, model, Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it, fl, gains,
-              comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, reason):
+def run_batch(stage, model, Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, noisy, quant, LIMIT, has_limit, RATE, it,
+              fl, gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, reason):
     """Every plant's run (see the module doc): logs (N, rows, ...) filled, reason (N,) the codes of :data:`REASONS`
     (C_OK for the plants whose logs stand). POS, VEL: (rows, N, n) sensor noise; REF (n_refs, rows, 3, r).
     """

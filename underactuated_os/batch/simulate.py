@@ -13,7 +13,7 @@ raise at a singularity, the guard would reject a period, the automatic substeps 
 finite, a threshold is met within round-off) is run again from the start by ``simulate`` itself, so every plant's
 log and error are the scalar run's (:attr:`BatchResult.rerun` says which and why). What the batch does not run at
 all (brakes, launches, the brake and switch policies, path tracking and point-to-point supervisors, the adaptive
-controller, other engines, branched arms, other joints) is refused up front with
+controller, other engines, branched arms, other joints, plants with dry friction) is refused up front with
 :class:`~underactuated_os.exceptions.BatchUnsupported`, which names what to use instead.
 """
 
@@ -33,8 +33,8 @@ from ..simulation.limits import LimitMonitor, effort_limits
 from ..simulation.run_size import check_run_size
 from ..simulation.simulator import prepare_run
 from ..sizes import SizeLimits
-from .dynamics import check_kinematics, joint_axes
 from .compiled import require_numba, run_group_compiled
+from .dynamics import check_kinematics, joint_axes
 from .law import BatchLaw
 from .logs import closed_loop_poles, plant_log
 from .sensing import BatchSensors
@@ -144,6 +144,10 @@ def simulate_batch(
         raise BatchUnsupported("reference", f"{len(reference)} references", f"one or {N}", "Pass one per plant.")
     runs = []
     for i, plant in enumerate(plants):
+        if plant.dry_friction is not None:
+            raise BatchUnsupported("plants", plant.name, "plants without dry friction (the batch integrates viscous "
+                                   "friction only; stick-slip is event-exact in simulate)",
+                                   "Run plants with dry friction with simulate(...) per plant.")
         ctrl, ref = _supervisor_of(controller, reference, i)
         sup, q, v, limit, n_steps, _ = prepare_run(plant, ctrl, q0s[i], None if v0s is None else v0s[i], duration,
                                                    control_dt, substeps, reference=ref, torque_limit=tlimits[i],

@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 
 from ...batch import BatchUnsupported, simulate_batch
+from .friction_axes import FRICTION_AXES
 from .hardware_axes import HARDWARE_AXES
 from .runner import RUN_ERRORS, ChunkTask, execute_run, run_head, run_inputs, run_record
 
@@ -23,8 +24,10 @@ MIN_BATCH = 8
 
 
 def _batchable(spec) -> bool:
-    # the hardware axes (motors, encoders, delays, perturbations) run through simulate's Hardware: one by one
-    return spec.perturbation.controller == "nominal" and spec.perturbation.axis not in HARDWARE_AXES
+    # the hardware axes (motors, encoders, delays, perturbations) run through simulate's Hardware, the dry-friction
+    # axes through its event-exact stick-slip: one by one
+    return (spec.perturbation.controller == "nominal" and spec.perturbation.axis not in HARDWARE_AXES
+            and spec.perturbation.axis not in FRICTION_AXES)
 
 
 def run_chunk_batched(task: ChunkTask, jit: bool = False) -> dict:
