@@ -121,7 +121,7 @@ def _gram(X, G, r, n):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit, W):
+def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit, W, X):
     """(whether the kinematic measure reaches ``kin_limit`` and is positive, the coupling measure) of J_x (r, n) and
     M_p (m, n), as :meth:`~.law.BatchLaw.measures`; W the work arrays (Jn, S, Mn, A, G, L, x).
     """
@@ -170,21 +170,116 @@ def _measures(Jx, Mp, r, m, n, use_scale, row_scale, kin_limit, W):
         if bad or not det_g > 1e-24:
             return kin_ok, 0.0
         return kin_ok, abs(det_a) / math.sqrt(det_g)
-    _, s, Vt = np.linalg.svd(Jn)
-    C = Mn @ Vt[r:].T.copy()
-    measure = np.linalg.svd(C)[1][-1]
-    if bad or s[-1] <= 1e-12:
-        measure = 0.0
-    return kin_ok, measure
+    return kin_ok, _null_space_measure(Jn, Mn, r, m, n, bad, X)
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _linearization_norm(stage, z, n, out, ap):
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _min_eig(A, B, m):
+    """The smallest eigenvalue of the symmetric A (m, m), by cyclic Jacobi rotations on the work array B."""
+    for i in range(m):
+        for j in range(m):
+            B[i, j] = A[i, j]
+    for _ in range(60):
+        off, scale = 0.0, 0.0
+        for i in range(m):
+            scale += B[i, i] * B[i, i]
+            for j in range(i + 1, m):
+                off += B[i, j] * B[i, j]
+        if off <= 1e-32 * scale or off == 0.0:
+            break
+        for p in range(m):
+            for q in range(p + 1, m):
+                if B[p, q] == 0.0:
+                    continue
+                theta = (B[q, q] - B[p, p]) / (2.0 * B[p, q])
+                t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                if theta < 0:
+                    t = -t
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(m):
+                    bkp, bkq = B[k, p], B[k, q]
+                    B[k, p], B[k, q] = c * bkp - s * bkq, s * bkp + c * bkq
+                for k in range(m):
+                    bpk, bqk = B[p, k], B[q, k]
+                    B[p, k], B[q, k] = c * bpk - s * bqk, s * bpk + c * bqk
+    low = B[0, 0]
+    for i in range(1, m):
+        low = min(low, B[i, i])
+    return low
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _null_space_measure(Jn, Mn, r, m, n, bad, X):
+    """The coupling measure of two or more passive joints, as :meth:`~.law.BatchLaw.measures`: the smallest
+    singular value of M_p's normalized rows on the null space of J_x's normalized rows (a Householder QR of
+    J_x^T gives its orthonormal basis), 0 where J_x is singular (its smallest singular value below 3e-8: a
+    conservative bound, such plants go to ``simulate``). X: the work arrays (Q, H, v, C, CC, B).
+    """
+    Q, H, hv, C, CC, B = X
+    for i in range(r):
+        for j in range(r):
+            s = 0.0
+            for c in range(n):
+                s += Jn[i, c] * Jn[j, c]
+            CC[i, j] = s
+    if bad or _min_eig(CC, B, r) <= 1e-15:
+        return 0.0
+    for i in range(n):
+        for j in range(n):
+            Q[i, j] = 1.0 if i == j else 0.0
+        for j in range(r):
+            H[i, j] = Jn[j, i]
+    for j in range(r):
+        norm = 0.0
+        for i in range(j, n):
+            norm += H[i, j] * H[i, j]
+        norm = math.sqrt(norm)
+        alpha = -norm if H[j, j] > 0 else norm
+        vv = 0.0
+        for i in range(j, n):
+            hv[i] = H[i, j]
+        hv[j] -= alpha
+        for i in range(j, n):
+            vv += hv[i] * hv[i]
+        if vv == 0.0:
+            continue
+        for c in range(j, r):
+            f = 0.0
+            for i in range(j, n):
+                f += hv[i] * H[i, c]
+            f *= 2.0 / vv
+            for i in range(j, n):
+                H[i, c] -= f * hv[i]
+        for k in range(n):
+            f = 0.0
+            for i in range(j, n):
+                f += Q[k, i] * hv[i]
+            f *= 2.0 / vv
+            for i in range(j, n):
+                Q[k, i] -= f * hv[i]
+    for a in range(m):
+        for c in range(n - r):
+            s = 0.0
+            for i in range(n):
+                s += Mn[a, i] * Q[i, r + c]
+            C[a, c] = s
+    for a in range(m):
+        for b in range(m):
+            s = 0.0
+            for c in range(n - r):
+                s += C[a, c] * C[b, c]
+            CC[a, b] = s
+    return math.sqrt(max(_min_eig(CC, B, m), 0.0))
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _linearization_norm(stage, z, n, out, ap, sums):
     r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
     the stage input z = (q, v, u, params) by central differences, as ``simulate._linearization_norm`` (z is
     restored; ap: work array (n)).
     """
-    sums = np.zeros(n)
+    sums[:] = 0.0
     for j in range(2 * n):
         x = z[j]
         eps = 1e-6 * max(1.0, abs(x))
@@ -197,7 +292,10 @@ def _linearization_norm(stage, z, n, out, ap):
         z[j] = x
         for i in range(n):
             sums[i] += abs((ap[i] - out[i]) / (2 * eps))
-    return max(1.0, sums.max())
+    big = 1.0
+    for i in range(n):
+        big = max(big, sums[i])
+    return big
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -214,7 +312,7 @@ def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
-         p_out, e_out, tau, V, W):
+         p_out, e_out, tau, V, W, X):
     """One period of the law for one plant: (coupling measure, good); tau (r), p_out (k), e_out (r) filled. V: the
     work arrays (J, bias, Jx, Mp, rhs), W those of :func:`_measures`.
     """
@@ -243,7 +341,7 @@ def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, p
     for a in range(m):
         for j in range(n):
             Mp[a, j] = mout[passive[a] * n + j]
-    kin_ok, measure = _measures(Jx, Mp, r, m, n, it[I_USE_SCALE] != 0, row_scale, fl[F_KIN] * (1 + fl[F_MARGIN]), W)
+    kin_ok, measure = _measures(Jx, Mp, r, m, n, it[I_USE_SCALE] != 0, row_scale, fl[F_KIN] * (1 + fl[F_MARGIN]), W, X)
     good = kin_ok and measure >= fl[F_SING] * (1 + fl[F_MARGIN]) and measure > 0
     if not good:
         return measure, False
@@ -276,30 +374,38 @@ def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, p
 @numba.njit(cache=True, error_model="numpy")
 def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl,
              gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
-    """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed)."""
-    n, r = q.size, it[I_R]
-    n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
-    hh = 0.5 * h
-    integral = np.zeros(r)
-    qm, vm, prev = np.empty(n), np.empty(n), np.empty(n)
-    u = np.zeros(n)
-    out = np.empty(n + 2)
-    mout = np.empty(n_model)
-    a1, a2, a3 = np.empty(n), np.empty(n), np.empty(n)
+    """Plant kp's whole run from (q, v), logged into row kp of the log arrays; its reason code (C_OK: it stayed).
+    The work arrays are allocated here, the periods run in :func:`_loop`.
+    """
+    n, r, k = q.size, it[I_R], LP.shape[2]
+    m_p, big = n - r, max(n, 1)
     z = np.zeros(3 * n + P.size)  # the stage's input: q, v, u, the plant's parameters
     z[3 * n:] = P
-    zm = np.empty(2 * n)  # the model's input: the measured q, v
-    q_checked = q.copy()
-    estimated_at = 0
-    pending = False
-    e_prev, t_prev = 0.0, 0.0
-    q_prev, tau_prev = np.empty(n), np.empty(r)
-    k = LP.shape[2]
-    p_row, e_row, tau = np.zeros(k), np.zeros(r), np.zeros(r)
-    m_p = n - r
+    vec = (np.zeros(r), np.empty(n), np.empty(n), np.empty(n), np.zeros(n), np.empty(n + 2), np.empty(n_model),
+           np.empty(n), np.empty(n), np.empty(n), z, np.empty(2 * n), q.copy(), np.empty(n), np.empty(r), np.zeros(k),
+           np.zeros(r), np.zeros(r), np.zeros(n))
     V = (np.zeros((k, n)), np.zeros(k), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros(n))
     W = (np.zeros((r, n)), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros((n, n)), np.zeros((r, r)),
          np.zeros((r, r)), np.zeros(n))
+    X = (np.zeros((n, n)), np.zeros((n, max(r, 1))), np.zeros(n), np.zeros((big, big)), np.zeros((big, big)),
+         np.zeros((big, big)))
+    return _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl,
+                 gains, comp, active, passive, rows, row_scale, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, vec, V, W, X)
+
+
+@numba.njit(cache=True, error_model="numpy", _nrt=False)
+def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl, gains,
+          comp, active, passive, rows, row_scale, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, vec, V, W, X):
+    """The periods of :func:`_run_one` on its work arrays ``vec``, V, W, X, compiled without numba's reference
+    counting (nothing is allocated here: some 30 % of the loop's time saved on small arms).
+    """
+    integral, qm, vm, prev, u, out, mout, a1, a2, a3, z, zm, q_checked, q_prev, tau_prev, p_row, e_row, tau, sums = vec
+    n, r, k = q.size, it[I_R], LP.shape[2]
+    n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
+    hh = 0.5 * h
+    estimated_at = 0
+    pending = False
+    e_prev, t_prev = 0.0, 0.0
     for i in range(n_steps + 1):
         if noisy:
             for j in range(n):
@@ -322,7 +428,7 @@ def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quan
                 if not np.isfinite(REF[i, c, a]):
                     return C_REF
         measure, good = _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active,
-                             passive, rows, row_scale, mout, p_row, e_row, tau, V, W)
+                             passive, rows, row_scale, mout, p_row, e_row, tau, V, W, X)
         if not good:
             return C_SINGULAR
         sat = False
@@ -357,8 +463,9 @@ def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quan
             if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
                 for j in range(n):
                     z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
-                norm = _linearization_norm(stage, z, n, out, a1)
-                q_checked[:] = q
+                norm = _linearization_norm(stage, z, n, out, a1, sums)
+                for j in range(n):
+                    q_checked[j] = q[j]
                 estimated_at = i
                 if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
                     return C_STIFF
