@@ -153,7 +153,7 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress line per chunk, no progress bar")
     s.add_argument("--batch", choices=("off", "numpy", "jit"), default="off",
                    help="run each chunk's step/ramp runs of the nominal controller together (simulate_batch; the same "
-                        "records); jit: their periods compiled by numba (the batch-jit extra). Default off")
+                        "records); jit: their whole runs compiled by numba (the batch-jit extra). Default off")
     add_limits_arg(s)
     s.set_defaults(func=_cmd_robustness)
     return s

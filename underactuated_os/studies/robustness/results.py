@@ -210,8 +210,9 @@ def robustness_campaign(
             planned (:func:`campaign_size`).
         batch: run each chunk's nominal-controller, undelayed runs of a step or ramp scenario together with
             :func:`underactuated_os.batch.simulate_batch` (the records are the same; default one chunk per worker,
-            at most 1024 runs), the others one by one; ``"jit"``: the same with the batch's periods compiled by
-            numba (the ``batch-jit`` extra; a compilation of some seconds per worker, for large campaigns).
+            at most 1024 runs), the others one by one (also the dry-friction axes); ``"jit"``: the same with the
+            batch's whole run compiled by numba (the ``batch-jit`` extra; compiled once per machine and cached,
+            some 0.5 s per worker afterwards).
 
     Returns:
         The :class:`CampaignResult` of every run (the resumed ones included).
