@@ -257,3 +257,19 @@ def test_jit_periods_equal_numpy(arai):
     compiled = simulate_batch(plants, sup, q0, None, sc.duration_s, sc.control_dt_s, jit=True)
     for a, b in zip(plain.logs, compiled.logs, strict=True):
         _same_log(a, b, tol=1e-12)
+
+
+@pytest.mark.parametrize("what", ["friction_compensation", "locked_joints"])
+def test_law_features_the_batch_lacks_are_refused(arai, what):
+    """A dry-friction compensation or locked passive joints change simulate's torques (1.9 N m with a 0.2 N m
+    compensation on arai2dof): the batch refuses them rather than ignoring them."""
+    from underactuated_os.controllers import FrictionCompensation
+
+    sc = _short_step()
+    sup, q0 = sc.setup(arai.copy(), "nominal")
+    if what == "friction_compensation":
+        sup.controller.friction_compensation = FrictionCompensation(uos.load_robot("arai2dof", friction=0.2))
+    else:
+        sup.controller.locked_joints = ("joint2",)
+    with pytest.raises(BatchUnsupported, match=what):
+        uos.simulate_batch([arai.copy()], sup, q0, None, 0.1, sc.control_dt_s)

@@ -34,13 +34,21 @@ class BatchLaw:
 
     Raises:
         BatchUnsupported: coordinates other than Cartesian tip components and joint positions, a controller whose
-            model changes while it runs (the adaptive one), an arm the batched dynamics do not take.
+            model changes while it runs (the adaptive one), an arm the batched dynamics do not take, a dry-friction
+            compensation or locked passive joints.
     """
 
     def __init__(self, ctrl: OperationalSpaceController):
         if type(ctrl).model_terms is not OperationalSpaceController.model_terms:
             raise BatchUnsupported("controller", type(ctrl).__name__, "a controller on a fixed model (this one "
                                    "changes its model while it runs)", "Run it with simulate(...) per plant.")
+        if ctrl.friction_compensation is not None:
+            raise BatchUnsupported("friction_compensation", ctrl.friction_compensation, "a controller without dry-"
+                                   "friction compensation (the batched law has none)",
+                                   "Run it with simulate(...) per plant, or pass friction_compensation=None.")
+        if ctrl.locked_joints:
+            raise BatchUnsupported("locked_joints", list(ctrl.locked_joints), "no locked passive joints",
+                                   "Run it with simulate(...) per plant.")
         robot = ctrl.robot
         self.ctrl = ctrl
         self.robot = robot
