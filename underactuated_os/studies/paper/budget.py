@@ -34,7 +34,8 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "match_sentence", "run_budget", "run_hardware_like"]
+__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "kind_of", "match_sentence", "paper_number_m", "run_budget",
+           "run_hardware_like"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
@@ -71,18 +72,20 @@ PATH_DURATION_S = 6.0
 """Longest path run [s], as the nominal runs': each stops at its path's end (lambda > 1)."""
 
 
-def _paper(key: str) -> float:
+def paper_number_m(key: str) -> float:
+    """The paper's hardware number for ``key`` [m]."""
     if key in EXPERIMENTS:
         return float(EXPERIMENTS[key].paper_steady_error_m)
     return float(PATH_EXPERIMENTS[key][3])
 
 
-def _kind(key: str) -> str:
+def kind_of(key: str) -> str:
+    """``"path"`` or ``"step"``."""
     return "path" if key in PATH_EXPERIMENTS else "step"
 
 
 def _step_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot) -> tuple[dict, SimulationLog]:
-    s = setup_experiment(key, robot=model)
+    s = setup_experiment(key, robot=model, pole_rad_s=assumptions.pole_rad_s)
     run = assumptions.effects(model, effects)
     s.plant = run.plant(s.plant)
     log = s.simulate(hardware=run.hardware)
@@ -102,6 +105,7 @@ def _path_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
     brakes = Brakes(engaged=True, release_at=LAUNCH_S, release_delay=run.brake_release_delay_s,
                     engage_delay=run.brake_engage_delay_s)
     entry, log, tracker = run_path_experiment(model, path, speed=SPEED_M_S, offset=offset, predict=False,
+                                              pole_rad_s=assumptions.pole_rad_s,
                                               duration=PATH_DURATION_S, plant=run.plant(model),
                                               simulate_kwargs={"hardware": run.hardware, "brakes": brakes})
     rel = log.t >= LAUNCH_S - 1e-12
@@ -123,7 +127,7 @@ def run_hardware_like(key: str, effects=EFFECTS, *, assumptions: HardwareAssumpt
     The numbers: ``measured_m`` (from the encoders) and ``true_m`` (from the true state), see the module doc.
     """
     model = load_robot("arai2dof") if model is None else model
-    if _kind(key) == "step":
+    if kind_of(key) == "step":
         return _step_run(key, effects, assumptions, model)
     numbers, log, _ = _path_run(key, effects, assumptions, model)
     return numbers, log
@@ -190,7 +194,7 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
                             "hardware-like plant", "experiments": {}}
     for key in keys:
         t0 = time.perf_counter()
-        kind = _kind(key)
+        kind = kind_of(key)
         effects = [e for e in (EFFECTS if full else FAST_EFFECTS[kind]) if kind == "path" or e != "brake_delay"]
         n_seeds = seeds if kind == "step" else 1  # a path's largest deviation is met in motion, not a draw at rest
         runs = [run_hardware_like(key, EFFECTS, model=model,
@@ -202,10 +206,10 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
         all_numbers = {**all_numbers, "seeds": n_seeds, "measured_range_m": [min(measured), max(measured)],
                        "true_range_m": [min(true), max(true)]}
         budget = {e: run_hardware_like(key, (e,), assumptions=assumptions, model=model)[0] for e in effects}
-        entry = {"paper_m": _paper(key), "metric": "steady error" if kind == "step" else "max deviation after release",
+        entry = {"paper_m": paper_number_m(key), "metric": "steady error" if kind == "step" else "max deviation after release",
                  "all": all_numbers, "budget": budget,
                  "not_in_budget": [e for e in EFFECTS if e not in budget],
-                 "ratio_to_paper": all_numbers["measured_m"] / _paper(key)}
+                 "ratio_to_paper": all_numbers["measured_m"] / paper_number_m(key)}
         entry["dominant_effect"] = _dominant(budget)
         entry["match"] = match_sentence(key, entry, assumptions)
         entry["within_factor_3"] = bool(1 / 3 <= entry["ratio_to_paper"] <= 3)
@@ -228,7 +232,7 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
 def _plot(out: Path, key: str, log: SimulationLog, model: Robot, nominal: SimulationLog | None) -> str:
     name = f"{key}_hardware.png"
     label = "nominal run (ideal hardware)"
-    if _kind(key) == "step":
+    if kind_of(key) == "step":
         if nominal is None:
             nominal = run_hardware_like(key, (), model=model)[1]
         exp = EXPERIMENTS[key]

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 from ...model import DryFriction, Robot
 from ...simulation import Encoder, Hardware, Motor
 
-__all__ = ["ASSUMPTIONS", "EFFECTS", "HardwareAssumptions", "RunEffects"]
+__all__ = ["ASSUMPTIONS", "EFFECTS", "PAPER_FACTS", "HardwareAssumptions", "PaperFact", "RunEffects"]
 
 EFFECTS = ("encoders", "friction", "brake_delay", "torque_noise", "torque_lag")
 """The effects of the error budget, each switched on alone and then all together."""
@@ -62,6 +62,10 @@ class HardwareAssumptions:
             joint (one step of a 12-bit DAC over +-50 N m is 0.024 N m).
         torque_time_constant_s: joint 1's first-order torque response [s]: a DC motor's electrical time constant
             L/R behind a current amplifier, about 1 ms.
+        pole_rad_s: the triple pole of the PID loop of every hardware-like run, steps and paths [rad/s]: the paper
+            says only that the gains give a triple root (Sec. V-B) and gives no gain for the path law (eq. (22)); the
+            nominal runs' 10 rad/s (a 5 cm step settles in about 1 s with a peak torque of about 30 N m, within what
+            a 100:1 harmonic drive of this size delivers).
         seed: the torque noise's seed.
     """
 
@@ -77,6 +81,7 @@ class HardwareAssumptions:
     brake_engage_delay_s: float = 0.02
     torque_noise_std_N_m: float = 0.05
     torque_time_constant_s: float = 0.001
+    pole_rad_s: float = 10.0
     seed: int = 0
 
     def to_json(self) -> dict:
@@ -145,6 +150,59 @@ class RunEffects:
         """The simulated arm with this run's dry friction (``plant`` itself without)."""
         return plant if self.friction is None else plant.copy(dry_friction=self.friction)
 
+
+@dataclass(frozen=True)
+class PaperFact:
+    """One thing the paper states about its experimental arm or how it measured, and what our runs do about it.
+
+    Attributes:
+        topic: what it is about.
+        paper: what the paper says (quoted or closely paraphrased).
+        where: the section, table or equation.
+        ours: what the hardware-like runs use, and whether it is the paper's value or our assumption.
+    """
+
+    topic: str
+    paper: str
+    where: str
+    ours: str
+
+
+PAPER_FACTS: tuple[PaperFact, ...] = (
+    PaperFact("position sensors", "each active joint has an actuator and a position sensor (e.g., an encoder); each "
+              "passive joint a holding brake and a position sensor", "Sec. I",
+              "encoders on both joints; their resolution is not given: assumed (motor encoder behind the drive on "
+              "joint 1, directly on joint 2)"),
+    PaperFact("drive", "joint 1: a dc servo motor with a harmonic-drive gear", "Sec. V-A",
+              "ratio not given: assumed 100:1; its dry friction assumed (the paper reports none)"),
+    PaperFact("brake", "joint 2: electromagnetic brake; because of the time delay in the brake operation the passive "
+              "joints cannot stop at an exact angle", "Sec. V-A, II-C", "delay not given: assumed 20 ms"),
+    PaperFact("model parameters", "m1 = 2.0 kg, m2 = 1.0 kg, L = 0.3 m, D1 = 2.2 N m s/rad, J_M = 0.24 kg m^2, "
+              "calculated or determined experimentally in advance", "Table I, Sec. V-D", "the same (arai2dof)"),
+    PaperFact("passive friction", "'when the friction of the passive joint is negligibly small' (the condition of "
+              "eq. (26))", "Sec. IV-B", "small: 0.01 N m"),
+    PaperFact("velocity", "measured values of the joint angle and velocity are substituted in the law; x and x' are "
+              "measured values", "Sec. II-B, IV-B", "how velocity was measured is not given: backward differences "
+              "of the encoder readings assumed"),
+    PaperFact("sampling", "sampling interval 2 ms (16-MHz i80386 + 80387)", "Sec. V-B", "2 ms, as the paper"),
+    PaperFact("gains", "the feedback gains are set so that the pole of the system is a triple root (Fig. 6); no "
+              "value, and none for the path law", "Sec. V-B, eq. (22)", "triple pole at 10 rad/s assumed"),
+    PaperFact("step error", "the measured value of the active component converges to the reference; 'the error "
+              "from the reference after the convergence' is 0.14 / 0.08 mm; with the payload 'the error of the "
+              "active components after the step response' x 0.18, y 0.24 mm; one run each", "Sec. V-B, V-D",
+              "the error of the encoder-measured active component after convergence (the instant is not given: max "
+              "over the last 1 s of the 3 s run; a stuck arm's error is constant there)"),
+    PaperFact("path error", "'the maximum deviation is 0.29 mm in Fig. 10(a), and 0.72 mm in Fig. 10(b)'", "Sec. V-E",
+              "the largest encoder-measured normal deviation after release, to the path's end"),
+    PaperFact("path start", "the passive joint is fixed and the active joint accelerated; path tracking begins when "
+              "the brake is released; y0 = 0, y0' = 0.7 m/s", "Sec. V-E",
+              "release commanded at the planned path start; the tracking law starts when the brake is free"),
+    PaperFact("final passive velocity", "the final velocity of the passive components is generally not zero; in the "
+              "experiments the passive joints were forced to stop with the brake (the instant is not given)",
+              "Sec. II-C", "steps run with the brake released (joint 2's friction stops it); not modelled"),
+)
+"""What the paper states about its arm and its measurements (each with its place), beside what our runs use: the
+paper gives no resolution, friction, delay or gain value, so those stay stated assumptions."""
 
 ASSUMPTIONS = HardwareAssumptions()
 """The assumptions of the main job's hardware-like runs."""

@@ -1,0 +1,227 @@
+r"""What would have to be true of the hardware for each hardware-like entry to match the paper, as numbers.
+
+For every entry of :data:`~.budget.BUDGET_KEYS`, each assumption that sets its level (:data:`SWEEPS`: joint 1's
+Coulomb friction, joint 2's encoder resolution, the brake's release delay, the pole the paper does not give) is
+swept over its plausible range with every other assumption at :data:`~.hardware_like.ASSUMPTIONS`, all effects on.
+Each sweep gives the measured error at each sampled value and the range of the assumption for which the entry lands
+within a factor 3 of the paper's number (:func:`factor_band`, interpolated log-log between samples).
+
+Where the measured error is a draw (a frictional arm stops at a random point of joint 2's encoder cell, set by the
+torque noise's seed), a step's error at each sampled value is the median over :data:`SWEEP_SEEDS` seeds, and at the
+nominal assumptions its distribution over :data:`DISTRIBUTION_SEEDS` seeds is reported (:func:`seed_distribution`):
+the paper's single measurement is compared with that distribution (where it falls in it), not with one run.
+
+:func:`run_sensitivity` runs it (``uos reproduce --budget sweep``, several minutes: not the default job).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...model import Robot, load_robot
+from .budget import BUDGET_KEYS, kind_of, paper_number_m, run_hardware_like
+from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
+
+__all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SWEEPS", "SWEEP_SEEDS", "Sweep", "factor_band", "run_sensitivity",
+           "seed_distribution", "sensitivity_sentence", "with_value"]
+
+FACTOR = 3.0
+"""An entry matches when its error is within this factor of the paper's number (either way)."""
+SWEEP_SEEDS = 3
+"""Torque-noise seeds per sampled value of a step's sweep (their median is the sample)."""
+DISTRIBUTION_SEEDS = 12
+"""Torque-noise seeds of a step's error distribution at the nominal assumptions."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One assumption's sweep.
+
+    Attributes:
+        field: the :class:`~.hardware_like.HardwareAssumptions` field.
+        label: what it is, for the report.
+        unit: the unit shown [after ``scale``].
+        scale: shown value = field value x scale (1e3 for a delay in ms).
+        values: the sampled values of the field, ascending (its plausible range; the nominal value among them).
+        kinds: the entry kinds it is swept for (``"step"``, ``"path"``).
+    """
+
+    field: str
+    label: str
+    unit: str
+    scale: float
+    values: tuple[float, ...]
+    kinds: tuple[str, ...] = ("step", "path")
+
+
+SWEEPS: tuple[Sweep, ...] = (
+    Sweep("active_coulomb_N_m", "joint 1's Coulomb friction", "N m", 1.0, (0.1, 0.3, 1.0, 2.0)),
+    Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 2000, 4000, 16384)),
+    Sweep("brake_release_delay_s", "the brake's release delay", "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
+    Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (5.0, 10.0, 20.0, 30.0)),
+)
+"""The assumptions that set the entries' levels and their plausible ranges: Coulomb friction of a small harmonic
+drive at its output (0.1-2 N m), a 250- to 4096-line quadrature encoder on the passive joint (1000-16384 counts),
+an electromagnetic brake's release (5-40 ms), and a triple pole from slow to as fast as a 2 ms loop with
+differentiated encoder counts allows (5-30 rad/s)."""
+
+
+def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> HardwareAssumptions:
+    """``assumptions`` with ``field`` set to ``value`` (joint 1's static friction keeps its ratio to the Coulomb
+    level; counts are whole numbers)."""
+    if field == "active_coulomb_N_m":
+        ratio = assumptions.active_static_N_m / assumptions.active_coulomb_N_m
+        return dataclasses.replace(assumptions, active_coulomb_N_m=float(value), active_static_N_m=ratio * value)
+    if field.endswith("counts_per_rev"):
+        return dataclasses.replace(assumptions, **{field: int(round(value))})
+    return dataclasses.replace(assumptions, **{field: float(value)})
+
+
+def _measured(key: str, assumptions: HardwareAssumptions, seeds: int, model: Robot) -> list[float]:
+    n = seeds if kind_of(key) == "step" else 1  # a path's largest deviation is met in motion, not drawn at rest
+    return [run_hardware_like(key, EFFECTS, model=model,
+                              assumptions=dataclasses.replace(assumptions, seed=assumptions.seed + k))[0]["measured_m"]
+            for k in range(n)]
+
+
+def seed_distribution(values_m: Sequence[float], paper_m: float) -> dict:
+    """The distribution of one entry's measured error over seeds, and where the paper's single number falls in it.
+
+    Returns:
+        ``{"n", "median_m", "min_m", "max_m", "mean_m", "values_m", "paper_m", "runs_at_or_below_paper",
+        "paper_inside_range", "median_within_factor_3"}``.
+    """
+    v = np.sort(np.asarray(values_m, dtype=float))
+    median = float(np.median(v))
+    return {"n": int(v.size), "median_m": median, "min_m": float(v[0]), "max_m": float(v[-1]),
+            "mean_m": float(v.mean()), "values_m": v.tolist(), "paper_m": float(paper_m),
+            "runs_at_or_below_paper": int(np.count_nonzero(v <= paper_m)),
+            "paper_inside_range": bool(v[0] <= paper_m <= v[-1]),
+            "median_within_factor_3": bool(1 / FACTOR <= median / paper_m <= FACTOR)}
+
+
+def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: float,
+                factor: float = FACTOR) -> list[dict]:
+    """The ranges of an assumption over which the error lies within ``factor`` of ``paper_m``.
+
+    Between two samples the error is interpolated linearly in (log value, log error). Each range is
+    ``{"low", "high", "low_is_sample_edge", "high_is_sample_edge"}`` in the field's units; an edge flag says the
+    range reaches the sampled range's end (it may go on beyond it). Empty: no sampled or interpolated value matches.
+    """
+    x = np.log(np.asarray(values, dtype=float))
+    if np.any(np.diff(x) <= 0):
+        from ...exceptions import InvalidArgument
+
+        raise InvalidArgument("values", list(values), "they must be positive and strictly ascending",
+                              "Sample the assumption in ascending order.")
+    g = np.log(np.maximum(np.asarray(errors_m, dtype=float), 1e-15) / paper_m)
+    lim = math.log(factor)
+    pieces: list[tuple[float, float]] = [(x[0], x[0])] if abs(g[0]) <= lim else []
+    for i in range(len(x) - 1):
+        g0, g1 = g[i], g[i + 1]
+        if g0 == g1:
+            t0, t1 = (0.0, 1.0) if abs(g0) <= lim else (1.0, 0.0)
+        else:  # g(t) = g0 + t (g1 - g0) within [-lim, lim]
+            ta, tb = sorted(((-lim - g0) / (g1 - g0), (lim - g0) / (g1 - g0)))
+            t0, t1 = max(ta, 0.0), min(tb, 1.0)
+        if t0 <= t1:
+            pieces.append((x[i] + t0 * (x[i + 1] - x[i]), x[i] + t1 * (x[i + 1] - x[i])))
+    merged: list[list[float]] = []
+    for a, b in pieces:
+        if merged and a <= merged[-1][1] + 1e-12:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return [{"low": float(math.exp(a)), "high": float(math.exp(b)), "low_is_sample_edge": bool(a <= x[0] + 1e-12),
+             "high_is_sample_edge": bool(b >= x[-1] - 1e-12)} for a, b in merged]
+
+
+def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareAssumptions = ASSUMPTIONS,
+                    sweeps: Sequence[Sweep] = SWEEPS, sweep_seeds: int = SWEEP_SEEDS,
+                    distribution_seeds: int = DISTRIBUTION_SEEDS,
+                    progress: Callable[[str], None] = print) -> dict:
+    """Every entry's sweeps and (steps) its error's seed distribution at the nominal assumptions.
+
+    Returns:
+        ``{"factor", "sweep_seeds", "distribution_seeds", "experiments": {key: {"paper_m", "distribution"
+        (steps), "sweeps": {field: {"label", "unit", "scale", "nominal", "values", "measured_m", "ranges_m",
+        "within_factor_3"}}, "sentence"}}, "wall_time_s"}``.
+    """
+    t_all = time.perf_counter()
+    model = load_robot("arai2dof")
+    result: dict = {"factor": FACTOR, "sweep_seeds": sweep_seeds, "distribution_seeds": distribution_seeds,
+                    "experiments": {}}
+    for key in keys:
+        t0 = time.perf_counter()
+        kind, paper = kind_of(key), paper_number_m(key)
+        cache: dict[HardwareAssumptions, list[float]] = {}
+
+        def measured(a: HardwareAssumptions, n: int, key=key, cache=cache) -> list[float]:
+            n = n if kind_of(key) == "step" else 1
+            if len(cache.get(a, ())) < n:  # the nominal sweep point reuses the distribution's first seeds
+                cache[a] = _measured(key, a, n, model)
+            return cache[a][:n]
+
+        entry: dict = {"paper_m": paper, "kind": kind, "sweeps": {}}
+        if kind == "step":
+            entry["distribution"] = seed_distribution(measured(assumptions, distribution_seeds), paper)
+        for sw in sweeps:
+            if kind not in sw.kinds:
+                continue
+            errors = [float(np.median(measured(with_value(assumptions, sw.field, v), sweep_seeds)))
+                      for v in sw.values]
+            entry["sweeps"][sw.field] = {
+                "label": sw.label, "unit": sw.unit, "scale": sw.scale, "nominal": getattr(assumptions, sw.field),
+                "values": list(sw.values), "measured_m": errors, "ranges_m": factor_band(sw.values, errors, paper),
+                "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
+        entry["sentence"] = sensitivity_sentence(key, entry)
+        result["experiments"][key] = entry
+        progress(f"{key:<10} sensitivity: {entry['sentence']}  [{time.perf_counter() - t0:.1f} s]")
+    result["wall_time_s"] = time.perf_counter() - t_all
+    return result
+
+
+def _num(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def _ranges_text(sw: dict) -> str:
+    if not sw["ranges_m"]:
+        lo, hi = sw["values"][0] * sw["scale"], sw["values"][-1] * sw["scale"]
+        return f"nowhere in {_num(lo)}-{_num(hi)} {sw['unit']}"
+    parts = []
+    for r in sw["ranges_m"]:
+        lo, hi = r["low"] * sw["scale"], r["high"] * sw["scale"]
+        left = f"<= {_num(hi)}" if r["low_is_sample_edge"] else None
+        right = f">= {_num(lo)}" if r["high_is_sample_edge"] else None
+        if left and right:
+            parts.append(f"all of {_num(lo)}-{_num(hi)}")
+        else:
+            parts.append(left or right or f"{_num(lo)}-{_num(hi)}")
+    return " or ".join(parts) + f" {sw['unit']}"
+
+
+def sensitivity_sentence(key: str, entry: dict) -> str:
+    """One entry's result in words: its seed distribution against the paper's one measurement (steps), and for
+    each swept assumption the range for which it lands within a factor 3 of the paper."""
+    paper = entry["paper_m"]
+    out = []
+    d = entry.get("distribution")
+    if d:
+        where = ("inside" if d["paper_inside_range"] else "above" if paper > d["max_m"] else "below")
+        out.append(f"over {d['n']} torque-noise seeds the measured error has median {d['median_m'] * 1e3:.3g} mm "
+                   f"(range {d['min_m'] * 1e3:.2g}-{d['max_m'] * 1e3:.2g} mm, mean {d['mean_m'] * 1e3:.2g} mm); the "
+                   f"paper's single measurement {paper * 1e3:.3g} mm is compared with that distribution: it lies "
+                   f"{where} its range, {d['runs_at_or_below_paper']} of {d['n']} runs at or below it, and the median "
+                   f"is {'within' if d['median_within_factor_3'] else 'outside'} a factor 3 of it")
+    for sw in entry["sweeps"].values():
+        out.append(f"within 3x for {sw['label']} {_ranges_text(sw)} (we assume {_num(sw['nominal'] * sw['scale'])}; "
+                   "sampled " + ", ".join(f"{_num(v * sw['scale'])}: {e * 1e3:.2g} mm"
+                                          for v, e in zip(sw["values"], sw["measured_m"], strict=True)) + ")")
+    return "; ".join(out) + "."
