@@ -46,7 +46,8 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
     s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
     s.add_argument("--quiet", action="store_true", help="no progress bar on stderr (it is drawn only on a terminal)")
-    s.add_argument("--budget", choices=("fast", "full", "off"), default="fast",
+    s.add_argument("--budget", choices=("fast", "full", "sweep", "off"), default="fast",
                    help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
-                        "every effect alone (full), or none (off)")
+                        "every effect alone (full), full and the sensitivity sweeps of the assumptions (sweep, several "
+                        "minutes), or none (off)")
     s.set_defaults(func=_cmd_reproduce)

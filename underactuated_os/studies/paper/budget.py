@@ -34,8 +34,8 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "kind_of", "match_sentence", "paper_number_m", "run_budget",
-           "run_hardware_like"]
+__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "kind_of", "match_sentence", "paper_number_m",
+           "run_budget", "run_hardware_like"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
@@ -206,7 +206,8 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
         all_numbers = {**all_numbers, "seeds": n_seeds, "measured_range_m": [min(measured), max(measured)],
                        "true_range_m": [min(true), max(true)]}
         budget = {e: run_hardware_like(key, (e,), assumptions=assumptions, model=model)[0] for e in effects}
-        entry = {"paper_m": paper_number_m(key), "metric": "steady error" if kind == "step" else "max deviation after release",
+        entry = {"paper_m": paper_number_m(key),
+                 "metric": "steady error" if kind == "step" else "max deviation after release",
                  "all": all_numbers, "budget": budget,
                  "not_in_budget": [e for e in EFFECTS if e not in budget],
                  "ratio_to_paper": all_numbers["measured_m"] / paper_number_m(key)}

@@ -1,5 +1,6 @@
 """The error budget in the main job's report: its run for ``reproduce``, its progress line and its table in
-``summary.md`` beside the paper's hardware numbers.
+``summary.md`` beside the paper's hardware numbers, with the paper's facts about its arm and (``--budget sweep``)
+the sensitivity sweeps.
 """
 
 from __future__ import annotations
@@ -9,14 +10,25 @@ from pathlib import Path
 
 from ...simulation import SimulationLog
 from .budget import run_budget
-from .hardware_like import EFFECTS
+from .hardware_like import EFFECTS, PAPER_FACTS
 
 __all__ = ["budget_markdown", "budget_progress_line", "run_main_job_budget"]
 
 
-def run_main_job_budget(out: Path, *, full: bool, nominal_logs: Mapping[str, SimulationLog] | None) -> dict:
-    """:func:`~.budget.run_budget` for ``reproduce`` (its per-experiment lines are folded into one)."""
-    return run_budget(out, full=full, nominal_logs=nominal_logs, progress=lambda line: None)
+def run_main_job_budget(out: Path, *, full: bool, nominal_logs: Mapping[str, SimulationLog] | None,
+                        sensitivity: bool = False) -> dict:
+    """:func:`~.budget.run_budget` for ``reproduce`` (its per-experiment lines are folded into one); with
+    ``sensitivity``, also :func:`~.sensitivity.run_sensitivity` (key ``"sensitivity"``) and its figure
+    ``hardware_sensitivity.png``.
+    """
+    result = run_budget(out, full=full, nominal_logs=nominal_logs, progress=lambda line: None)
+    if sensitivity:
+        from .sensitivity import run_sensitivity
+        from .sensitivity_figure import plot_sensitivity
+
+        result["sensitivity"] = run_sensitivity(progress=lambda line: None)
+        result["sensitivity"]["plot"] = plot_sensitivity(result["sensitivity"], out / "hardware_sensitivity.png").name
+    return result
 
 
 def budget_progress_line(budget: dict) -> str:
@@ -72,12 +84,48 @@ def budget_markdown(budget: dict) -> list[str]:
             + (f", range {rng[0] * 1e3:.2g}-{rng[1] * 1e3:.2g} mm" if rng else "")
             + f" | {x['ratio_to_paper']:.2g} | " + " | ".join(cells)
             + (f" | [{x['plot']}]({x['plot']}) |" if x.get("plot") else " | - |"))
-    lines.append("")
-    lines += [f"- `{key}`: {x['match']}" + (f" Outside a factor 3 of the paper: {x['why_outside_factor_3']}."
-                                           if x.get("why_outside_factor_3") else "")
-              for key, x in budget["experiments"].items()]
+    lines += ["", "What is compared: the paper reports one run per entry. For a step we compare it with the median "
+              "of our seeds' runs (their range beside it): where a frictional arm stops inside an encoder cell is a "
+              "draw, and a single run of ours could sit anywhere in that range.", ""]
+    lines += [f"- `{key}`: {x['match']}" + _draw_text(x)
+              + (f" Outside a factor 3 of the paper: {x['why_outside_factor_3']}." if x.get("why_outside_factor_3")
+                 else "") for key, x in budget["experiments"].items()]
     if budget.get("budget_plot"):
         lines += ["", f"The budget as bars: [{budget['budget_plot']}]({budget['budget_plot']})."]
+    lines.append("")
+    lines += _sensitivity_markdown(budget.get("sensitivity"))
+    lines += _facts_markdown()
+    return lines
+
+
+def _draw_text(x: dict) -> str:
+    rng, paper = x["all"].get("measured_range_m"), x["paper_m"]
+    if not rng or x["all"].get("seeds", 1) < 2:
+        return ""
+    where = "inside" if rng[0] <= paper <= rng[1] else "above" if paper > rng[1] else "below"
+    return (f" The paper's one measurement lies {where} the range of our {x['all']['seeds']} seeds' runs "
+            f"({rng[0] * 1e3:.2g}-{rng[1] * 1e3:.2g} mm).")
+
+
+def _sensitivity_markdown(sens: dict | None) -> list[str]:
+    if not sens:
+        return []
+    lines = ["### What would have to be true of the hardware: sensitivity sweeps", "",
+             "Each assumption that sets a level swept over its plausible range, every other one as assumed, all "
+             f"effects on; a step's sample is the median of {sens['sweep_seeds']} seeds, its distribution at the "
+             f"assumed values is over {sens['distribution_seeds']} seeds. The ranges are interpolated log-log between "
+             "the samples ('>=' or '<=': the range reaches the sampled range's end)."
+             + (f" Figure: [{sens['plot']}]({sens['plot']})." if sens.get("plot") else ""), ""]
+    lines += [f"- `{key}` (paper {x['paper_m'] * 1e3:.3g} mm): {x['sentence']}"
+              for key, x in sens["experiments"].items()]
+    lines.append("")
+    return lines
+
+
+def _facts_markdown() -> list[str]:
+    lines = ["### What the paper says about its arm and its measurements", "",
+             "| topic | the paper | where | our hardware-like runs |", "|---|---|---|---|"]
+    lines += [f"| {f.topic} | {f.paper} | {f.where} | {f.ours} |" for f in PAPER_FACTS]
     lines.append("")
     return lines
 

@@ -176,8 +176,9 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
     (:func:`~underactuated_os.io.remove_stale_temporaries`).
 
     ``budget`` is the hardware-like runs' error budget (key ``"hardware_like"``, :mod:`.budget`): ``"fast"`` (the
-    effects that set the level alone, and all together), ``"full"`` (every effect alone) or ``"off"``; it is
-    written to ``summary.json``'s ``"hardware_like"`` and a table of ``summary.md``.
+    effects that set the level alone, and all together), ``"full"`` (every effect alone), ``"sweep"`` (full, and
+    the sensitivity sweeps of :mod:`.sensitivity`: several minutes) or ``"off"``; it is written to
+    ``summary.json``'s ``"hardware_like"`` and a table of ``summary.md``.
 
     Returns:
         The summary as a dict.
@@ -255,7 +256,8 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
         from .budget_report import budget_progress_line, run_main_job_budget
 
         t0 = time.perf_counter()
-        summary["hardware_like"] = run_main_job_budget(out, full=budget == "full", nominal_logs=logs)
+        summary["hardware_like"] = run_main_job_budget(out, full=budget in ("full", "sweep"), nominal_logs=logs,
+                                                       sensitivity=budget == "sweep")
         progress(f"{budget_progress_line(summary['hardware_like'])}  [{time.perf_counter() - t0:.2f} s]")
     summary["wall_time_s"] = time.perf_counter() - t_all
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")

@@ -74,7 +74,8 @@ differentiated encoder counts allows (5-30 rad/s)."""
 
 def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> HardwareAssumptions:
     """``assumptions`` with ``field`` set to ``value`` (joint 1's static friction keeps its ratio to the Coulomb
-    level; counts are whole numbers)."""
+    level; counts are whole numbers).
+    """
     if field == "active_coulomb_N_m":
         ratio = assumptions.active_static_N_m / assumptions.active_coulomb_N_m
         return dataclasses.replace(assumptions, active_coulomb_N_m=float(value), active_static_N_m=ratio * value)
@@ -188,7 +189,7 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
 
 
 def _num(x: float) -> str:
-    return f"{x:.3g}"
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.3g}"
 
 
 def _ranges_text(sw: dict) -> str:
@@ -209,7 +210,8 @@ def _ranges_text(sw: dict) -> str:
 
 def sensitivity_sentence(key: str, entry: dict) -> str:
     """One entry's result in words: its seed distribution against the paper's one measurement (steps), and for
-    each swept assumption the range for which it lands within a factor 3 of the paper."""
+    each swept assumption the range for which it lands within a factor 3 of the paper.
+    """
     paper = entry["paper_m"]
     out = []
     d = entry.get("distribution")

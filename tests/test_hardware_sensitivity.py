@@ -1,0 +1,126 @@
+"""The hardware-like entries' sensitivity sweeps (studies/paper/sensitivity.py): the factor-3 ranges against power
+laws solved in closed form, the seed distribution against a hand count, the assumptions' plumbing (the pole reaches
+the path law: a step disturbance's peak against the triple pole's closed form), and the report's text."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from underactuated_os.exceptions import InvalidArgument
+from underactuated_os.studies.paper.budget import run_hardware_like
+from underactuated_os.studies.paper.budget_report import budget_markdown
+from underactuated_os.studies.paper.hardware_like import ASSUMPTIONS, PAPER_FACTS
+from underactuated_os.studies.paper.sensitivity import (
+    SWEEPS,
+    Sweep,
+    factor_band,
+    run_sensitivity,
+    seed_distribution,
+    sensitivity_sentence,
+    with_value,
+)
+
+
+@pytest.mark.parametrize("c,k", [(1e-4, 1.0), (3e-4, -2.0), (2e-5, 0.5)])
+def test_factor_band_of_a_power_law_is_its_closed_form(c, k):
+    """For e = c v^k the log-log interpolation is exact: the band's ends solve c v^k = paper x 3^(+-1)."""
+    values = np.geomspace(0.1, 100.0, 7)
+    paper = c * 3.0**k  # e(3) = paper: v = 3 is inside
+    ranges = factor_band(values, c * values**k, paper)
+    ends = sorted(((paper * f / c) ** (1 / k)) for f in (3.0, 1 / 3))
+    assert len(ranges) == 1
+    assert math.isclose(ranges[0]["low"], max(ends[0], 0.1), rel_tol=1e-9)
+    assert math.isclose(ranges[0]["high"], min(ends[1], 100.0), rel_tol=1e-9)
+    assert ranges[0]["low_is_sample_edge"] == (ends[0] <= 0.1)
+    assert ranges[0]["high_is_sample_edge"] == (ends[1] >= 100.0)
+
+
+def test_factor_band_edges_gaps_and_bad_input():
+    assert factor_band([1, 2, 4], [1.0, 1.0, 1.0], 1.0) == [
+        {"low": 1.0, "high": 4.0, "low_is_sample_edge": True, "high_is_sample_edge": True}]
+    assert factor_band([1, 2, 4], [10.0, 20.0, 40.0], 1.0) == []
+    # inside, out (x 9), inside again: two ranges, each ending where the log-log line crosses 3
+    two = factor_band([1, 2, 4], [1.0, 9.0, 1.0], 1.0)
+    assert len(two) == 2
+    assert math.isclose(two[0]["high"], 2 ** 0.5, rel_tol=1e-9) and math.isclose(two[1]["low"], 2 ** 1.5, rel_tol=1e-9)
+    with pytest.raises(InvalidArgument, match="ascending"):
+        factor_band([2, 1], [1.0, 1.0], 1.0)
+
+
+def test_seed_distribution_places_the_paper_in_it():
+    d = seed_distribution([0.19e-3, 0.003e-3, 0.010e-3, 0.012e-3], 0.14e-3)
+    assert d["n"] == 4 and d["min_m"] == 0.003e-3 and d["max_m"] == 0.19e-3
+    assert math.isclose(d["median_m"], 0.011e-3, rel_tol=1e-12)
+    assert d["runs_at_or_below_paper"] == 3 and d["paper_inside_range"] and not d["median_within_factor_3"]
+    assert not seed_distribution([0.3e-3, 0.4e-3], 0.14e-3)["paper_inside_range"]
+
+
+def test_with_value_changes_one_assumption_only():
+    a = with_value(ASSUMPTIONS, "active_coulomb_N_m", 2.0)
+    assert a.active_coulomb_N_m == 2.0
+    assert math.isclose(a.active_static_N_m / a.active_coulomb_N_m,
+                        ASSUMPTIONS.active_static_N_m / ASSUMPTIONS.active_coulomb_N_m, rel_tol=1e-12)
+    b = with_value(ASSUMPTIONS, "joint2_encoder_counts_per_rev", 8192.0)
+    assert b.joint2_encoder_counts_per_rev == 8192 and isinstance(b.joint2_encoder_counts_per_rev, int)
+    back = dataclasses.replace(b, joint2_encoder_counts_per_rev=ASSUMPTIONS.joint2_encoder_counts_per_rev)
+    assert back == ASSUMPTIONS
+    for sw in SWEEPS:  # each sweep samples its nominal value and ascends
+        assert getattr(ASSUMPTIONS, sw.field) in sw.values and list(sw.values) == sorted(sw.values)
+
+
+def test_the_pole_reaches_the_path_law(arai):
+    """Joint 1's Coulomb friction appears as a step disturbance d at release (the path law starts with a cleared
+    integrator): on a triple pole p the deviation is d t^2/2 e^(-p t), peak 2 d e^-2 / p^2 at t = 2/p. Doubling the
+    pole quarters the peak and halves its time (within 15 %: the disturbance moves with the arm's posture and the
+    2 ms loop lags)."""
+    out = {}
+    for p in (10.0, 20.0):
+        a = dataclasses.replace(ASSUMPTIONS, pole_rad_s=p, passive_coulomb_N_m=0.0, passive_static_N_m=0.0)
+        numbers, log = run_hardware_like("fig10a", ("friction",), assumptions=a, model=arai)
+        rel = log.t >= 0.3 - 1e-12
+        dev = np.abs(log.p[rel, 0])
+        out[p] = (numbers["measured_m"], float(log.t[rel][np.argmax(dev)] - 0.3))
+        assert math.isclose(out[p][1], 2 / p, rel_tol=0.15), (p, out[p])
+    assert 4 / 1.15 <= out[10.0][0] / out[20.0][0] <= 4 * 1.15, out
+
+
+def _synthetic_budget(sensitivity: dict | None) -> dict:
+    entry = {"paper_m": 0.14e-3, "metric": "steady error", "ratio_to_paper": 0.1, "match": "m.",
+             "all": {"measured_m": 0.014e-3, "true_m": 0.02e-3, "seeds": 3, "measured_range_m": [3e-6, 0.19e-3]},
+             "budget": {"encoders": {"measured_m": 0.2e-3, "true_m": 0.1e-3}}}
+    out = {"assumptions": ASSUMPTIONS.to_json(), "full_budget": False, "note": "n", "experiments": {"fig6a": entry}}
+    if sensitivity:
+        out["sensitivity"] = sensitivity
+    return out
+
+
+def test_report_states_what_is_compared_and_the_sweeps():
+    sw = {"label": "joint 2's encoder", "unit": "counts/rev", "scale": 1.0, "nominal": 4000, "values": [1000, 16384],
+          "measured_m": [0.9e-3, 0.05e-3], "ranges_m": factor_band([1000, 16384], [0.9e-3, 0.05e-3], 0.14e-3)}
+    sens_entry = {"paper_m": 0.14e-3, "sweeps": {"joint2_encoder_counts_per_rev": sw},
+                  "distribution": seed_distribution([3e-6, 1e-5, 0.19e-3], 0.14e-3)}
+    sentence = sensitivity_sentence("fig6a", sens_entry)
+    lo = sw["ranges_m"][0]["low"]  # from the interpolated crossing to the sampled range's end
+    assert sw["ranges_m"][0]["high_is_sample_edge"] and f">= {lo:.0f} counts/rev" in sentence
+    assert "inside its range, 2 of 3 runs" in sentence
+    sens = {"sweep_seeds": 3, "distribution_seeds": 3, "experiments": {"fig6a": {**sens_entry, "sentence": sentence}}}
+    md = "\n".join(budget_markdown(_synthetic_budget(sens)))
+    assert "What is compared" in md and "lies inside the range of our 3 seeds' runs" in md
+    assert "What would have to be true of the hardware" in md and sentence in md
+    assert sum(line.startswith("| ") for line in md.splitlines()) >= len(PAPER_FACTS) + 2
+    assert "sensitivity sweeps" not in "\n".join(budget_markdown(_synthetic_budget(None))).split("### What the")[0]
+
+
+@pytest.mark.slow
+def test_sensitivity_of_fig6b_to_joint2s_encoder():
+    """A coarser passive-joint encoder leaves a larger measured steady error (fig6b hunts across its cells)."""
+    sweep = Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 16384))
+    r = run_sensitivity(["fig6b"], sweeps=[sweep], sweep_seeds=1, distribution_seeds=2, progress=lambda s: None)
+    e = r["experiments"]["fig6b"]
+    coarse, fine = e["sweeps"]["joint2_encoder_counts_per_rev"]["measured_m"]
+    assert coarse > 2 * fine > 0
+    assert e["distribution"]["n"] == 2 and e["sentence"].startswith("over 2 torque-noise seeds")

@@ -1,0 +1,53 @@
+"""The sensitivity sweeps' figure: per swept assumption, each entry's measured error over the paper's number against
+the assumption's value, with the factor-3 band and our nominal value marked (log-log).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ...viz.figures.style import finish, pyplot
+
+__all__ = ["plot_sensitivity", "sensitivity_figure"]
+
+
+def sensitivity_figure(sensitivity: dict, *, title: str = ""):
+    """The figure of :func:`~.sensitivity.run_sensitivity`'s result as a matplotlib Figure: one panel per swept
+    assumption, one line per entry (error / paper's number), the band [1/3, 3] shaded.
+    """
+    plt = pyplot()
+    exps = sensitivity["experiments"]
+    fields: dict[str, dict] = {}
+    for x in exps.values():
+        for f, sw in x["sweeps"].items():
+            fields.setdefault(f, sw)
+    factor = sensitivity["factor"]
+    fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False)
+    for ax, (field, ref) in zip(axes[0], fields.items(), strict=True):
+        ax.axhspan(1 / factor, factor, color="tab:green", alpha=0.12, label=f"within {factor:g}x of the paper")
+        ax.axhline(1.0, color="k", lw=0.6)
+        for key, x in exps.items():
+            sw = x["sweeps"].get(field)
+            if sw is None:
+                continue
+            ratio = [max(e, 1e-15) / x["paper_m"] for e in sw["measured_m"]]
+            ax.plot([v * sw["scale"] for v in sw["values"]], ratio, marker="o", ms=3, label=key)
+        ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"{ref['label']} [{ref['unit']}]", fontsize=8)
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0][0].set_ylabel("measured error / paper's number", fontsize=8)
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    fig.tight_layout()
+    if title:
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+    return fig
+
+
+def plot_sensitivity(sensitivity: dict, path: str | os.PathLike, **kwargs) -> Path:
+    """Write :func:`sensitivity_figure` to ``path`` (PNG, atomically); returns the path."""
+    kwargs.setdefault("title", "Hardware-like entries against each assumption that sets their level (others nominal)")
+    return finish(sensitivity_figure(sensitivity, **kwargs), path)
