@@ -5,10 +5,10 @@ is passive with an electromagnetic holding brake, the actuator's viscous frictio
 the sampling interval is 2 ms, and "the friction of the passive joint is negligibly small" (Sec. IV-B). Everything
 else below is an assumption, each a plausible value for a 1993 laboratory arm of this size with its reason beside
 it, chosen from that physics and never fitted to the paper's numbers. :class:`HardwareAssumptions` holds them;
-:data:`ASSUMPTIONS` is the set the main job (``uos reproduce``) runs. :data:`PAPER_FACTS` lists every fact the paper gives about its arm and
-its measurements, with its section, beside what our runs use; the paper gives no sensor resolution, friction level,
-brake delay or gain value, so none of those is the paper's (:mod:`.sensitivity` sweeps each over its plausible
-range).
+:data:`ASSUMPTIONS` is the set the main job (``uos reproduce``) runs. :data:`PAPER_FACTS` lists every fact the
+paper gives about its arm and its measurements, with its section, beside what our runs use; the paper gives no
+sensor resolution, friction level, brake delay or gain value, so none of those is the paper's (:mod:`.sensitivity`
+sweeps each over its plausible range).
 
 The runs have **no friction compensation** (the paper reports none): the controller is the nominal one, with the
 viscous model of Table I only.

@@ -151,8 +151,9 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
 
     Returns:
         ``{"factor", "sweep_seeds", "distribution_seeds", "experiments": {key: {"paper_m", "distribution"
-        (steps), "sweeps": {field: {"label", "unit", "scale", "nominal", "values", "measured_m", "ranges_m",
-        "within_factor_3"}}, "sentence"}}, "wall_time_s"}``.
+        (steps), "sweeps": {field: {"label", "unit", "scale", "nominal", "values", "measured_m" (the median over
+        the seeds), "spread_m" ([min, max] over them), "seeds", "ranges_m", "within_factor_3"}}, "sentence"}},
+        "wall_time_s"}``.
     """
     t_all = time.perf_counter()
     model = load_robot("arai2dof")
@@ -175,11 +176,12 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
         for sw in sweeps:
             if kind not in sw.kinds:
                 continue
-            errors = [float(np.median(measured(with_value(assumptions, sw.field, v), sweep_seeds)))
-                      for v in sw.values]
+            runs = [measured(with_value(assumptions, sw.field, v), sweep_seeds) for v in sw.values]
+            errors = [float(np.median(r)) for r in runs]
             entry["sweeps"][sw.field] = {
                 "label": sw.label, "unit": sw.unit, "scale": sw.scale, "nominal": getattr(assumptions, sw.field),
-                "values": list(sw.values), "measured_m": errors, "ranges_m": factor_band(sw.values, errors, paper),
+                "values": list(sw.values), "measured_m": errors, "spread_m": [[min(r), max(r)] for r in runs],
+                "seeds": len(runs[0]), "ranges_m": factor_band(sw.values, errors, paper),
                 "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
         entry["sentence"] = sensitivity_sentence(key, entry)
         result["experiments"][key] = entry
@@ -223,7 +225,11 @@ def sensitivity_sentence(key: str, entry: dict) -> str:
                    f"{where} its range, {d['runs_at_or_below_paper']} of {d['n']} runs at or below it, and the median "
                    f"is {'within' if d['median_within_factor_3'] else 'outside'} a factor 3 of it")
     for sw in entry["sweeps"].values():
+        spread = sw.get("spread_m") if sw.get("seeds", 1) > 1 else None
+        samples = [f"{_num(v * sw['scale'])}: {e * 1e3:.2g} mm"
+                   + (f" [{spread[i][0] * 1e3:.2g}-{spread[i][1] * 1e3:.2g}]" if spread else "")
+                   for i, (v, e) in enumerate(zip(sw["values"], sw["measured_m"], strict=True))]
+        head = f"median of {sw['seeds']} seeds [their range]: " if spread else ""
         out.append(f"within 3x for {sw['label']} {_ranges_text(sw)} (we assume {_num(sw['nominal'] * sw['scale'])}; "
-                   "sampled " + ", ".join(f"{_num(v * sw['scale'])}: {e * 1e3:.2g} mm"
-                                          for v, e in zip(sw["values"], sw["measured_m"], strict=True)) + ")")
+                   f"sampled, {head}" + ", ".join(samples) + ")")
     return "; ".join(out) + "."

@@ -7,6 +7,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 from ...viz.figures.style import finish, pyplot
 
 __all__ = ["plot_sensitivity", "sensitivity_figure"]
@@ -14,7 +16,8 @@ __all__ = ["plot_sensitivity", "sensitivity_figure"]
 
 def sensitivity_figure(sensitivity: dict, *, title: str = ""):
     """The figure of :func:`~.sensitivity.run_sensitivity`'s result as a matplotlib Figure: one panel per swept
-    assumption, one line per entry (error / paper's number), the band [1/3, 3] shaded.
+    assumption, one line per entry (median error / paper's number; the seeds' range shaded around it), the band
+    [1/3, 3] shaded green.
     """
     plt = pyplot()
     exps = sensitivity["experiments"]
@@ -31,8 +34,12 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
             sw = x["sweeps"].get(field)
             if sw is None:
                 continue
-            ratio = [max(e, 1e-15) / x["paper_m"] for e in sw["measured_m"]]
-            ax.plot([v * sw["scale"] for v in sw["values"]], ratio, marker="o", ms=3, label=key)
+            xs = [v * sw["scale"] for v in sw["values"]]
+            ratio = np.array([max(e, 1e-15) / x["paper_m"] for e in sw["measured_m"]])
+            (line,) = ax.plot(xs, ratio, marker="o", ms=3, label=key)
+            if sw.get("seeds", 1) > 1:  # the seeds' range around the median
+                lo, hi = (np.maximum(np.array(sw["spread_m"])[:, j], 1e-15) / x["paper_m"] for j in (0, 1))
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.12, lw=0)
         ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
         ax.set_xscale("log")
         ax.set_yscale("log")
