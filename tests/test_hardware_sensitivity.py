@@ -124,3 +124,10 @@ def test_sensitivity_of_fig6b_to_joint2s_encoder():
     coarse, fine = e["sweeps"]["joint2_encoder_counts_per_rev"]["measured_m"]
     assert coarse > 2 * fine > 0
     assert e["distribution"]["n"] == 2 and e["sentence"].startswith("over 2 torque-noise seeds")
+
+
+def test_cli_offers_the_sweep_budget():
+    from underactuated_os.cli.main import build_parser
+
+    assert build_parser().parse_args(["reproduce", "--budget", "sweep"]).budget == "sweep"
+    assert build_parser().parse_args(["reproduce"]).budget == "fast"  # the default job stays the fast budget
