@@ -131,3 +131,10 @@ def test_cli_offers_the_sweep_budget():
 
     assert build_parser().parse_args(["reproduce", "--budget", "sweep"]).budget == "sweep"
     assert build_parser().parse_args(["reproduce"]).budget == "fast"  # the default job stays the fast budget
+
+
+def test_factor_band_leaves_out_failed_samples():
+    """A sample whose runs all failed (NaN) is left out: the band is that of the others."""
+    with_gap = factor_band([1, 2, 4, 8], [1.0, float("nan"), 1.0, 30.0], 1.0)
+    assert with_gap == factor_band([1, 4, 8], [1.0, 1.0, 30.0], 1.0) and len(with_gap) == 1
+    assert factor_band([1, 2], [float("nan")] * 2, 1.0) == []

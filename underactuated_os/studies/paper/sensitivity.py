@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...exceptions import UnderactuatedError
 from ...model import Robot, load_robot
 from .budget import BUDGET_KEYS, kind_of, paper_number_m, run_hardware_like
 from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
@@ -64,12 +65,12 @@ SWEEPS: tuple[Sweep, ...] = (
     Sweep("active_coulomb_N_m", "joint 1's Coulomb friction", "N m", 1.0, (0.1, 0.3, 1.0, 2.0)),
     Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 2000, 4000, 16384)),
     Sweep("brake_release_delay_s", "the brake's release delay", "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
-    Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (5.0, 10.0, 20.0, 30.0)),
+    Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (7.0, 10.0, 20.0, 30.0)),
 )
 """The assumptions that set the entries' levels and their plausible ranges: Coulomb friction of a small harmonic
 drive at its output (0.1-2 N m), a 250- to 4096-line quadrature encoder on the passive joint (1000-16384 counts),
-an electromagnetic brake's release (5-40 ms), and a triple pole from slow to as fast as a 2 ms loop with
-differentiated encoder counts allows (5-30 rad/s)."""
+an electromagnetic brake's release (5-40 ms), and a triple pole from slow (7 rad/s) to as fast as a 2 ms loop
+with differentiated encoder counts allows (30 rad/s)."""
 
 
 def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> HardwareAssumptions:
@@ -85,10 +86,23 @@ def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> Ha
 
 
 def _measured(key: str, assumptions: HardwareAssumptions, seeds: int, model: Robot) -> list[float]:
+    """The measured error of each seed's run; NaN for a run the law cannot finish (it met a dynamic singularity:
+    a slow pole lets the arm wander far from the step's posture).
+    """
     n = seeds if kind_of(key) == "step" else 1  # a path's largest deviation is met in motion, not drawn at rest
-    return [run_hardware_like(key, EFFECTS, model=model,
-                              assumptions=dataclasses.replace(assumptions, seed=assumptions.seed + k))[0]["measured_m"]
-            for k in range(n)]
+    out = []
+    for k in range(n):
+        try:
+            out.append(run_hardware_like(key, EFFECTS, model=model, assumptions=dataclasses.replace(
+                assumptions, seed=assumptions.seed + k))[0]["measured_m"])
+        except UnderactuatedError:
+            out.append(float("nan"))
+    return out
+
+
+def _median(runs: Sequence[float]) -> float:
+    finite = [r for r in runs if math.isfinite(r)]
+    return float(np.median(finite)) if finite else float("nan")
 
 
 def seed_distribution(values_m: Sequence[float], paper_m: float) -> dict:
@@ -111,17 +125,21 @@ def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: flo
                 factor: float = FACTOR) -> list[dict]:
     """The ranges of an assumption over which the error lies within ``factor`` of ``paper_m``.
 
-    Between two samples the error is interpolated linearly in (log value, log error). Each range is
+    Between two samples the error is interpolated linearly in (log value, log error); a sample without a finite
+    error (every run failed) is left out. Each range is
     ``{"low", "high", "low_is_sample_edge", "high_is_sample_edge"}`` in the field's units; an edge flag says the
     range reaches the sampled range's end (it may go on beyond it). Empty: no sampled or interpolated value matches.
     """
+    keep = np.isfinite(np.asarray(errors_m, dtype=float))
     x = np.log(np.asarray(values, dtype=float))
     if np.any(np.diff(x) <= 0):
         from ...exceptions import InvalidArgument
 
         raise InvalidArgument("values", list(values), "they must be positive and strictly ascending",
                               "Sample the assumption in ascending order.")
-    g = np.log(np.maximum(np.asarray(errors_m, dtype=float), 1e-15) / paper_m)
+    x, g = x[keep], np.log(np.maximum(np.asarray(errors_m, dtype=float)[keep], 1e-15) / paper_m)
+    if not x.size:
+        return []
     lim = math.log(factor)
     pieces: list[tuple[float, float]] = [(x[0], x[0])] if abs(g[0]) <= lim else []
     for i in range(len(x) - 1):
@@ -177,11 +195,14 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
             if kind not in sw.kinds:
                 continue
             runs = [measured(with_value(assumptions, sw.field, v), sweep_seeds) for v in sw.values]
-            errors = [float(np.median(r)) for r in runs]
+            errors = [_median(r) for r in runs]
             entry["sweeps"][sw.field] = {
                 "label": sw.label, "unit": sw.unit, "scale": sw.scale, "nominal": getattr(assumptions, sw.field),
-                "values": list(sw.values), "measured_m": errors, "spread_m": [[min(r), max(r)] for r in runs],
-                "seeds": len(runs[0]), "ranges_m": factor_band(sw.values, errors, paper),
+                "values": list(sw.values), "measured_m": errors, "seeds": len(runs[0]),
+                "spread_m": [[float(np.nanmin(r)), float(np.nanmax(r))] if np.isfinite(r).any() else [math.nan] * 2
+                             for r in map(np.asarray, runs)],
+                "failed_runs": [int(np.count_nonzero(~np.isfinite(r))) for r in map(np.asarray, runs)],
+                "ranges_m": factor_band(sw.values, errors, paper),
                 "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
         entry["sentence"] = sensitivity_sentence(key, entry)
         result["experiments"][key] = entry
@@ -226,8 +247,10 @@ def sensitivity_sentence(key: str, entry: dict) -> str:
                    f"is {'within' if d['median_within_factor_3'] else 'outside'} a factor 3 of it")
     for sw in entry["sweeps"].values():
         spread = sw.get("spread_m") if sw.get("seeds", 1) > 1 else None
+        failed = sw.get("failed_runs") or [0] * len(sw["values"])
         samples = [f"{_num(v * sw['scale'])}: {e * 1e3:.2g} mm"
                    + (f" [{spread[i][0] * 1e3:.2g}-{spread[i][1] * 1e3:.2g}]" if spread else "")
+                   + (f" ({failed[i]} run(s) met a dynamic singularity)" if failed[i] else "")
                    for i, (v, e) in enumerate(zip(sw["values"], sw["measured_m"], strict=True))]
         head = f"median of {sw['seeds']} seeds [their range]: " if spread else ""
         out.append(f"within 3x for {sw['label']} {_ranges_text(sw)} (we assume {_num(sw['nominal'] * sw['scale'])}; "
