@@ -161,7 +161,9 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
     else:
         need = f"the torque lag would be about {a.torque_time_constant_s * factor * 1e3:.3g} ms"
     return (f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); the level is set "
-            f"by {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone); to match, {need}.")
+            f"by {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone); to match, if the error scaled in proportion to "
+            f"that effect alone, {need} (a first guess: `uos reproduce --budget sweep` measures it with every effect "
+            "on).")
 
 
 def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = False,
