@@ -50,17 +50,24 @@ runs' 0.2 s, because with dry friction and quantized readings the arm does not c
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
 OUTSIDE_FACTOR_3: dict[str, str] = {
-    "fig6a": "with dry friction the arm stops hunting: it sticks where the integral action's torque falls short of the "
-             "breakaway level, and y's measured error then sits wherever the stick leaves it inside joint 2's encoder "
-             "cell (0.47 mm at the link's end): from a few um to ~0.2 mm from one torque-noise seed to the next "
-             "(the median of three is reported). The encoders alone (no friction: the arm hunts across cells) give "
-             "0.21 mm, 1.5 x the paper's",
-    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; the encoders alone "
-                 "give 0.24 mm, the paper's number",
-    "fig10a": "joint 1's Coulomb friction (1 N m, uncompensated) alone leaves 1.3 mm at our pole of 10 rad/s (the "
-              "paper gives no gains: the deviation a torque disturbance leaves falls with a faster pole), and the "
-              "brake's 20 ms release delay alone 0.73 mm (the locked arm turns about joint 1 and leaves the line on a "
-              "circle; on the arc of fig10b it stays on the path)",
+    "fig6a": "with dry friction the integral action drives the measured error down until the arm sticks, at a point "
+             "of joint 2's encoder cell (0.47 mm at the link's end) that is a draw: over 12 torque-noise seeds median "
+             "0.010 mm, range 0.003-0.19 mm, and the paper's single 0.14 mm lies inside that range (11 of 12 of our "
+             "runs below it). No assumption over its plausible range lifts the level clearly within 3x (`--budget "
+             "sweep`: joint 1's Coulomb 0.1-2 N m, joint 2's encoder 1000-16384 counts/rev and the pole 7-30 rad/s "
+             "leave 3-seed medians of 0.006-0.054 mm against the 0.047 mm lower limit; the two that touch it, pole 7 "
+             "and 20 rad/s, lie inside the draw's spread): the level is where a frictional arm stops, not a "
+             "resolution. The encoders alone (no "
+             "friction: the arm hunts across cells) give 0.22 mm, 1.6 x the paper's",
+    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; over 12 seeds median "
+                 "0.031 mm, range 0.006-0.20 mm, the paper's 0.24 mm just above it; no swept assumption lifts the "
+                 "median within 3x (0.013-0.057 mm); the encoders alone give 0.24 mm, the paper's number",
+    "fig10a": "joint 1's uncompensated Coulomb friction (a step disturbance at release, whose peak falls as 1/pole^2), "
+              "the brake's 20 ms release delay (the locked arm turns about joint 1 and leaves the line on a circle) "
+              "and the encoders add up: with the other assumptions as assumed, no Coulomb level in 0.1-2 N m "
+              "(0.98-2.5 mm) and no release delay in 5-40 ms (1.3-2.3 mm) brings it within 3x; a triple pole of 16 "
+              "rad/s or faster does (0.67 mm at 20 rad/s). The paper gives no gains; we keep the nominal runs' "
+              "10 rad/s for every entry rather than pick one to fit",
 }
 """The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
 :mod:`.hardware_like`, and why (no value is bent to make them)."""

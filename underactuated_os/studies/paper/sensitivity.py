@@ -38,6 +38,8 @@ SWEEP_SEEDS = 3
 """Torque-noise seeds per sampled value of a step's sweep (their median is the sample)."""
 DISTRIBUTION_SEEDS = 12
 """Torque-noise seeds of a step's error distribution at the nominal assumptions."""
+WIDE_DRAW = 10.0
+"""A seed distribution whose max / min exceeds this is called wide in the report (its sweeps' bands are noise)."""
 
 
 @dataclass(frozen=True)
@@ -245,6 +247,9 @@ def sensitivity_sentence(key: str, entry: dict) -> str:
                    f"paper's single measurement {paper * 1e3:.3g} mm is compared with that distribution: it lies "
                    f"{where} its range, {d['runs_at_or_below_paper']} of {d['n']} runs at or below it, and the median "
                    f"is {'within' if d['median_within_factor_3'] else 'outside'} a factor 3 of it")
+        if d["min_m"] > 0 and d["max_m"] / d["min_m"] > WIDE_DRAW:
+            out.append(f"the draw spans x {d['max_m'] / d['min_m']:.2g}, more than any sweep's trend: a band from "
+                       "a sweep's median of a few seeds is within that noise here")
     for sw in entry["sweeps"].values():
         spread = sw.get("spread_m") if sw.get("seeds", 1) > 1 else None
         failed = sw.get("failed_runs") or [0] * len(sw["values"])
