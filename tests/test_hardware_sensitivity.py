@@ -138,3 +138,14 @@ def test_factor_band_leaves_out_failed_samples():
     with_gap = factor_band([1, 2, 4, 8], [1.0, float("nan"), 1.0, 30.0], 1.0)
     assert with_gap == factor_band([1, 4, 8], [1.0, 1.0, 30.0], 1.0) and len(with_gap) == 1
     assert factor_band([1, 2], [float("nan")] * 2, 1.0) == []
+
+
+def test_sensitivity_figure_is_written(tmp_path):
+    from underactuated_os.studies.paper.sensitivity_figure import plot_sensitivity
+
+    sw = {"label": "joint 2's encoder", "unit": "counts/rev", "scale": 1.0, "nominal": 4000, "values": [1000, 16384],
+          "measured_m": [0.9e-3, 0.05e-3], "spread_m": [[0.5e-3, 1e-3], [0.01e-3, 0.1e-3]], "seeds": 3}
+    sens = {"factor": 3.0, "experiments": {"fig6a": {"paper_m": 0.14e-3, "sweeps": {"j2": sw}},
+                                           "fig10a": {"paper_m": 0.29e-3, "sweeps": {"j2": {**sw, "seeds": 1}}}}}
+    path = plot_sensitivity(sens, tmp_path / "s.png")
+    assert path.stat().st_size > 10_000 and not list(tmp_path.glob("*.tmp*"))

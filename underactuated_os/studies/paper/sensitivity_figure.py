@@ -26,7 +26,10 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
         for f, sw in x["sweeps"].items():
             fields.setdefault(f, sw)
     factor = sensitivity["factor"]
-    fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False)
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    colours = {key: f"C{i}" for i, key in enumerate(exps)}  # one colour per entry in every panel
+    fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False, sharey=True)
     for ax, (field, ref) in zip(axes[0], fields.items(), strict=True):
         ax.axhspan(1 / factor, factor, color="tab:green", alpha=0.12, label=f"within {factor:g}x of the paper")
         ax.axhline(1.0, color="k", lw=0.6)
@@ -36,17 +39,25 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
                 continue
             xs = [v * sw["scale"] for v in sw["values"]]
             ratio = np.array([max(e, 1e-15) / x["paper_m"] for e in sw["measured_m"]])
-            (line,) = ax.plot(xs, ratio, marker="o", ms=3, label=key)
+            ax.plot(xs, ratio, marker="o", ms=3, label=key, color=colours[key])
             if sw.get("seeds", 1) > 1:  # the seeds' range around the median
                 lo, hi = (np.maximum(np.array(sw["spread_m"])[:, j], 1e-15) / x["paper_m"] for j in (0, 1))
-                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.12, lw=0)
+                ax.fill_between(xs, lo, hi, color=colours[key], alpha=0.12, lw=0)
         ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.set_xticks([v * ref["scale"] for v in ref["values"]])
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(f"{ref['label']} [{ref['unit']}]", fontsize=8)
         ax.grid(True, which="major", alpha=0.3)
     axes[0][0].set_ylabel("measured error / paper's number", fontsize=8)
-    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    handles: dict = {}
+    for ax in axes[0]:  # every entry once, whichever panels it is in
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, h)
+    axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                       borderaxespad=0.0)
     fig.tight_layout()
     if title:
         fig.suptitle(title, fontsize=10)
