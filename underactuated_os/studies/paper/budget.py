@@ -66,7 +66,8 @@ OUTSIDE_FACTOR_3: dict[str, str] = {
               "the brake's 20 ms release delay (the locked arm turns about joint 1 and leaves the line on a circle) "
               "and the encoders add up: with the other assumptions as assumed, no Coulomb level in 0.1-2 N m "
               "(0.98-2.5 mm) and no release delay in 5-40 ms (1.3-2.3 mm) brings it within 3x; a triple pole of 16 "
-              "rad/s or faster does (0.67 mm at 20 rad/s). The paper gives no gains; we keep the nominal runs' "
+              "rad/s or faster does (0.67 mm at 20 rad/s, with a peak torque of 43 N m on the line, where the same "
+              "pole in Fig. 6's 5 cm step would ask 100 N m). The paper gives no gains; we keep the nominal runs' "
               "10 rad/s for every entry rather than pick one to fit",
 }
 """The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
