@@ -34,7 +34,8 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "match_sentence", "run_budget", "run_hardware_like"]
+__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "kind_of", "match_sentence", "paper_number_m",
+           "run_budget", "run_hardware_like"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
@@ -49,17 +50,25 @@ runs' 0.2 s, because with dry friction and quantized readings the arm does not c
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
 OUTSIDE_FACTOR_3: dict[str, str] = {
-    "fig6a": "with dry friction the arm stops hunting: it sticks where the integral action's torque falls short of the "
-             "breakaway level, and y's measured error then sits wherever the stick leaves it inside joint 2's encoder "
-             "cell (0.47 mm at the link's end): from a few um to ~0.2 mm from one torque-noise seed to the next "
-             "(the median of three is reported). The encoders alone (no friction: the arm hunts across cells) give "
-             "0.21 mm, 1.5 x the paper's",
-    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; the encoders alone "
-                 "give 0.24 mm, the paper's number",
-    "fig10a": "joint 1's Coulomb friction (1 N m, uncompensated) alone leaves 1.3 mm at our pole of 10 rad/s (the "
-              "paper gives no gains: the deviation a torque disturbance leaves falls with a faster pole), and the "
-              "brake's 20 ms release delay alone 0.73 mm (the locked arm turns about joint 1 and leaves the line on a "
-              "circle; on the arc of fig10b it stays on the path)",
+    "fig6a": "with dry friction the integral action drives the measured error down until the arm sticks, at a point "
+             "of joint 2's encoder cell (0.47 mm at the link's end) that is a draw: over 12 torque-noise seeds median "
+             "0.010 mm, range 0.003-0.19 mm, and the paper's single 0.14 mm lies inside that range (11 of 12 of our "
+             "runs below it). No assumption over its plausible range lifts the level clearly within 3x (`--budget "
+             "sweep`: joint 1's Coulomb 0.1-2 N m, joint 2's encoder 1000-16384 counts/rev and the pole 7-30 rad/s "
+             "leave 3-seed medians of 0.006-0.054 mm against the 0.047 mm lower limit; the two that touch it, pole 7 "
+             "and 20 rad/s, lie inside the draw's spread): the level is where a frictional arm stops, not a "
+             "resolution. The encoders alone (no "
+             "friction: the arm hunts across cells) give 0.22 mm, 1.6 x the paper's",
+    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; over 12 seeds median "
+                 "0.031 mm, range 0.006-0.20 mm, the paper's 0.24 mm just above it; no swept assumption lifts the "
+                 "median within 3x (0.013-0.057 mm); the encoders alone give 0.24 mm, the paper's number",
+    "fig10a": "joint 1's uncompensated Coulomb friction (a step disturbance at release, whose peak falls as 1/pole^2), "
+              "the brake's 20 ms release delay (the locked arm turns about joint 1 and leaves the line on a circle) "
+              "and the encoders add up: with the other assumptions as assumed, no Coulomb level in 0.1-2 N m "
+              "(0.98-2.5 mm) and no release delay in 5-40 ms (1.3-2.3 mm) brings it within 3x; a triple pole of 16 "
+              "rad/s or faster does (0.67 mm at 20 rad/s, with a peak torque of 43 N m on the line, where the same "
+              "pole in Fig. 6's 5 cm step would ask 100 N m). The paper gives no gains; we keep the nominal runs' "
+              "10 rad/s for every entry rather than pick one to fit",
 }
 """The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
 :mod:`.hardware_like`, and why (no value is bent to make them)."""
@@ -71,18 +80,20 @@ PATH_DURATION_S = 6.0
 """Longest path run [s], as the nominal runs': each stops at its path's end (lambda > 1)."""
 
 
-def _paper(key: str) -> float:
+def paper_number_m(key: str) -> float:
+    """The paper's hardware number for ``key`` [m]."""
     if key in EXPERIMENTS:
         return float(EXPERIMENTS[key].paper_steady_error_m)
     return float(PATH_EXPERIMENTS[key][3])
 
 
-def _kind(key: str) -> str:
+def kind_of(key: str) -> str:
+    """``"path"`` or ``"step"``."""
     return "path" if key in PATH_EXPERIMENTS else "step"
 
 
 def _step_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot) -> tuple[dict, SimulationLog]:
-    s = setup_experiment(key, robot=model)
+    s = setup_experiment(key, robot=model, pole_rad_s=assumptions.pole_rad_s)
     run = assumptions.effects(model, effects)
     s.plant = run.plant(s.plant)
     log = s.simulate(hardware=run.hardware)
@@ -102,6 +113,7 @@ def _path_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
     brakes = Brakes(engaged=True, release_at=LAUNCH_S, release_delay=run.brake_release_delay_s,
                     engage_delay=run.brake_engage_delay_s)
     entry, log, tracker = run_path_experiment(model, path, speed=SPEED_M_S, offset=offset, predict=False,
+                                              pole_rad_s=assumptions.pole_rad_s,
                                               duration=PATH_DURATION_S, plant=run.plant(model),
                                               simulate_kwargs={"hardware": run.hardware, "brakes": brakes})
     rel = log.t >= LAUNCH_S - 1e-12
@@ -123,7 +135,7 @@ def run_hardware_like(key: str, effects=EFFECTS, *, assumptions: HardwareAssumpt
     The numbers: ``measured_m`` (from the encoders) and ``true_m`` (from the true state), see the module doc.
     """
     model = load_robot("arai2dof") if model is None else model
-    if _kind(key) == "step":
+    if kind_of(key) == "step":
         return _step_run(key, effects, assumptions, model)
     numbers, log, _ = _path_run(key, effects, assumptions, model)
     return numbers, log
@@ -157,7 +169,9 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
     else:
         need = f"the torque lag would be about {a.torque_time_constant_s * factor * 1e3:.3g} ms"
     return (f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); the level is set "
-            f"by {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone); to match, {need}.")
+            f"by {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone); to match, if the error scaled in proportion to "
+            f"that effect alone, {need} (a first guess: `uos reproduce --budget sweep` measures it with every effect "
+            "on).")
 
 
 def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = False,
@@ -190,7 +204,7 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
                             "hardware-like plant", "experiments": {}}
     for key in keys:
         t0 = time.perf_counter()
-        kind = _kind(key)
+        kind = kind_of(key)
         effects = [e for e in (EFFECTS if full else FAST_EFFECTS[kind]) if kind == "path" or e != "brake_delay"]
         n_seeds = seeds if kind == "step" else 1  # a path's largest deviation is met in motion, not a draw at rest
         runs = [run_hardware_like(key, EFFECTS, model=model,
@@ -202,10 +216,11 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
         all_numbers = {**all_numbers, "seeds": n_seeds, "measured_range_m": [min(measured), max(measured)],
                        "true_range_m": [min(true), max(true)]}
         budget = {e: run_hardware_like(key, (e,), assumptions=assumptions, model=model)[0] for e in effects}
-        entry = {"paper_m": _paper(key), "metric": "steady error" if kind == "step" else "max deviation after release",
+        entry = {"paper_m": paper_number_m(key),
+                 "metric": "steady error" if kind == "step" else "max deviation after release",
                  "all": all_numbers, "budget": budget,
                  "not_in_budget": [e for e in EFFECTS if e not in budget],
-                 "ratio_to_paper": all_numbers["measured_m"] / _paper(key)}
+                 "ratio_to_paper": all_numbers["measured_m"] / paper_number_m(key)}
         entry["dominant_effect"] = _dominant(budget)
         entry["match"] = match_sentence(key, entry, assumptions)
         entry["within_factor_3"] = bool(1 / 3 <= entry["ratio_to_paper"] <= 3)
@@ -228,7 +243,7 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
 def _plot(out: Path, key: str, log: SimulationLog, model: Robot, nominal: SimulationLog | None) -> str:
     name = f"{key}_hardware.png"
     label = "nominal run (ideal hardware)"
-    if _kind(key) == "step":
+    if kind_of(key) == "step":
         if nominal is None:
             nominal = run_hardware_like(key, (), model=model)[1]
         exp = EXPERIMENTS[key]

@@ -1,0 +1,71 @@
+"""The sensitivity sweeps' figure: per swept assumption, each entry's measured error over the paper's number against
+the assumption's value, with the factor-3 band and our nominal value marked (log-log).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ...viz.figures.style import finish, pyplot
+
+__all__ = ["plot_sensitivity", "sensitivity_figure"]
+
+
+def sensitivity_figure(sensitivity: dict, *, title: str = ""):
+    """The figure of :func:`~.sensitivity.run_sensitivity`'s result as a matplotlib Figure: one panel per swept
+    assumption, one line per entry (median error / paper's number; the seeds' range shaded around it), the band
+    [1/3, 3] shaded green.
+    """
+    plt = pyplot()
+    exps = sensitivity["experiments"]
+    fields: dict[str, dict] = {}
+    for x in exps.values():
+        for f, sw in x["sweeps"].items():
+            fields.setdefault(f, sw)
+    factor = sensitivity["factor"]
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    colours = {key: f"C{i}" for i, key in enumerate(exps)}  # one colour per entry in every panel
+    fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False, sharey=True)
+    for ax, (field, ref) in zip(axes[0], fields.items(), strict=True):
+        ax.axhspan(1 / factor, factor, color="tab:green", alpha=0.12, label=f"within {factor:g}x of the paper")
+        ax.axhline(1.0, color="k", lw=0.6)
+        for key, x in exps.items():
+            sw = x["sweeps"].get(field)
+            if sw is None:
+                continue
+            xs = [v * sw["scale"] for v in sw["values"]]
+            ratio = np.array([max(e, 1e-15) / x["paper_m"] for e in sw["measured_m"]])
+            ax.plot(xs, ratio, marker="o", ms=3, label=key, color=colours[key])
+            if sw.get("seeds", 1) > 1:  # the seeds' range around the median
+                lo, hi = (np.maximum(np.array(sw["spread_m"])[:, j], 1e-15) / x["paper_m"] for j in (0, 1))
+                ax.fill_between(xs, lo, hi, color=colours[key], alpha=0.12, lw=0)
+        ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks([v * ref["scale"] for v in ref["values"]])
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel(f"{ref['label']} [{ref['unit']}]", fontsize=8)
+        ax.grid(True, which="major", alpha=0.3)
+    axes[0][0].set_ylabel("measured error / paper's number", fontsize=8)
+    handles: dict = {}
+    for ax in axes[0]:  # every entry once, whichever panels it is in
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, h)
+    axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                       borderaxespad=0.0)
+    fig.tight_layout()
+    if title:
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+    return fig
+
+
+def plot_sensitivity(sensitivity: dict, path: str | os.PathLike, **kwargs) -> Path:
+    """Write :func:`sensitivity_figure` to ``path`` (PNG, atomically); returns the path."""
+    kwargs.setdefault("title", "Hardware-like entries against each assumption that sets their level (others nominal)")
+    return finish(sensitivity_figure(sensitivity, **kwargs), path)
