@@ -56,4 +56,5 @@ nav:
   - Speed: speed.md
   - Real-time loop: realtime.md
   - Arms: arms.md
+  - Friction compensation: breakaway.md
   - Operation counts: opcount.md

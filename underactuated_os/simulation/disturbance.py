@@ -35,8 +35,8 @@ class Wrench:
 
     Args:
         frame: the frame (a link's or the tip's) whose origin the force acts at.
-        force_N: [fx, fy, fz] [N] in world axes (default zero).
-        torque_N_m: [mx, my, mz] [N m] in world axes (default zero).
+        force_N: ``[fx, fy, fz]`` [N] in world axes (default zero).
+        torque_N_m: ``[mx, my, mz]`` [N m] in world axes (default zero).
         t_start_s: first time it acts [s] (default 0).
         t_end_s: time it stops [s] (default +inf: never); it acts on the periods that start in
             ``[t_start_s, t_end_s)``, held over each period like every disturbance.
