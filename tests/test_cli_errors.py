@@ -90,7 +90,8 @@ def test_bad_sidecar_through_the_cli(tmp_path, capsys):
 
 def test_a_failed_run_is_exit_1(tmp_path, capsys):
     """A scheduler that does not answer is a run failure (exit 1), on one line."""
-    assert main(["robustness", "--scheduler", "tcp://127.0.0.1:9", "--n", "1", "--out", str(tmp_path)]) == 1
+    assert main(["robustness", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1", "--n", "1",
+                 "--out", str(tmp_path)]) == 1
     assert "no Dask scheduler answers" in _one_line_error(capsys.readouterr().err)
 
 

@@ -22,7 +22,7 @@ from ..studies.robustness import (
     process_pool,
     robustness_campaign,
 )
-from .common import add_limits_arg, add_physics_args, limits_from_args, output_dir, physics_from_args
+from .common import add_limits_arg, add_physics_args, limits_from_args, output_dir, physics_from_args, positive
 
 __all__ = ["add_robustness_command"]
 
@@ -40,13 +40,13 @@ def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
     return out
 
 
-def _connect(client_class, address: str):
+def _connect(client_class, address: str, timeout_s: float = 10.0):
     """A Dask client of the scheduler at ``address``: a malformed address is an
-    :class:`~underactuated_os.exceptions.InvalidArgument`, one where no scheduler answers (10 s) a
+    :class:`~underactuated_os.exceptions.InvalidArgument`, one where no scheduler answers within ``timeout_s`` [s] a
     :class:`~underactuated_os.exceptions.CampaignError`; both name it.
     """
     try:
-        return client_class(address, timeout="10s")
+        return client_class(address, timeout=f"{timeout_s}s")
     except (ValueError, TypeError) as e:  # malformed: a usage error
         raise InvalidArgument("--scheduler", address, f"it is not a scheduler address ({' '.join(str(e).split())})",
                               "Pass the address the scheduler prints, e.g. tcp://127.0.0.1:8786.") from None
@@ -72,7 +72,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         except ImportError:
             raise CampaignError("--scheduler needs dask.distributed: pip install 'underactuated_os[distributed]' "
                                 "(or pip install dask distributed)") from None
-        client = _connect(Client, args.scheduler)
+        client = _connect(Client, args.scheduler, args.connect_timeout)
         executor = client.get_executor(pure=False)
     elif args.workers is not None:
         executor = SerialExecutor() if args.workers <= 1 else process_pool(args.workers)
@@ -149,6 +149,8 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
                    help="runs per task (default: about 32 tasks per worker, at most 8 runs)")
     s.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="run on a Dask cluster at this scheduler address (needs dask.distributed)")
+    s.add_argument("--connect-timeout", type=positive, default=10.0, metavar="SECONDS",
+                   help="how long to wait for the --scheduler to answer [s] (default 10)")
     s.add_argument("--out", default="results/robustness", help="output directory (default results/robustness)")
     s.add_argument("--results", default=None, help="resumable results directory (default OUT/runs)")
     s.add_argument("--quiet", action="store_true", help="no progress line per chunk, no progress bar")
