@@ -113,8 +113,9 @@ class BreakawayState:
     def reset(self) -> None:
         """Every joint disengaged (a new run)."""
         self.direction = np.zeros(self.joints.size)
-        self.periods = np.zeros(self.joints.size, dtype=int)
         """Per joint of :attr:`joints`: the direction of the engaged level (+1, -1), 0 when not engaged."""
+        self.periods = np.zeros(self.joints.size, dtype=int)
+        """Per joint of :attr:`joints`: the periods the engaged joint has stayed at rest (the kick's growth)."""
         self.last_N_m = np.zeros(self.nv)
         """The compensation of the last command on every joint [N m], shape (nv,) (what :meth:`step` returned)."""
 

@@ -153,7 +153,7 @@ class FrictionCompensation:
         if state is None:
             return np.zeros(self.robot.nv)
         j = state.joints
-        extra = state.step(v, qdd)
+        extra = state.step(v, qdd).copy()  # the state's last_N_m stays what its step returned
         extra[j] -= self.torque(v)[j]
         self.last_breakaway_N_m = extra
         return extra

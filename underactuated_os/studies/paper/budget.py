@@ -148,11 +148,24 @@ def _dominant(budget: Mapping[str, dict]) -> str:
 def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASSUMPTIONS) -> str:
     """What would have to be true of the hardware for ``entry`` (of :func:`run_budget`) to match the paper: the
     effect that sets the level, and the level it would need if the error scaled in proportion to it.
+
+    The proportional guess scales the effect's level so that its run alone would give the paper's number; it is
+    offered only when that moves the all-effects error toward the paper's too (the effect alone and all effects
+    together on the same side of it). Otherwise (e.g. all effects below the paper's, the effect alone above it: a
+    finer encoder would lower both) the sentence says that no proportional guess applies.
     """
     paper, ours = entry["paper_m"], entry["all"]["measured_m"]
     dom = _dominant(entry["budget"])
     alone = entry["budget"][dom]["measured_m"]
-    factor = paper / alone if alone > 0 else float("inf")
+    head = f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); "
+    if not alone > 0 or (alone > paper) != (ours > paper):
+        side = "below" if ours < paper else "above"
+        return (head + f"the largest effect alone is {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone), "
+                f"{'above' if alone > paper else 'at or below'} the paper's while all effects together are {side} "
+                f"it: scaling {dom.replace('_', ' ')} in proportion would move the all-effects error away from the "
+                "paper's, so no proportional guess applies (`uos reproduce --budget sweep` measures each assumption "
+                "with every effect on).")
+    factor = paper / alone
     a = assumptions
     if dom == "encoders":
         need = (f"joint 2's encoder would need about {a.joint2_encoder_counts_per_rev / factor:.3g} counts/rev "
@@ -168,7 +181,7 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
                 f"{a.torque_noise_std_N_m:g})")
     else:
         need = f"the torque lag would be about {a.torque_time_constant_s * factor * 1e3:.3g} ms"
-    return (f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); the level is set "
+    return (head + "the level is set "
             f"by {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone); to match, if the error scaled in proportion to "
             f"that effect alone, {need} (a first guess: `uos reproduce --budget sweep` measures it with every effect "
             "on).")

@@ -1,0 +1,56 @@
+"""Fixes from the review of the breakaway compensation, the CLI's physics options, the wrench disturbance,
+start_run, check_reach and the sensitivity report: each test failed before its fix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import underactuated_os as uos
+from underactuated_os.studies.paper.budget import match_sentence
+
+PAPER_6A_M = 0.14e-3
+
+
+def _entry(paper_m: float, all_m: float, encoders_m: float, friction_m: float) -> dict:
+    return {"paper_m": paper_m, "all": {"measured_m": all_m, "true_m": all_m},
+            "budget": {"encoders": {"measured_m": encoders_m}, "friction": {"measured_m": friction_m}}}
+
+
+def test_match_sentence_proposes_no_change_that_moves_the_all_effects_error_away():
+    """fig6a's numbers: all effects 0.0308 mm below the paper's 0.14 mm, encoders alone 0.219 mm above it. Scaling
+    the encoder so that encoders alone gives 0.14 mm means a finer one, which lowers the all-effects error further:
+    no proportional guess applies (the sentence used to propose 6.26e+03 counts/rev)."""
+    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.0308e-3, 0.219e-3, 0.00993e-3))
+    assert "counts/rev" not in s and "would need" not in s
+    assert "no proportional guess applies" in s
+    assert "0.0308 mm against the paper's 0.14 mm (x 0.22)" in s and "encoders (0.219 mm alone)" in s
+    assert "all effects together are below it" in s
+    # the mirror case: all effects above the paper's, the effect alone below it (a coarser encoder raises both)
+    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.3e-3, 0.1e-3, 0.01e-3))
+    assert "no proportional guess applies" in s and "at or below the paper's" in s and "together are above" in s
+
+
+@pytest.mark.parametrize(("all_m", "alone_m", "counts"), [(0.225e-3, 0.328e-3, 4000 * 0.328 / 0.08),
+                                                          (0.05e-3, 0.04e-3, 4000 * 0.04 / 0.08)])
+def test_match_sentence_keeps_the_guess_when_it_moves_toward_the_paper(all_m, alone_m, counts):
+    """Both on the same side of the paper's 0.08 mm (fig6b above it; a case below it): the guess stays, counts /
+    (paper / alone), a finer encoder when above, a coarser one when below."""
+    s = match_sentence("fig6b", _entry(0.08e-3, all_m, alone_m, 0.001e-3))
+    assert f"joint 2's encoder would need about {counts:.3g} counts/rev" in s
+    assert "no proportional guess" not in s
+
+
+def test_breakaway_state_keeps_what_its_step_returned():
+    """``BreakawayState.last_N_m`` is what :meth:`step` returned; ``FrictionCompensation.breakaway_torque``
+    subtracted the smooth part in place, so it held the difference (the array was shared)."""
+    robot = uos.load_robot("arai2dof", friction={"joint1": 1.0, "joint2": 0.01},
+                           static_friction={"joint1": 1.3, "joint2": 0.012})
+    comp = uos.FrictionCompensation(robot, breakaway=True)
+    v = np.array([0.005, 0.0])  # joint1 sliding slowly, the law driving it on: the whole Coulomb level
+    extra = comp.breakaway_torque(v, np.array([1.0, 0.0]))
+    smooth = 1.0 * np.tanh(0.005 / robot.dry_friction.smoothing_rad_s[0])
+    assert comp.breakaway.last_N_m[0] == pytest.approx(1.0, rel=1e-15)
+    assert extra[0] == pytest.approx(1.0 - smooth, rel=1e-12)
+    assert comp.last_breakaway_N_m is extra and comp.breakaway.last_N_m is not extra
