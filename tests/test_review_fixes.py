@@ -54,3 +54,24 @@ def test_breakaway_state_keeps_what_its_step_returned():
     assert comp.breakaway.last_N_m[0] == pytest.approx(1.0, rel=1e-15)
     assert extra[0] == pytest.approx(1.0 - smooth, rel=1e-12)
     assert comp.last_breakaway_N_m is extra and comp.breakaway.last_N_m is not extra
+
+
+def test_the_sensitivity_figure_band_is_no_entrys_colour():
+    """The factor-3 band was tab:green, the colour of the third entry's line (payload6a): now a grey."""
+    from matplotlib.colors import to_rgb
+    from matplotlib.patches import Polygon, Rectangle
+
+    from underactuated_os.studies.paper.sensitivity_figure import sensitivity_figure
+
+    sw = {"label": "joint 2's encoder", "unit": "counts/rev", "scale": 1.0, "nominal": 4000, "values": [1000, 16384],
+          "measured_m": [0.9e-3, 0.05e-3], "spread_m": [[0.5e-3, 1e-3], [0.01e-3, 0.1e-3]], "seeds": 1}
+    keys = ("fig6a", "fig6b", "payload6a", "payload6b")
+    sens = {"factor": 3.0, "experiments": {k: {"paper_m": 0.14e-3, "sweeps": {"j2": sw}} for k in keys}}
+    fig = sensitivity_figure(sens)
+    ax = fig.axes[0]
+    lines = {to_rgb(line.get_color()) for line in ax.get_lines() if line.get_label() in keys}
+    assert len(lines) == len(keys)
+    bands = [p for p in ax.patches + ax.collections if isinstance(p, Polygon | Rectangle)
+             and "within" in str(p.get_label())]
+    assert len(bands) == 1
+    assert to_rgb(bands[0].get_facecolor()) not in lines

@@ -11,13 +11,16 @@ import numpy as np
 
 from ...viz.figures.style import finish, pyplot
 
-__all__ = ["plot_sensitivity", "sensitivity_figure"]
+__all__ = ["BAND_COLOUR", "plot_sensitivity", "sensitivity_figure"]
+
+BAND_COLOUR = "0.55"
+"""The factor-3 band's colour: a grey (the entries' lines take matplotlib's C0, C1, ..., C2 being green)."""
 
 
 def sensitivity_figure(sensitivity: dict, *, title: str = ""):
     """The figure of :func:`~.sensitivity.run_sensitivity`'s result as a matplotlib Figure: one panel per swept
     assumption, one line per entry (median error / paper's number; the seeds' range shaded around it), the band
-    [1/3, 3] shaded green.
+    [1/3, 3] shaded grey (:data:`BAND_COLOUR`).
     """
     plt = pyplot()
     exps = sensitivity["experiments"]
@@ -31,7 +34,8 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
     colours = {key: f"C{i}" for i, key in enumerate(exps)}  # one colour per entry in every panel
     fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False, sharey=True)
     for ax, (field, ref) in zip(axes[0], fields.items(), strict=True):
-        ax.axhspan(1 / factor, factor, color="tab:green", alpha=0.12, label=f"within {factor:g}x of the paper")
+        # the band in grey: no entry's colour (C0, C1, ... in order) can be mistaken for it
+        ax.axhspan(1 / factor, factor, color=BAND_COLOUR, alpha=0.18, label=f"within {factor:g}x of the paper")
         ax.axhline(1.0, color="k", lw=0.6)
         for key, x in exps.items():
             sw = x["sweeps"].get(field)
