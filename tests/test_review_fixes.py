@@ -75,3 +75,15 @@ def test_the_sensitivity_figure_band_is_no_entrys_colour():
              and "within" in str(p.get_label())]
     assert len(bands) == 1
     assert to_rgb(bands[0].get_facecolor()) not in lines
+
+
+@pytest.mark.parametrize(("extra", "said"), [([], "arai2dof has no dry friction, so the controller compensates none"),
+                                            (["--friction", "joint1=0.05"], "compensates the arm's dry friction")])
+def test_uos_simulate_says_when_the_asked_compensation_has_nothing_to_compensate(tmp_path, capsys, extra, said):
+    """``--friction-compensation breakaway`` on an arm without dry friction ran without it and said nothing."""
+    from underactuated_os.cli.main import main
+
+    argv = ["simulate", "arai2dof", "--active", "y", "--q0", "-0.84", "1.68", "--duration", "0.05",
+            "--friction-compensation", "breakaway", "--out", str(tmp_path), "--quiet", *extra]
+    assert main(argv) == 0
+    assert said in capsys.readouterr().out

@@ -56,6 +56,9 @@ def _cmd_simulate(args) -> int:
     if move.meta.get("compensation", "none") != "none":
         print(f"the controller compensates the arm's dry friction ({move.meta['compensation']}: "
               "FrictionCompensation" + ("(breakaway=True)" if move.meta["compensation"] == "breakaway" else "") + ")")
+    elif args.friction_compensation not in (None, "none"):  # asked for, but there is nothing to compensate
+        print(f"--friction-compensation {args.friction_compensation}: {robot.name} has no dry friction, so the "
+              "controller compensates none (give the arm some with --friction N_M|JOINT=N_M ...)")
     print(f"wrote {stem.with_suffix('.npz')}, .csv, .png; replay it in 3-D: uos view {stem.with_suffix('.npz')} "
           f"(--html OUT.html for a file)")
     return 0
