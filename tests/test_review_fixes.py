@@ -87,3 +87,13 @@ def test_uos_simulate_says_when_the_asked_compensation_has_nothing_to_compensate
             "--friction-compensation", "breakaway", "--out", str(tmp_path), "--quiet", *extra]
     assert main(argv) == 0
     assert said in capsys.readouterr().out
+
+
+def test_reproduce_help_names_the_hardware_like_key(capsys):
+    """``uos reproduce --only fig6a`` writes no hardware section; the key that does (hardware_like) was nowhere in
+    the help."""
+    from underactuated_os.cli.main import main
+
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--help"])
+    assert "--only fig6a hardware_like" in " ".join(capsys.readouterr().out.split())

@@ -44,7 +44,9 @@ def add_reproduce_command(sub) -> None:
                                          "two passive joints, minimum speed) with plots and playbacks")
     s.add_argument("--out", default="results", help="output directory (default: results)")
     s.add_argument("--pole", type=positive, default=10.0, help="triple pole of the PID loop [rad/s] (default 10)")
-    s.add_argument("--only", nargs="+", metavar="KEY", help="run only these experiments (e.g. fig6a fig8)")
+    s.add_argument("--only", nargs="+", metavar="KEY",
+                   help="run only these experiments (e.g. fig6a fig8; the hardware-like runs and their error "
+                        "budget are the key hardware_like: --only fig6a hardware_like)")
     s.add_argument("--quiet", action="store_true", help="no progress bar on stderr (it is drawn only on a terminal)")
     s.add_argument("--budget", choices=("fast", "full", "sweep", "off"), default="fast",
                    help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
