@@ -162,7 +162,10 @@ def simulate(
 
     Args:
         plant: the simulated arm (it may carry a payload the controller does not know).
-        controller: an :class:`OperationalSpaceController` (with ``reference``) or a supervisor.
+        controller: an :class:`OperationalSpaceController` (with ``reference``) or a supervisor; the run starts
+            it afresh (:func:`~underactuated_os.controllers.supervisor.start_run`: its PID integrals cleared,
+            a breakaway hysteresis disengaged, an on-line estimate back to its initial value), so an integral
+            set beforehand is not kept.
         q0: initial configuration, shape (nq,); v0: initial velocities (default zero), shape (nv,).
         duration: simulated time [s], a whole number of control periods.
         control_dt: control period, zero-order hold [s]; the controller's integrator uses it (the run sets the
