@@ -97,3 +97,19 @@ def test_reproduce_help_names_the_hardware_like_key(capsys):
     with pytest.raises(SystemExit):
         main(["reproduce", "--help"])
     assert "--only fig6a hardware_like" in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize("kw", [{"smoothing_rad_s": 0.1}, {"dead_band_rad_s": 0.004}])
+def test_breakaway_braking_keeps_the_compensations_own_smooth_form(kw):
+    """A moving active joint that the law brakes keeps the smooth form already in the law's b (nothing added): with
+    a smoothing or a dead band other than the friction model's, the breakaway used the model's tanh(v / 0.01) and
+    added the difference."""
+    robot = uos.load_robot("arai2dof", friction={"joint1": 1.0, "joint2": 0.01},
+                           static_friction={"joint1": 1.3, "joint2": 0.012})
+    comp = uos.FrictionCompensation(robot, breakaway=True, **kw)
+    v = np.array([0.006, 0.0])
+    extra = comp.breakaway_torque(v, np.array([-1.0, 0.0]))  # the law decelerates joint1
+    assert extra[0] == 0.0 and extra[1] == 0.0
+    assert comp.breakaway.last_N_m[0] == pytest.approx(comp.torque(v)[0], rel=1e-15)
+    driven = comp.breakaway_torque(v, np.array([1.0, 0.0]))  # driven on: the whole Coulomb level in all
+    assert driven[0] + comp.torque(v)[0] == pytest.approx(1.0, rel=1e-15)

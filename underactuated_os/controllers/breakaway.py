@@ -119,11 +119,13 @@ class BreakawayState:
         self.last_N_m = np.zeros(self.nv)
         """The compensation of the last command on every joint [N m], shape (nv,) (what :meth:`step` returned)."""
 
-    def step(self, v: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+    def step(self, v: np.ndarray, qdd: np.ndarray, smooth_N_m: np.ndarray | None = None) -> np.ndarray:
         r"""Advance the hysteresis at the measured velocity v and the law's accelerations qdd (shape (nv,) each);
         returns the compensation of every joint [N m or N], shape (nv,) (0 on the joints not in :attr:`joints`):
-        :math:`F_s s` on an engaged joint at rest, :math:`F(v)\operatorname{sign}(v)` on a moving one, 0 on a joint
-        at rest that is not asked to move. Stores it in :attr:`last_N_m`.
+        :math:`F_s s` on an engaged joint at rest, :math:`F(v)\operatorname{sign}(v)` on a moving one that the law
+        drives on, the smooth form on a moving one it brakes, 0 on a joint at rest that is not asked to move.
+        ``smooth_N_m`` (nv,) [N m or N] is that smooth form at v (the compensation's own, with its smoothing and
+        dead band); default the friction model's :meth:`DryFriction.torque`. Stores it in :attr:`last_N_m`.
         """
         j = self.joints
         v = np.asarray(v, dtype=float)
@@ -141,7 +143,8 @@ class BreakawayState:
         boost = 1.0 + np.minimum(self.boost_per_period * self.periods, self.max_boost)
         out = np.zeros(self.nv)
         # moving: the whole sliding level while the law drives the motion on, the smooth form while it brakes it
-        sliding = np.where(s * vj > 0, self.friction.sliding_level(v)[j] * np.sign(vj), self.friction.torque(v)[j])
+        smooth = self.friction.torque(v) if smooth_N_m is None else np.asarray(smooth_N_m, dtype=float)
+        sliding = np.where(s * vj > 0, self.friction.sliding_level(v)[j] * np.sign(vj), smooth[j])
         out[j] = np.where(slow, boost * self.level_N_m * self.direction, sliding)
         self.last_N_m = out
         return out

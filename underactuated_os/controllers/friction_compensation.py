@@ -153,8 +153,9 @@ class FrictionCompensation:
         if state is None:
             return np.zeros(self.robot.nv)
         j = state.joints
-        extra = state.step(v, qdd).copy()  # the state's last_N_m stays what its step returned
-        extra[j] -= self.torque(v)[j]
+        smooth = self.torque(v)  # what the law's b has; braking, the breakaway keeps it (its smoothing, dead band)
+        extra = state.step(v, qdd, smooth).copy()  # the state's last_N_m stays what its step returned
+        extra[j] -= smooth[j]
         self.last_breakaway_N_m = extra
         return extra
 
