@@ -113,3 +113,14 @@ def test_breakaway_braking_keeps_the_compensations_own_smooth_form(kw):
     assert comp.breakaway.last_N_m[0] == pytest.approx(comp.torque(v)[0], rel=1e-15)
     driven = comp.breakaway_torque(v, np.array([1.0, 0.0]))  # driven on: the whole Coulomb level in all
     assert driven[0] + comp.torque(v)[0] == pytest.approx(1.0, rel=1e-15)
+
+
+@pytest.mark.parametrize(("argv", "field"), [(["--friction", "-1"], "--friction = -1.0"),
+                                             (["--static-friction", "joint1=-0.5"], "--static-friction joint1 = -0.5")])
+def test_a_negative_friction_on_the_command_line_names_the_option(argv, field, capsys):
+    """``--friction -1`` was refused by load_robot as ``friction = -1.0`` (its keyword, not the option typed)."""
+    from underactuated_os.cli.main import main
+
+    assert main(["info", "arai2dof", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith(f"uos: error: {field} is invalid") and ">= 0" in err

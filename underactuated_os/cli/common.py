@@ -197,6 +197,8 @@ def _per_joint_option(tokens, option: str) -> float | dict[str, float] | None:
             raise InvalidArgument(field, text, "it is not a number", fix) from None
         if not np.isfinite(x):
             raise InvalidArgument(field, text, "it must be finite [N m (N)]", fix)
+        if x < 0:  # here, so that the message names the option (load_robot's names its keyword friction=)
+            raise InvalidArgument(field, x, "a friction level must be >= 0 [N m (N)]", fix)
         return x
 
     if len(tokens) == 1 and "=" not in tokens[0]:
