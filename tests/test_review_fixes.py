@@ -124,3 +124,14 @@ def test_a_negative_friction_on_the_command_line_names_the_option(argv, field, c
     assert main(["info", "arai2dof", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and err.startswith(f"uos: error: {field} is invalid") and ">= 0" in err
+
+
+def test_a_failed_command_removes_only_its_own_directories(tmp_path, capsys):
+    """In one process (a notebook, a test), a command that fails removed the empty directories an earlier, successful
+    command had created too (the list of created directories was never cleared)."""
+    from underactuated_os.cli.common import output_dir
+    from underactuated_os.cli.main import main
+
+    earlier = output_dir(tmp_path / "earlier")  # an earlier command's output directory, still empty
+    assert main(["simulate", "arai2dof", "--out", str(tmp_path / "mine"), "--friction", "x"]) == 2
+    assert earlier.is_dir() and not (tmp_path / "mine").exists()

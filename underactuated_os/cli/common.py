@@ -15,9 +15,9 @@ import numpy as np
 
 from ..exceptions import InvalidArgument
 
-__all__ = ["add_limits_arg", "add_physics_args", "add_robot_args", "input_file", "limits_from_args", "load_from_args",
-           "output_dir", "output_file", "physics_from_args", "port_number", "positive", "positive_int",
-           "remove_created_dirs", "robot_options"]
+__all__ = ["add_limits_arg", "add_physics_args", "add_robot_args", "forget_created_dirs", "input_file",
+           "limits_from_args", "load_from_args", "output_dir", "output_file", "physics_from_args", "port_number",
+           "positive", "positive_int", "remove_created_dirs", "robot_options"]
 
 
 def _reason(e: OSError) -> str:
@@ -26,6 +26,13 @@ def _reason(e: OSError) -> str:
 
 _CREATED: list[Path] = []
 """The directories :func:`output_dir` created in this process, parents first."""
+
+
+def forget_created_dirs() -> None:
+    """Forget the directories :func:`output_dir` created so far (a command starts: those of an earlier command in
+    the same process, which succeeded, are not its to remove).
+    """
+    _CREATED.clear()
 
 
 def remove_created_dirs() -> list[Path]:

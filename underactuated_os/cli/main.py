@@ -10,7 +10,7 @@ from ..exceptions import UnderactuatedError
 from .advise import add_advise_command
 from .arms import add_arms_command
 from .bench import add_bench_command
-from .common import remove_created_dirs
+from .common import forget_created_dirs, remove_created_dirs
 from .info import add_info_commands
 from .loop import add_loop_command
 from .models import add_models_command
@@ -105,6 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     :data:`EXIT_FAILURE` for a failed run. ``--debug`` shows the traceback instead.
     """
     args = build_parser().parse_args(argv)
+    forget_created_dirs()  # an earlier command's directories (same process) are not this one's to remove
     try:
         code = args.func(args)
         sys.stdout.flush()
