@@ -149,3 +149,47 @@ def test_sensitivity_figure_is_written(tmp_path):
                                            "fig10a": {"paper_m": 0.29e-3, "sweeps": {"j2": {**sw, "seeds": 1}}}}}
     path = plot_sensitivity(sens, tmp_path / "s.png")
     assert path.stat().st_size > 10_000 and not list(tmp_path.glob("*.tmp*"))
+
+
+def test_velocity_estimate_axis_sets_both_encoders(arai):
+    """The velocity estimate is a swept axis (0 = the assumed difference, ascending, linear scale), and with_value
+    puts the estimate and its time constant on both joints' encoders, nothing else."""
+    from underactuated_os.studies.paper.sensitivity import VELOCITY_FIELDS
+
+    axes = {sw.field: sw for sw in SWEEPS if sw.field in VELOCITY_FIELDS}
+    assert set(axes) == set(VELOCITY_FIELDS) and ASSUMPTIONS.velocity_estimate == "difference"
+    for field, estimate in VELOCITY_FIELDS.items():
+        sw = axes[field]
+        assert sw.values[0] == 0.0 == getattr(ASSUMPTIONS, field) and not sw.log_scale
+        assert with_value(ASSUMPTIONS, field, 0.0) == ASSUMPTIONS  # the nominal sample is the assumed run
+        a = with_value(ASSUMPTIONS, field, 0.005)
+        assert a.velocity_estimate == estimate and a.velocity_time_constant_s() == 0.005
+        assert dataclasses.replace(a, velocity_estimate="difference", **{field: 0.0}) == ASSUMPTIONS
+        encoders = a.effects(arai, ("encoders",)).hardware.encoders_for(arai)
+        assert [(e.velocity_estimate, e.filter_time_constant_s) for e in encoders] == [(estimate, 0.005)] * 2
+        assert [e.counts_per_joint_rev() for e in encoders] == [4000 * 100.0, 4000.0]
+    # switching from one estimate to the other clears the first one's time constant
+    b = with_value(with_value(ASSUMPTIONS, "velocity_filter_time_constant_s", 0.01),
+                   "velocity_observer_time_constant_s", 0.002)
+    assert (b.velocity_estimate, b.velocity_filter_time_constant_s) == ("observer", 0.0)
+    assert b.velocity_time_constant_s() == 0.002
+    nominal = ASSUMPTIONS.effects(arai, ("encoders",)).hardware.encoders_for(arai)
+    assert [(e.velocity_estimate, e.filter_time_constant_s) for e in nominal] == [("difference", 0.0)] * 2
+
+
+@pytest.mark.parametrize("c,k", [(1e-4, 50.0), (3e-4, -80.0)])
+def test_factor_band_on_a_linear_axis_is_its_closed_form(c, k):
+    """With log_scale=False the interpolation is linear in (value, log error): exact for e = c exp(k v), whose band
+    ends solve c exp(k v) = paper x 3^(+-1); a value of 0 is allowed there, not on a log axis."""
+    values = np.array([0.0, 0.002, 0.005, 0.01, 0.02])
+    paper = c * math.exp(k * 0.004)
+    ranges = factor_band(values, c * np.exp(k * values), paper, log_scale=False)
+    ends = sorted(math.log(paper * f / c) / k for f in (3.0, 1 / 3))
+    assert len(ranges) == 1
+    assert math.isclose(ranges[0]["low"], max(ends[0], 0.0), rel_tol=1e-9, abs_tol=1e-15)
+    assert math.isclose(ranges[0]["high"], min(ends[1], 0.02), rel_tol=1e-9)
+    assert ranges[0]["low_is_sample_edge"] == (ends[0] <= 0.0)
+    with pytest.raises(InvalidArgument, match="positive"):
+        factor_band(values, c * np.exp(k * values), paper)
+    with pytest.raises(InvalidArgument, match=">= 0"):
+        factor_band([-1.0, 0.0], [1.0, 1.0], 1.0, log_scale=False)

@@ -114,7 +114,8 @@ def _sensitivity_markdown(sens: dict | None) -> list[str]:
              "Each assumption that sets a level swept over its plausible range, every other one as assumed, all "
              f"effects on; a step's sample is the median of {sens['sweep_seeds']} seeds, its distribution at the "
              f"assumed values is over {sens['distribution_seeds']} seeds. The ranges are interpolated log-log between "
-             "the samples ('>=' or '<=': the range reaches the sampled range's end)."
+             "the samples (linear in the value for the velocity estimate's time constant, which starts at 0: the "
+             "plain difference; '>=' or '<=': the range reaches the sampled range's end)."
              + (f" Figure: [{sens['plot']}]({sens['plot']})." if sens.get("plot") else ""), ""]
     lines += [f"- `{key}` (paper {x['paper_m'] * 1e3:.3g} mm): {x['sentence']}"
               for key, x in sens["experiments"].items()]

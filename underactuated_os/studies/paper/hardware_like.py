@@ -45,7 +45,13 @@ class HardwareAssumptions:
             quadrature encoder, directly on the passive joint's shaft (no gear there: it has no motor), so joint 2
             reads 4000 counts per revolution (1.57 mrad, 0.47 mm at the 0.3 m link's end).
         velocity_estimate: the joint velocities are the backward differences of the readings over one period (the
-            1993 controllers differentiated encoder counts; no observer is reported).
+            1993 controllers differentiated encoder counts; no observer is reported): ``"difference"``; or
+            ``"filtered"`` / ``"observer"`` (:class:`~underactuated_os.simulation.Encoder`'s estimates), with the
+            time constant below (the paper does not say how it measured velocity: :mod:`.sensitivity` sweeps both).
+        velocity_filter_time_constant_s: the first-order low-pass on the differences of ``"filtered"`` [s] (used
+            with that estimate only; 0 with the difference).
+        velocity_observer_time_constant_s: the time constant of the double pole of ``"observer"`` (an alpha-beta
+            tracker of the readings) [s] (used with that estimate only; 0 with the difference).
         active_coulomb_N_m: joint 1's sliding friction at the joint [N m]: a 100:1 harmonic drive of this size has
             a no-load running torque of a few N cm at its input (catalogue order), about 1 N m at the output, on top
             of the viscous D1 of Table I.
@@ -76,6 +82,8 @@ class HardwareAssumptions:
     harmonic_drive_ratio: float = 100.0
     joint2_encoder_counts_per_rev: int = 4000
     velocity_estimate: str = "difference"
+    velocity_filter_time_constant_s: float = 0.0
+    velocity_observer_time_constant_s: float = 0.0
     active_coulomb_N_m: float = 1.0
     active_static_N_m: float = 1.3
     passive_coulomb_N_m: float = 0.01
@@ -97,6 +105,13 @@ class HardwareAssumptions:
 
         return (2 * math.pi / (self.motor_encoder_counts_per_rev * self.harmonic_drive_ratio),
                 2 * math.pi / self.joint2_encoder_counts_per_rev)
+
+    def velocity_time_constant_s(self) -> float:
+        """The time constant of the velocity estimate in use [s] (the encoders' ``filter_time_constant_s``): the
+        filter's with ``"filtered"``, the observer's with ``"observer"``, else 0.
+        """
+        return {"filtered": self.velocity_filter_time_constant_s,
+                "observer": self.velocity_observer_time_constant_s}.get(self.velocity_estimate, 0.0)
 
     def effects(self, robot: Robot, which: Iterable[str]) -> RunEffects:
         """The plant friction, hardware and brake delays of a run with the effects ``which`` (of :data:`EFFECTS`)
@@ -120,10 +135,10 @@ class HardwareAssumptions:
             friction = DryFriction.from_levels(robot.nv, coulomb=fc, static=fs)
         encoders = Encoder()
         if "encoders" in which:
+            v = {"velocity": self.velocity_estimate, "filter_time_constant_s": self.velocity_time_constant_s()}
             encoders = {robot.active_joints[0]: Encoder(self.motor_encoder_counts_per_rev, self.harmonic_drive_ratio,
-                                                        velocity=self.velocity_estimate),
-                        robot.passive_joints[0]: Encoder(self.joint2_encoder_counts_per_rev,
-                                                         velocity=self.velocity_estimate)}
+                                                        **v),
+                        robot.passive_joints[0]: Encoder(self.joint2_encoder_counts_per_rev, **v)}
         motor = Motor(noise_std_N_m=self.torque_noise_std_N_m if "torque_noise" in which else 0.0,
                       time_constant_s=self.torque_time_constant_s if "torque_lag" in which else 0.0)
         hardware = Hardware(motors=motor, encoders=encoders, seed=self.seed)

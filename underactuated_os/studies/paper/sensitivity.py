@@ -1,10 +1,13 @@
 r"""What would have to be true of the hardware for each hardware-like entry to match the paper, as numbers.
 
 For every entry of :data:`~.budget.BUDGET_KEYS`, each assumption that sets its level (:data:`SWEEPS`: joint 1's
-Coulomb friction, joint 2's encoder resolution, the brake's release delay, the pole the paper does not give) is
-swept over its plausible range with every other assumption at :data:`~.hardware_like.ASSUMPTIONS`, all effects on.
+Coulomb friction, joint 2's encoder resolution, the brake's release delay, the pole the paper does not give, and
+the velocity estimate, which the paper does not give either: a low-pass on the differences or an observer, by
+their time constant, 0 being the plain difference) is swept over its plausible range with every other assumption
+at :data:`~.hardware_like.ASSUMPTIONS`, all effects on.
 Each sweep gives the measured error at each sampled value and the range of the assumption for which the entry lands
-within a factor 3 of the paper's number (:func:`factor_band`, interpolated log-log between samples).
+within a factor 3 of the paper's number (:func:`factor_band`, interpolated log-log between samples; linear in
+the value for an axis that starts at 0, :attr:`Sweep.log_scale`).
 
 Where the measured error is a draw (a frictional arm stops at a random point of joint 2's encoder cell, set by the
 torque noise's seed), a step's error at each sampled value is the median over :data:`SWEEP_SEEDS` seeds, and at the
@@ -29,8 +32,8 @@ from ...model import Robot, load_robot
 from .budget import BUDGET_KEYS, kind_of, paper_number_m, run_hardware_like
 from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 
-__all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SWEEPS", "SWEEP_SEEDS", "Sweep", "factor_band", "run_sensitivity",
-           "seed_distribution", "sensitivity_sentence", "with_value"]
+__all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SWEEPS", "SWEEP_SEEDS", "VELOCITY_FIELDS", "Sweep", "factor_band",
+           "run_sensitivity", "seed_distribution", "sensitivity_sentence", "with_value"]
 
 FACTOR = 3.0
 """An entry matches when its error is within this factor of the paper's number (either way)."""
@@ -53,6 +56,8 @@ class Sweep:
         scale: shown value = field value x scale (1e3 for a delay in ms).
         values: the sampled values of the field, ascending (its plausible range; the nominal value among them).
         kinds: the entry kinds it is swept for (``"step"``, ``"path"``).
+        log_scale: whether the values are interpolated (and plotted) on a log scale; False for an axis whose
+            samples start at 0 (the velocity estimate's time constant, 0 being the plain difference).
     """
 
     field: str
@@ -61,24 +66,38 @@ class Sweep:
     scale: float
     values: tuple[float, ...]
     kinds: tuple[str, ...] = ("step", "path")
+    log_scale: bool = True
 
 
+VELOCITY_FIELDS = {"velocity_filter_time_constant_s": "filtered", "velocity_observer_time_constant_s": "observer"}
+"""The velocity estimate's sweep fields and the estimate each selects when its value is > 0 (0: the difference)."""
 SWEEPS: tuple[Sweep, ...] = (
     Sweep("active_coulomb_N_m", "joint 1's Coulomb friction", "N m", 1.0, (0.1, 0.3, 1.0, 2.0)),
     Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 2000, 4000, 16384)),
     Sweep("brake_release_delay_s", "the brake's release delay", "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
     Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (7.0, 10.0, 20.0, 30.0)),
+    Sweep("velocity_filter_time_constant_s", "the velocity low-pass (0: the difference)", "ms", 1e3,
+          (0.0, 0.002, 0.005, 0.01, 0.02), log_scale=False),
+    Sweep("velocity_observer_time_constant_s", "the velocity observer (0: the difference)", "ms", 1e3,
+          (0.0, 0.002, 0.005, 0.01, 0.02), log_scale=False),
 )
 """The assumptions that set the entries' levels and their plausible ranges: Coulomb friction of a small harmonic
 drive at its output (0.1-2 N m), a 250- to 4096-line quadrature encoder on the passive joint (1000-16384 counts),
-an electromagnetic brake's release (5-40 ms), and a triple pole from slow (7 rad/s) to as fast as a 2 ms loop
-with differentiated encoder counts allows (30 rad/s)."""
+an electromagnetic brake's release (5-40 ms), a triple pole from slow (7 rad/s) to as fast as a 2 ms loop
+with differentiated encoder counts allows (30 rad/s), and the velocity estimate of both joints: the backward
+difference (0), a first-order low-pass on it or an alpha-beta observer of the readings, each with a time constant of
+1 to 10 periods (2-20 ms; at 20 ms the 10 rad/s loop's own time constant of 100 ms is 5 x slower still)."""
 
 
 def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> HardwareAssumptions:
     """``assumptions`` with ``field`` set to ``value`` (joint 1's static friction keeps its ratio to the Coulomb
-    level; counts are whole numbers).
+    level; counts are whole numbers; a velocity field of :data:`VELOCITY_FIELDS` selects its estimate when
+    ``value`` > 0 and the difference at 0, with the other velocity field at 0).
     """
+    if field in VELOCITY_FIELDS:
+        estimate = VELOCITY_FIELDS[field] if value > 0 else "difference"
+        zeros = dict.fromkeys(VELOCITY_FIELDS, 0.0)
+        return dataclasses.replace(assumptions, velocity_estimate=estimate, **{**zeros, field: float(value)})
     if field == "active_coulomb_N_m":
         ratio = assumptions.active_static_N_m / assumptions.active_coulomb_N_m
         return dataclasses.replace(assumptions, active_coulomb_N_m=float(value), active_static_N_m=ratio * value)
@@ -124,21 +143,23 @@ def seed_distribution(values_m: Sequence[float], paper_m: float) -> dict:
 
 
 def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: float,
-                factor: float = FACTOR) -> list[dict]:
+                factor: float = FACTOR, *, log_scale: bool = True) -> list[dict]:
     """The ranges of an assumption over which the error lies within ``factor`` of ``paper_m``.
 
-    Between two samples the error is interpolated linearly in (log value, log error); a sample without a finite
+    Between two samples the error is interpolated linearly in (log value, log error) (in (value, log error) with
+    ``log_scale=False``, for values that start at 0); a sample without a finite
     error (every run failed) is left out. Each range is
     ``{"low", "high", "low_is_sample_edge", "high_is_sample_edge"}`` in the field's units; an edge flag says the
     range reaches the sampled range's end (it may go on beyond it). Empty: no sampled or interpolated value matches.
     """
     keep = np.isfinite(np.asarray(errors_m, dtype=float))
-    x = np.log(np.asarray(values, dtype=float))
-    if np.any(np.diff(x) <= 0):
+    raw = np.asarray(values, dtype=float)
+    if np.any(np.diff(raw) <= 0) or (np.any(raw <= 0) if log_scale else np.any(raw < 0)):
         from ...exceptions import InvalidArgument
 
-        raise InvalidArgument("values", list(values), "they must be positive and strictly ascending",
-                              "Sample the assumption in ascending order.")
+        raise InvalidArgument("values", list(values), f"they must be {'positive' if log_scale else '>= 0'} and "
+                              "strictly ascending", "Sample the assumption in ascending order.")
+    x = np.log(raw) if log_scale else raw
     x, g = x[keep], np.log(np.maximum(np.asarray(errors_m, dtype=float)[keep], 1e-15) / paper_m)
     if not x.size:
         return []
@@ -159,7 +180,8 @@ def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: flo
             merged[-1][1] = max(merged[-1][1], b)
         else:
             merged.append([a, b])
-    return [{"low": float(math.exp(a)), "high": float(math.exp(b)), "low_is_sample_edge": bool(a <= x[0] + 1e-12),
+    back = math.exp if log_scale else float
+    return [{"low": float(back(a)), "high": float(back(b)), "low_is_sample_edge": bool(a <= x[0] + 1e-12),
              "high_is_sample_edge": bool(b >= x[-1] - 1e-12)} for a, b in merged]
 
 
@@ -204,7 +226,7 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
                 "spread_m": [[float(np.nanmin(r)), float(np.nanmax(r))] if np.isfinite(r).any() else [math.nan] * 2
                              for r in map(np.asarray, runs)],
                 "failed_runs": [int(np.count_nonzero(~np.isfinite(r))) for r in map(np.asarray, runs)],
-                "ranges_m": factor_band(sw.values, errors, paper),
+                "log_scale": sw.log_scale, "ranges_m": factor_band(sw.values, errors, paper, log_scale=sw.log_scale),
                 "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
         entry["sentence"] = sensitivity_sentence(key, entry)
         result["experiments"][key] = entry

@@ -1,5 +1,6 @@
 """The sensitivity sweeps' figure: per swept assumption, each entry's measured error over the paper's number against
-the assumption's value, with the factor-3 band and our nominal value marked (log-log).
+the assumption's value, with the factor-3 band and our nominal value marked (log-log; linear in the value for an
+axis that starts at 0).
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
                 lo, hi = (np.maximum(np.array(sw["spread_m"])[:, j], 1e-15) / x["paper_m"] for j in (0, 1))
                 ax.fill_between(xs, lo, hi, color=colours[key], alpha=0.12, lw=0)
         ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
-        ax.set_xscale("log")
+        ax.set_xscale("log" if ref.get("log_scale", True) else "linear")  # a velocity time constant starts at 0
         ax.set_yscale("log")
         ax.set_xticks([v * ref["scale"] for v in ref["values"]])
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
