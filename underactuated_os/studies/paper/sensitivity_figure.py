@@ -6,6 +6,7 @@ axis that starts at 0).
 from __future__ import annotations
 
 import os
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +55,7 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
         ax.set_xticks([v * ref["scale"] for v in ref["values"]])
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_xlabel(f"{ref['label']} [{ref['unit']}]", fontsize=8)
+        ax.set_xlabel(textwrap.fill(f"{ref['label']} [{ref['unit']}]", 34), fontsize=8)  # fits its panel
         ax.grid(True, which="major", alpha=0.3)
     axes[0][0].set_ylabel("measured error / paper's number", fontsize=8)
     handles: dict = {}
