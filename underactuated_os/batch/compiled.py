@@ -146,25 +146,30 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
                           np.asarray(law.passive, dtype=np.int64), np.asarray(law.rows, dtype=np.int64), row_scale,
                           law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
                           out["saturated"], reason)
+    monitors = [LimitMonitor(plants[i]) for i in idx]
+    crossed = _limit_rows(monitors, out["q"], out["v"])
     for k, i in enumerate(idx):
         if reason[k] != kernel_loop.C_OK:
             result.rerun[i] = kernel_loop.REASONS[int(reason[k])]
             continue
-        monitor = LimitMonitor(plants[i])
-        _replay_limits(monitor, out["q"][k], out["v"][k], dt)
+        for row in np.flatnonzero(crossed[k]):  # the monitor's checks of the rows where a limit is crossed
+            monitors[k].check(row * dt, out["q"][k, row], out["v"][k, row])
         steps[i].period = n_steps
-        table = REF[ref_of[k]]
-        result.logs[i] = plant_log(plants[i], runs[i], steps[i], monitor, dt, meta0, {
-            **{name: arr[k] for name, arr in out.items()}, "x_des": table[:, 0], "xd_des": table[:, 1]})
+        table = REF[ref_of[k]]  # shared by the plants of one reference: each log gets its own copy
+        result.logs[i] = plant_log(plants[i], runs[i], steps[i], monitors[k], dt, meta0, {
+            **{name: arr[k] for name, arr in out.items()}, "x_des": table[:, 0].copy(), "xd_des": table[:, 1].copy()})
 
 
-def _replay_limits(monitor: LimitMonitor, q: np.ndarray, v: np.ndarray, dt: float) -> None:
-    """The monitor's checks of the rows where a velocity or position limit is crossed (the others report nothing)."""
-    if not monitor.active:
-        return
-    flag = (np.abs(v) > monitor.v_limit).any(axis=1)
-    if len(monitor.idx_q):
-        x = q[:, monitor.idx_q]
-        flag |= (x < monitor.lower).any(axis=1) | (x > monitor.upper).any(axis=1)
-    for row in np.flatnonzero(flag):
-        monitor.check(row * dt, q[row], v[row])
+def _limit_rows(monitors: list[LimitMonitor], q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(G, rows): where plant k's state crosses a velocity or position limit its monitor watches (the other rows
+    report nothing), for all plants at once.
+    """
+    G, _, n = v.shape
+    v_lim = np.array([mon.v_limit for mon in monitors], dtype=float).reshape(G, 1, n)
+    flag = (np.abs(v) > v_lim).any(axis=2)
+    lo, hi = np.full((G, 1, q.shape[2]), -np.inf), np.full((G, 1, q.shape[2]), np.inf)
+    for k, mon in enumerate(monitors):
+        lo[k, 0, mon.idx_q], hi[k, 0, mon.idx_q] = mon.lower, mon.upper
+    flag |= ((q < lo) | (q > hi)).any(axis=2)
+    active = np.array([mon.active for mon in monitors], dtype=bool)
+    return flag & active[:, None]

@@ -10,6 +10,9 @@ from ..simulation import SimulationLog, closed_loop_pole
 
 __all__ = ["closed_loop_poles", "plant_log"]
 
+_ROWS = tuple((name, float) for name in ("q", "v", "tau", "p", "x_des", "xd_des", "error", "measure")) + (
+    ("saturated", bool),)
+
 
 def closed_loop_poles(runs) -> dict:
     """The closed-loop pole [rad/s] of each run's supervisor (``run["pole"]``), computed once per set of
@@ -33,15 +36,17 @@ def plant_log(plant, run: dict, step, monitor, dt: float, meta0: dict, rows: dic
     n_rows = len(rows["q"])
     sup = run["sup"]
     lim = run["limit"]
-    log = SimulationLog.empty(plant, sup, n_rows, {
+    log = SimulationLog.empty(plant, sup, 0, {
         **meta0, "engine": "pinocchio", "closed_loop_pole_rad_s": run["pole"],
         "torque_limit_source": run["source"],
         "torque_limit_N_m": None if lim is None else [float(x) if np.isfinite(x) else None for x in lim],
         **step.meta})
-    log.t[:] = np.arange(n_rows) * dt
-    for name in ("q", "v", "tau", "p", "x_des", "xd_des", "error", "measure", "saturated"):
-        getattr(log, name)[:] = rows[name]
-    log.mode[:] = "operational"
+    # the batch's rows as they are when contiguous and of the log's dtype (no copy), the rest filled here
+    log.t = np.arange(n_rows) * dt
+    for name, dtype in _ROWS:
+        setattr(log, name, np.ascontiguousarray(rows[name], dtype=dtype))
+    log.brake = np.zeros(n_rows, dtype=bool)
+    log.mode = np.full(n_rows, "operational", dtype=log.mode.dtype)
     log.events += monitor.events
     log.meta.update(step.meta)
     log.meta["saturated_samples"] = int(np.count_nonzero(log.saturated))

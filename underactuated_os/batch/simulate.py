@@ -19,6 +19,8 @@ controller, other engines, branched arms, other joints, plants with dry friction
 
 from __future__ import annotations
 
+import functools
+import gc
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -86,6 +88,23 @@ def _check_supervisor(sup) -> None:
                                    "Run it with simulate(...) per plant.")
 
 
+def _gc_paused(f):
+    """``f`` with the cyclic garbage collector paused during the call (the batch allocates many small objects and
+    no cycles: the collections it would trigger traverse the whole heap, numba's included, some 5 % of a run).
+    """
+    @functools.wraps(f)
+    def wrapper(*args, **kwargs):
+        enabled = gc.isenabled()
+        gc.disable()
+        try:
+            return f(*args, **kwargs)
+        finally:
+            if enabled:
+                gc.enable()
+    return wrapper
+
+
+@_gc_paused
 def simulate_batch(
     plants: Sequence[Robot],
     controller: OperationalSpaceController | TrackingSupervisor,
