@@ -15,6 +15,8 @@ exact envelope stops there with a reason code (:data:`REASONS`) and is run again
 """
 
 
+import math
+
 import numba
 import numpy as np
 from llvmlite import ir
@@ -55,23 +57,66 @@ F_SING, F_KIN, F_MARGIN, F_EREL, F_EABS, F_GMARGIN, F_SMARGIN, F_HLMAX, F_RECHEC
 I_R, I_M, I_K, I_HAS_FRAME, I_USE_SCALE, I_RECHECK, I_SUBSTEPS, I_NSTEPS = range(8)
 
 
+SMALL_ANGLE = 1.0 / 32.0
+"""[rad] The largest step of an angle whose sine and cosine :func:`_shift_trig` takes by angle addition (beyond it
+they are computed): the series' truncation is below 1e-19 there, so the sums are exact to a few units in the last
+place, as the functions themselves."""
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _exact_trig(z, src, at, n):
+    """z[at + j], z[at + n + j] = sin, cos of src[j] (j < n)."""
+    for j in range(n):
+        z[at + j] = math.sin(src[j])
+        z[at + n + j] = math.cos(src[j])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _shift_trig(z, at, sc, base, new, n):
+    """z[at + j], z[at + n + j] = sin, cos of new[j] from those of base[j] (sc = sin base, cos base): by angle
+    addition with the step's sine and cosine from their series where the step is small (see :data:`SMALL_ANGLE`),
+    computed otherwise. One RK4 stage needs no sine or cosine of its own this way (some 18 % of a 2-joint stage).
+    """
+    for j in range(n):
+        x = new[j]
+        d = x - base[j]
+        if abs(d) <= SMALL_ANGLE:
+            d2 = d * d
+            sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))))
+            cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (1.0 / 40320.0))))
+            s0, c0 = sc[j], sc[n + j]
+            z[at + j] = s0 * cd + c0 * sd
+            z[at + n + j] = c0 * cd - s0 * sd
+        else:
+            z[at + j] = math.sin(x)
+            z[at + n + j] = math.cos(x)
+
+
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _linearization_norm(stage, z, n, out, ap, sums):
     r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
-    the stage input z = (q, v, u, params) by central differences, as ``simulate._linearization_norm`` (z is
-    restored; ap: work array (n)).
+    the stage input z = (q, v, u, params, sin q, cos q) by central differences, as
+    ``simulate._linearization_norm`` (z is restored; ap: work array (n)).
     """
     sums[:] = 0.0
+    at = z.size - 2 * n
     for j in range(2 * n):
         x = z[j]
         eps = 1e-6 * max(1.0, abs(x))
+        s0, c0 = (z[at + j], z[at + n + j]) if j < n else (0.0, 0.0)
         z[j] = x + eps
+        if j < n:
+            z[at + j], z[at + n + j] = math.sin(z[j]), math.cos(z[j])
         call(stage, z, out)
         for i in range(n):
             ap[i] = out[i]
         z[j] = x - eps
+        if j < n:
+            z[at + j], z[at + n + j] = math.sin(z[j]), math.cos(z[j])
         call(stage, z, out)
         z[j] = x
+        if j < n:
+            z[at + j], z[at + n + j] = s0, c0
         for i in range(n):
             sums[i] += abs((ap[i] - out[i]) / (2 * eps))
     big = 1.0
@@ -161,11 +206,11 @@ def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quan
     """
     n, r, k = q.size, it[I_R], LP.shape[2]
     m_p, big = n - r, max(n, 1)
-    z = np.zeros(3 * n + P.size)  # the stage's input: q, v, u, the plant's parameters
-    z[3 * n:] = P
+    z = np.zeros(5 * n + P.size)  # the stage's input: q, v, u, the plant's parameters, sin q, cos q
+    z[3 * n:3 * n + P.size] = P
     vec = (np.zeros(r), np.empty(n), np.empty(n), np.empty(n), np.zeros(n), np.empty(n + 2), np.empty(n_model),
-           np.empty(n), np.empty(n), np.empty(n), z, np.empty(2 * n), q.copy(), np.empty(n), np.empty(r), np.zeros(k),
-           np.zeros(r), np.zeros(r), np.zeros(n))
+           np.empty(n), np.empty(n), np.empty(n), z, np.empty(4 * n), q.copy(), np.empty(n), np.empty(r), np.zeros(k),
+           np.zeros(r), np.zeros(r), np.zeros(n), np.empty(2 * n), np.empty(n))
     V = (np.zeros((k, n)), np.zeros(k), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros(n))
     W = (np.zeros((r, n)), np.zeros((r, n)), np.zeros((m_p, n)), np.zeros((n, n)), np.zeros((r, r)),
          np.zeros((r, r)), np.zeros(n))
@@ -181,8 +226,10 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
     """The periods of :func:`_run_one` on its work arrays ``vec``, V, W, X, compiled without numba's reference
     counting (nothing is allocated here: some 30 % of the loop's time saved on small arms).
     """
-    integral, qm, vm, prev, u, out, mout, a1, a2, a3, z, zm, q_checked, q_prev, tau_prev, p_row, e_row, tau, sums = vec
+    integral, qm, vm, prev, u, out, mout, a1, a2, a3, z, zm, q_checked, q_prev, tau_prev, p_row, e_row, tau, sums, \
+        sc, q_new = vec
     n, r, k = q.size, it[I_R], LP.shape[2]
+    at = z.size - 2 * n  # where the stage reads sin q, cos q (the model: at 2 n)
     n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
     hh = 0.5 * h
     estimated_at = 0
@@ -205,6 +252,12 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
                 qm[j], vm[j] = q[j], v[j]
         for j in range(n):
             zm[j], zm[n + j] = qm[j], vm[j]
+        _exact_trig(zm, qm, 2 * n, n)
+        if noisy:
+            _exact_trig(sc, q, 0, n)
+        else:  # measured = true state: the model's sines and cosines are the plant's
+            for j in range(2 * n):
+                sc[j] = zm[2 * n + j]
         for c in range(3):
             for a in range(r):
                 if not np.isfinite(REF[i, c, a]):
@@ -245,6 +298,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
                 for j in range(n):
                     z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
+                    z[at + j], z[at + n + j] = sc[j], sc[n + j]
                 norm = _linearization_norm(stage, z, n, out, a1, sums)
                 for j in range(n):
                     q_checked[j] = q[j]
@@ -254,6 +308,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
         for s in range(m):
             for j in range(n):
                 z[j], z[n + j] = q[j], v[j]
+                z[at + j], z[at + n + j] = sc[j], sc[n + j]
             call(stage, z, out)
             for j in range(n):
                 a1[j] = out[j]
@@ -270,26 +325,34 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             for j in range(n):
                 z[j] = q[j] + hh * v[j]
                 z[n + j] = v[j] + hh * a1[j]
+            _shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
                 a2[j] = out[j]
                 z[j] = q[j] + hh * v[j] + hh * hh * a1[j]
                 z[n + j] = v[j] + hh * a2[j]
+            _shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
                 a3[j] = out[j]
                 z[j] = q[j] + h * v[j] + h * hh * a2[j]
                 z[n + j] = v[j] + h * a3[j]
+            _shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
-                q[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
+                q_new[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
                 v[j] = v[j] + (h / 6.0) * (a1[j] + 2 * a2[j] + 2 * a3[j] + out[j])
+            if s + 1 < m:  # the next substep's first stage: its sines and cosines from these
+                _shift_trig(sc, 0, sc, q, q_new, n)
+            for j in range(n):
+                q[j] = q_new[j]
         for j in range(n):
             if not (np.isfinite(q[j]) and np.isfinite(v[j])):
                 return C_FINITE
     if pending and n_steps > 0:
         for j in range(n):
             z[j], z[n + j], z[2 * n + j] = q[j], v[j], 0.0
+        _exact_trig(z, q, at, n)
         call(stage, z, out)
         if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
             return C_ENERGY

@@ -211,9 +211,10 @@ class TapedPlants:
 
     def scalar_source(self, name: str) -> str:
         """``name(z, out)``: one plant's accelerations (n), kinetic and potential energy [J] at z = (q, v, u, its
-        parameters) into out.
+        parameters, sin q, cos q) into out (the joints' sines and cosines given, not computed).
         """
-        return self.tape.scalar_source(name, self.outputs, [sum(self.groups)])
+        width = sum(self.groups)
+        return self.tape.scalar_source(name, self.outputs, [width + 2 * self.n], trig=(self.n, width))
 
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
@@ -263,10 +264,10 @@ class TapedModel:
         return t.function(outs), t, outs
 
     def scalar_source(self, name: str) -> str:
-        """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v) (M row-major, b, then p, J
-        row-major and Jdot v when there is a point) into out.
+        """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v, sin q, cos q) (M row-major, b, then
+        p, J row-major and Jdot v when there is a point) into out (the joints' sines and cosines given).
         """
-        return self.tape.scalar_source(name, self.outputs, [2 * self.n])
+        return self.tape.scalar_source(name, self.outputs, [4 * self.n], trig=(self.n, 2 * self.n))
 
     def terms(self, q: np.ndarray, v: np.ndarray):
         n, N = self.n, q.shape[0]

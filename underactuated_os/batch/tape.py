@@ -64,12 +64,17 @@ class Tape:
         keep.reverse()
         return keep, [(True, o.i) if isinstance(o, Sym) else (False, float(o)) for o in outputs]
 
-    def scalar_source(self, name: str, outputs: Sequence, groups: Sequence[int]) -> str:
+    def scalar_source(self, name: str, outputs: Sequence, groups: Sequence[int],
+                      trig: tuple[int, int] | None = None) -> str:
         """The tape as the Python source of one scalar function of one plant: ``name(*arrays, out)``, the inputs in
         ``groups`` consecutive arrays of those lengths (in input order), the outputs written to ``out``; only the
         operations the outputs need, in straight-line code (``math`` for the functions).
+
+        ``trig = (n, offset)``: the sine and cosine of the first n inputs are not computed but read from the first
+        array, ``x0[offset + j]`` and ``x0[offset + n + j]`` (the caller supplies them, e.g. by angle addition).
         """
         keep, outs = self._program(outputs)
+        n_trig, at = (0, 0) if trig is None else trig
         names = [f"x{g}" for g in range(len(groups))]
         lines = [f"def {name}({', '.join(names)}, out):"]
         i = 0
@@ -77,6 +82,9 @@ class Tape:
             lines += [f"    r{i + c} = x{g}[{c}]" for c in range(width)]
             i += width
         for reg, f, args in keep:
+            if f in (np.sin, np.cos) and not isinstance(args[0], tuple) and args[0] < n_trig:
+                lines.append(f"    r{reg} = x0[{at + args[0] + (n_trig if f is np.cos else 0)}]")
+                continue
             text = [repr(float(a[1])) if isinstance(a, tuple) else f"r{a}" for a in args]
             lines.append(f"    r{reg} = " + _JIT_OPS[f.__name__].format(*text))
         lines += [f"    out[{j}] = " + (f"r{x}" if is_sym else repr(float(x))) for j, (is_sym, x) in enumerate(outs)]
