@@ -69,7 +69,7 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     ``plant_stage`` and ``model_terms`` are numba ``cfunc`` objects (``.address`` for :mod:`.kernel_loop`).
     """
     head = "import math\n\nimport numba\n\nfrom underactuated_os.batch.kernel_loop import SIGNATURE\n\n"
-    deco = '@numba.cfunc(SIGNATURE, cache=True, error_model="numpy")\n'
+    deco = '@numba.cfunc(SIGNATURE, cache=True, error_model="numpy", fastmath={"contract"})\n'
     text = (f"{head}\n{deco}" + plants.scalar_source("plant_stage") + f"\n\n{deco}"
             + law.model.scalar_source("model_terms"))
     key = hashlib.sha256(text.encode()).hexdigest()[:24]
