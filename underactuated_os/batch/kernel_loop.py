@@ -58,13 +58,13 @@ I_R, I_M, I_K, I_HAS_FRAME, I_USE_SCALE, I_RECHECK, I_SUBSTEPS, I_NSTEPS = range
 
 
 SMALL_ANGLE = 1.0 / 32.0
-"""[rad] The largest step of an angle whose sine and cosine :func:`_shift_trig` takes by angle addition (beyond it
+"""[rad] The largest step of an angle whose sine and cosine :func:`shift_trig` takes by angle addition (beyond it
 they are computed): the series' truncation is below 1e-19 there, so the sums are exact to a few units in the last
 place, as the functions themselves."""
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _exact_trig(z, src, at, n):
+def exact_trig(z, src, at, n):
     """z[at + j], z[at + n + j] = sin, cos of src[j] (j < n)."""
     for j in range(n):
         z[at + j] = math.sin(src[j])
@@ -72,7 +72,7 @@ def _exact_trig(z, src, at, n):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _shift_trig(z, at, sc, base, new, n):
+def shift_trig(z, at, sc, base, new, n):
     """z[at + j], z[at + n + j] = sin, cos of new[j] from those of base[j] (sc = sin base, cos base): by angle
     addition with the step's sine and cosine from their series where the step is small (see :data:`SMALL_ANGLE`),
     computed otherwise. One RK4 stage needs no sine or cosine of its own this way (some 18 % of a 2-joint stage).
@@ -252,9 +252,9 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
                 qm[j], vm[j] = q[j], v[j]
         for j in range(n):
             zm[j], zm[n + j] = qm[j], vm[j]
-        _exact_trig(zm, qm, 2 * n, n)
+        exact_trig(zm, qm, 2 * n, n)
         if noisy:
-            _exact_trig(sc, q, 0, n)
+            exact_trig(sc, q, 0, n)
         else:  # measured = true state: the model's sines and cosines are the plant's
             for j in range(2 * n):
                 sc[j] = zm[2 * n + j]
@@ -325,25 +325,25 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             for j in range(n):
                 z[j] = q[j] + hh * v[j]
                 z[n + j] = v[j] + hh * a1[j]
-            _shift_trig(z, at, sc, q, z, n)
+            shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
                 a2[j] = out[j]
                 z[j] = q[j] + hh * v[j] + hh * hh * a1[j]
                 z[n + j] = v[j] + hh * a2[j]
-            _shift_trig(z, at, sc, q, z, n)
+            shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
                 a3[j] = out[j]
                 z[j] = q[j] + h * v[j] + h * hh * a2[j]
                 z[n + j] = v[j] + h * a3[j]
-            _shift_trig(z, at, sc, q, z, n)
+            shift_trig(z, at, sc, q, z, n)
             call(stage, z, out)
             for j in range(n):
                 q_new[j] = q[j] + h * v[j] + (h * h / 6.0) * (a1[j] + a2[j] + a3[j])
                 v[j] = v[j] + (h / 6.0) * (a1[j] + 2 * a2[j] + 2 * a3[j] + out[j])
             if s + 1 < m:  # the next substep's first stage: its sines and cosines from these
-                _shift_trig(sc, 0, sc, q, q_new, n)
+                shift_trig(sc, 0, sc, q, q_new, n)
             for j in range(n):
                 q[j] = q_new[j]
         for j in range(n):
@@ -352,7 +352,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
     if pending and n_steps > 0:
         for j in range(n):
             z[j], z[n + j], z[2 * n + j] = q[j], v[j], 0.0
-        _exact_trig(z, q, at, n)
+        exact_trig(z, q, at, n)
         call(stage, z, out)
         if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
             return C_ENERGY
