@@ -99,10 +99,13 @@ def _recursion(robot: Robot, q, v, params):
         Ixx, Ixy, Ixz, Iyy, Iyz, Izz = I6
         Ic = [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]
         c = _add(o, _mv(R, com))
-        Rt = [[R[k][r] for k in range(3)] for r in range(3)]
-        Iw = _mm(_mm(R, Ic), Rt)
+        RI = _mm(R, Ic)
         cc = _dot(c, c)
-        J = [[Iw[r][k] + mass * ((cc if r == k else 0.0) - c[r] * c[k]) for k in range(3)] for r in range(3)]
+        J = [[0.0] * 3 for _ in range(3)]
+        for r in range(3):  # symmetric: the upper triangle computed, the lower one mirrored (a sixth fewer operations)
+            for k in range(r, 3):
+                Iw = RI[r][0] * R[k][0] + RI[r][1] * R[k][1] + RI[r][2] * R[k][2]
+                J[r][k] = J[k][r] = Iw + mass * ((cc if r == k else 0.0) - c[r] * c[k])
         h = _scale(c, mass)
         potential = potential - _dot(h, g)
         bodies.append((mass, h, J))
