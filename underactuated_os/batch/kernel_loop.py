@@ -1,8 +1,8 @@
 r"""The whole batched run as numba-compiled loops (imported only with numba installed: :mod:`.compiled`).
 
 The arm enters as two compiled scalar functions called through their addresses (:func:`call`): the plants' stage
-``(z, out)`` (accelerations, kinetic and potential energy at z = (q, v, u, the plant's parameters):
-:meth:`~.symbolic.TapedPlants.scalar_source`) and the controller's model ``(z, out)`` (at z = (q, v):
+``(z, out)`` (accelerations, kinetic and potential energy at z = (q, v, u, the plant's parameters, sin q, cos q):
+:meth:`~.symbolic.TapedPlants.scalar_source`) and the controller's model ``(z, out)`` (at z = (q, v, sin q, cos q):
 :meth:`~.symbolic.TapedModel.scalar_source`), generated per arm by :mod:`.compiled`. So this loop is compiled once
 per machine (numba's cache beside this file), whatever the arm.
 
