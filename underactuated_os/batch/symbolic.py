@@ -99,10 +99,13 @@ def _recursion(robot: Robot, q, v, params):
         Ixx, Ixy, Ixz, Iyy, Iyz, Izz = I6
         Ic = [[Ixx, Ixy, Ixz], [Ixy, Iyy, Iyz], [Ixz, Iyz, Izz]]
         c = _add(o, _mv(R, com))
-        Rt = [[R[k][r] for k in range(3)] for r in range(3)]
-        Iw = _mm(_mm(R, Ic), Rt)
+        RI = _mm(R, Ic)
         cc = _dot(c, c)
-        J = [[Iw[r][k] + mass * ((cc if r == k else 0.0) - c[r] * c[k]) for k in range(3)] for r in range(3)]
+        J = [[0.0] * 3 for _ in range(3)]
+        for r in range(3):  # symmetric: the upper triangle computed, the lower one mirrored (a sixth fewer operations)
+            for k in range(r, 3):
+                Iw = RI[r][0] * R[k][0] + RI[r][1] * R[k][1] + RI[r][2] * R[k][2]
+                J[r][k] = J[k][r] = Iw + mass * ((cc if r == k else 0.0) - c[r] * c[k])
         h = _scale(c, mass)
         potential = potential - _dot(h, g)
         bodies.append((mass, h, J))
@@ -211,9 +214,10 @@ class TapedPlants:
 
     def scalar_source(self, name: str) -> str:
         """``name(z, out)``: one plant's accelerations (n), kinetic and potential energy [J] at z = (q, v, u, its
-        parameters) into out.
+        parameters, sin q, cos q) into out (the joints' sines and cosines given, not computed).
         """
-        return self.tape.scalar_source(name, self.outputs, [sum(self.groups)])
+        width = sum(self.groups)
+        return self.tape.scalar_source(name, self.outputs, [width + 2 * self.n], trig=(self.n, width))
 
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
@@ -263,10 +267,10 @@ class TapedModel:
         return t.function(outs), t, outs
 
     def scalar_source(self, name: str) -> str:
-        """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v) (M row-major, b, then p, J
-        row-major and Jdot v when there is a point) into out.
+        """``name(z, out)``: the flattened outputs of :meth:`terms` at z = (q, v, sin q, cos q) (M row-major, b, then
+        p, J row-major and Jdot v when there is a point) into out (the joints' sines and cosines given).
         """
-        return self.tape.scalar_source(name, self.outputs, [2 * self.n])
+        return self.tape.scalar_source(name, self.outputs, [4 * self.n], trig=(self.n, 2 * self.n))
 
     def terms(self, q: np.ndarray, v: np.ndarray):
         n, N = self.n, q.shape[0]
