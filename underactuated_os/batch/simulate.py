@@ -13,7 +13,8 @@ raise at a singularity, the guard would reject a period, the automatic substeps 
 finite, a threshold is met within round-off) is run again from the start by ``simulate`` itself, so every plant's
 log and error are the scalar run's (:attr:`BatchResult.rerun` says which and why). What the batch does not run at
 all (brakes, launches, the brake and switch policies, path tracking and point-to-point supervisors, the adaptive
-controller, other engines, branched arms, other joints, plants with dry friction) is refused up front with
+controller, other engines, branched arms, other joints, plants with dry friction, a controller with dry-friction
+compensation or locked passive joints) is refused up front with
 :class:`~underactuated_os.exceptions.BatchUnsupported`, which names what to use instead.
 """
 
@@ -125,7 +126,8 @@ def simulate_batch(
 
     Args:
         plants: the N simulated arms: one serial arm of revolute and prismatic joints, its plants differing in
-            inertial parameters, payloads, rotor inertia and friction (:meth:`Robot.perturbed`, ``with_payload``).
+            inertial parameters, payloads, rotor inertia and viscous friction (:meth:`Robot.perturbed`,
+            ``with_payload``; dry friction is refused).
         controller: an :class:`OperationalSpaceController` on the nominal model (each plant gets its own integral)
             with ``reference``, or a :class:`TrackingSupervisor` (policy ``"raise"``, no launch, no stop_when).
         q0: initial configuration, shape (nq,) for all or (N, nq); v0: initial velocities, (nv,) or (N, nv).
