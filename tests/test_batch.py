@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from support.batch import assert_same_log, perturbed
 
 import underactuated_os as uos
 from underactuated_os.batch import BatchDynamics, BatchUnsupported, simulate_batch
@@ -15,38 +16,12 @@ from underactuated_os.batch.tape import Tape, sin
 from underactuated_os.coordinates import Cartesian, JointCoordinates, Stack
 from underactuated_os.studies.robustness.scenarios import SCENARIOS, StepScenario
 
-_FIELDS = ("t", "q", "v", "tau", "p", "x_des", "xd_des", "error", "measure")
-
-
-def _perturbed(robot, rng, n, size=0.3):
-    nb = robot.model.njoints
-    return [robot.perturbed(mass_scale=1 + size * rng.uniform(-1, 1, nb), com_scale=1 + size * rng.uniform(-1, 1, nb),
-                            inertia_scale=1 + size * rng.uniform(-1, 1, nb),
-                            armature_scale=1 + size * rng.uniform(-1, 1, robot.nv),
-                            damping=robot.damping + rng.uniform(0.0, 0.5, robot.nv), name=f"p{k}")
-            for k in range(n)]
-
-
-def _same_log(a, b, tol=1e-9):
-    for f in _FIELDS:
-        x, y = getattr(a, f), getattr(b, f)
-        assert x.shape == y.shape, f
-        np.testing.assert_allclose(x, y, rtol=0, atol=tol, err_msg=f)
-    assert (a.mode == b.mode).all() and (a.brake == b.brake).all() and (a.saturated == b.saturated).all()
-    assert len(a.events) == len(b.events)
-    for ea, eb in zip(a.events, b.events, strict=True):  # a limit event's value is the state's, to round-off
-        assert ea.keys() == eb.keys()
-        for key in ea:
-            assert ea[key] == (pytest.approx(eb[key], abs=tol) if isinstance(eb[key], float) else eb[key]), key
-    assert a.meta == b.meta
-    assert a.component_names == b.component_names and a.active_components == b.active_components
-
 
 @pytest.mark.parametrize("name", ["arai2dof", "planar3", "ur5"])
 def test_dynamics_equal_pinocchio(robot_case, name):
     robot = robot_case(name)
     rng = np.random.default_rng(3)
-    plants = _perturbed(robot, rng, 4)
+    plants = perturbed(robot, rng, 4)
     dyn = BatchDynamics(plants)
     q, v, u = (rng.uniform(-2, 2, (4, robot.nv)) for _ in range(3))
     M, b, potential = dyn.terms(q, v)
@@ -95,7 +70,7 @@ def test_tapes_equal_pinocchio(robot_case, tmp_path, name):
     else:
         robot = robot_case(name)
     rng = np.random.default_rng(5)
-    plants = _perturbed(robot, rng, 3)
+    plants = perturbed(robot, rng, 3)
     q, v, u = (rng.uniform(-1, 1, (3, robot.nv)) for _ in range(3))
     qdd, kinetic, potential = TapedPlants(plants).forward(q, v, u)
     fid = robot.frame_id(robot.tip)
@@ -133,7 +108,7 @@ def test_arai_batch_equals_simulate_with_sensors_and_limits(arai):
     """Perturbed plants, noise on positions and velocities (own seeds), encoders, a torque limit that saturates."""
     sc = _short_step()
     rng = np.random.default_rng(0)
-    plants = _perturbed(arai, rng, 6)
+    plants = perturbed(arai, rng, 6)
     sensors = [None, uos.Sensor(position_noise_std=1e-4, seed=5), uos.Sensor(velocity_noise_std=1e-2, seed=6),
                uos.Sensor(position_noise_std=1e-4, velocity_noise_std=1e-3, seed=7), uos.Sensor(counts_per_rev=1024),
                None]
@@ -146,12 +121,12 @@ def test_arai_batch_equals_simulate_with_sensors_and_limits(arai):
         sup_k, _ = sc.setup(arai.copy(), "nominal")
         log = uos.simulate(plant, sup_k, q0, None, sc.duration_s, sc.control_dt_s, sensor=sensors[k],
                            torque_limit=limits[k])
-        _same_log(res.logs[k], log)
+        assert_same_log(res.logs[k], log)
 
 
 def test_per_plant_references_and_initial_states(arai):
     sc = _short_step(0.1)
-    plants = _perturbed(arai, np.random.default_rng(1), 3)
+    plants = perturbed(arai, np.random.default_rng(1), 3)
     sup, q0 = sc.setup(arai.copy(), "nominal")
     ctrl = sup.controller
     refs = [uos.Step([0.02 * k], initial=[0.0]) for k in range(3)]
@@ -160,7 +135,7 @@ def test_per_plant_references_and_initial_states(arai):
     res = simulate_batch(plants, ctrl, q0s, v0s, sc.duration_s, sc.control_dt_s, reference=refs)
     for k, plant in enumerate(plants):
         log = uos.simulate(plant, ctrl, q0s[k], v0s[k], sc.duration_s, sc.control_dt_s, reference=refs[k])
-        _same_log(res.logs[k], log)
+        assert_same_log(res.logs[k], log)
 
 
 def test_ramp_on_planar3(planar3):
@@ -170,11 +145,11 @@ def test_ramp_on_planar3(planar3):
     q0 = np.array([0.3, 0.8, 0.6])
     x0 = planar3.frame_position(q0)[:2]
     ref = uos.Ramp(x0, [0.05, -0.05], 0.05)
-    plants = _perturbed(planar3, np.random.default_rng(2), 4)
+    plants = perturbed(planar3, np.random.default_rng(2), 4)
     res = simulate_batch(plants, ctrl, q0, None, 0.12, 0.002, reference=ref)
     assert res.rerun == {}
     for k, plant in enumerate(plants):
-        _same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.12, 0.002, reference=ref))
+        assert_same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.12, 0.002, reference=ref))
 
 
 def test_passive_slide(tmp_path):
@@ -187,11 +162,11 @@ def test_passive_slide(tmp_path):
     q0 = np.array([0.3, 0.8, 0.1])
     x0 = coords.evaluate(q0, np.zeros(3)).value[list(ctrl.active_rows)]
     ref = uos.Step(x0 + [0.01, 0.05], initial=x0)
-    plants = _perturbed(robot, np.random.default_rng(6), 3)
+    plants = perturbed(robot, np.random.default_rng(6), 3)
     res = simulate_batch(plants, ctrl, q0, None, 0.1, 0.002, reference=ref)
     assert res.rerun == {}
     for k, plant in enumerate(plants):
-        _same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.1, 0.002, reference=ref))
+        assert_same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.1, 0.002, reference=ref))
 
 
 def test_six_dof_ur5(ur5):
@@ -202,11 +177,11 @@ def test_six_dof_ur5(ur5):
     q0 = np.array([0.2, -1.0, 1.2, -0.8, 1.0, 0.3])
     x0 = coords.evaluate(q0, np.zeros(6)).value[list(ctrl.active_rows)]
     ref = uos.Step(x0 + [0.01, 0.0, -0.01, 0.02, 0.0], initial=x0)
-    plants = _perturbed(ur5, np.random.default_rng(4), 3, size=0.2)
+    plants = perturbed(ur5, np.random.default_rng(4), 3, size=0.2)
     res = simulate_batch(plants, ctrl, q0, None, 0.06, 0.002, reference=ref)
     assert res.rerun == {}
     for k, plant in enumerate(plants):
-        _same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.06, 0.002, reference=ref))
+        assert_same_log(res.logs[k], uos.simulate(plant, ctrl, q0, None, 0.06, 0.002, reference=ref))
 
 
 def test_singular_plant_is_rerun_with_its_error(arai):
@@ -227,7 +202,7 @@ def test_singular_plant_is_rerun_with_its_error(arai):
         except uos.UnderactuatedError as e:
             log, err = e.log, e
         assert type(res.errors[k]) is type(err)
-        _same_log(res.logs[k], log)
+        assert_same_log(res.logs[k], log)
     assert res.errors[0] is None and 0 not in res.rerun
     assert isinstance(res.errors[1], uos.UnderactuatedError) and 1 in res.rerun
 
@@ -251,12 +226,12 @@ def test_jit_periods_equal_numpy(arai):
     """The numba-compiled periods (some seconds of compilation) give the numpy path's logs."""
     pytest.importorskip("numba")
     sc = _short_step(0.1)
-    plants = _perturbed(arai, np.random.default_rng(7), 3)
+    plants = perturbed(arai, np.random.default_rng(7), 3)
     sup, q0 = sc.setup(arai.copy(), "nominal")
     plain = simulate_batch(plants, sup, q0, None, sc.duration_s, sc.control_dt_s)
     compiled = simulate_batch(plants, sup, q0, None, sc.duration_s, sc.control_dt_s, jit=True)
     for a, b in zip(plain.logs, compiled.logs, strict=True):
-        _same_log(a, b, tol=1e-12)
+        assert_same_log(a, b, tol=1e-12)
 
 
 @pytest.mark.parametrize("what", ["friction_compensation", "locked_joints"])

@@ -4,24 +4,9 @@ each run (batched, per run for the delay and adaptive ones).
 
 from __future__ import annotations
 
-import math
+from support.batch import assert_close_records
 
 from underactuated_os.studies.robustness import Perturbation, SerialExecutor, StepScenario, batched, robustness_campaign
-
-
-def _close(a, b, path=""):
-    if isinstance(a, dict):
-        assert a.keys() == b.keys(), path
-        for k in a:
-            _close(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, list):
-        assert len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b, strict=True)):
-            _close(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and isinstance(b, float):
-        assert math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9), (path, a, b)
-    else:
-        assert a == b, (path, a, b)
 
 
 def test_batched_campaign_equals_per_run(arai, monkeypatch):
@@ -46,6 +31,6 @@ def test_batched_campaign_equals_per_run(arai, monkeypatch):
     # the 8 nominal runs without hardware went as one batch; the delay, quantization (Hardware encoders) and adaptive
     # ones one by one
     assert sizes == [8]
-    _close(a.records, b.records)
-    _close(a.scores(), b.scores())
+    assert_close_records(a.records, b.records)
+    assert_close_records(a.scores(), b.scores())
     assert b.timing["batch"] is True
