@@ -9,11 +9,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from support.controllers import cartesian_controller
+from support.reference_rk4 import aba_rk4_period
 
 import underactuated_os as uos
 from underactuated_os.engines.pinocchio import PinocchioPlant
 from underactuated_os.exceptions import InvalidArgument, InvalidArgumentType
-from underactuated_os.simulation.integrators import rk4_step
 
 
 def test_gravity_goes_into_the_model_and_the_fingerprint():
@@ -47,17 +47,6 @@ def test_mujoco_uses_the_gravity():
     assert np.array_equal(model.opt.gravity, [1.0, -9.0, 0.5])
 
 
-def _reference_period(robot, q, v, u, h, m):
-    """m classical RK4 steps on pin.aba with the viscous friction, written out here (independent of the plant)."""
-    data = robot.model.createData()
-
-    def acc(qq, vv):
-        return pin.aba(robot.model, data, qq, vv, u - robot.damping * vv)
-    for _ in range(m):
-        q, v = rk4_step(acc, np.add, q, v, h)
-    return q, v
-
-
 def test_disturbance_is_held_over_the_period_on_every_joint(vertical2):
     """A state-dependent disturbance on both joints (the passive one included): each period equals RK4 on ABA
     with u = [tau; 0] + f(t_k, q_k, v_k), f evaluated at the period's start.
@@ -71,7 +60,7 @@ def test_disturbance_is_held_over_the_period_on_every_joint(vertical2):
     assert log.meta["disturbance"] == "held over each control period"
     for k in range(len(log.t) - 1):
         u = vertical2.actuate(log.tau[k]) + f(log.t[k], log.q[k], log.v[k])
-        q1, v1 = _reference_period(vertical2, log.q[k], log.v[k], u, dt / m, m)
+        q1, v1 = aba_rk4_period(vertical2, log.q[k], log.v[k], u, dt / m, m)
         np.testing.assert_allclose(log.q[k + 1], q1, rtol=0, atol=1e-12)
         np.testing.assert_allclose(log.v[k + 1], v1, rtol=0, atol=1e-11)
 

@@ -9,26 +9,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from support.controllers import cartesian_controller
+from support.reference_rk4 import aba_rk4_period
 
 import underactuated_os as uos
 from underactuated_os.exceptions import FrameNotFound, InvalidArgument, InvalidArgumentType
-from underactuated_os.simulation.integrators import rk4_step
 
 
 def _jacobian(robot, q, frame):
     """The frame's Jacobian at its origin in world-aligned axes, from a fresh Pinocchio data (not the robot's)."""
     data = robot.model.createData()
     return pin.computeFrameJacobian(robot.model, data, q, robot.model.getFrameId(frame), pin.LOCAL_WORLD_ALIGNED)
-
-
-def _reference_period(robot, q, v, u, h, m):
-    data = robot.model.createData()
-
-    def acc(qq, vv):
-        return pin.aba(robot.model, data, qq, vv, u - robot.damping * vv)
-    for _ in range(m):
-        q, v = rk4_step(acc, np.add, q, v, h)
-    return q, v
 
 
 def test_a_windowed_wrench_is_j_transpose_w_on_pin_aba(vertical2):
@@ -43,7 +33,7 @@ def test_a_windowed_wrench_is_j_transpose_w_on_pin_aba(vertical2):
         pushed += on
         w = np.array([1.5, 0.0, -2.0, 0.0, 0.3, 0.0]) if on else np.zeros(6)
         u = vertical2.actuate(log.tau[k]) + _jacobian(vertical2, log.q[k], vertical2.tip).T @ w
-        q1, v1 = _reference_period(vertical2, log.q[k], log.v[k], u, dt / m, m)
+        q1, v1 = aba_rk4_period(vertical2, log.q[k], log.v[k], u, dt / m, m)
         np.testing.assert_allclose(log.q[k + 1], q1, rtol=0, atol=1e-12)
         np.testing.assert_allclose(log.v[k + 1], v1, rtol=0, atol=1e-11)
     assert pushed == 20  # the periods starting at 0.020, 0.022, ..., 0.058 s
