@@ -31,7 +31,7 @@ def _batchable(spec) -> bool:
 
 
 def run_chunk_batched(task: ChunkTask, jit: bool = False) -> dict:
-    """Worker side: every run of a chunk, the batchable ones as one batch (``jit``: its periods compiled with numba);
+    """Worker side: every run of a chunk, the batchable ones as one batch (``jit``: the whole run compiled with numba);
     the records (in the chunk's order) and the time each took [s] (a batch's time shared equally among its runs).
     """
     t0 = time.perf_counter()
