@@ -12,8 +12,11 @@ numbers per run:
 - ``true_m``: the same from the true joint angles (what an external instrument would see).
 
 The brake is used by the path runs only (released from the start in the steps): its delay is an effect of
-Fig. 10's budget, not of Fig. 6's. :func:`run_budget` runs it all; :func:`match_sentence` says what would have to
-be true of the hardware for an entry to match the paper.
+Fig. 10's budget, not of Fig. 6's. With it on, the release is commanded the brake's nominal delay
+(``brake_release_anticipation_s``) before the planned path start, as an experimenter who knows the brake is slow
+would; a path's deviation counts from the planned path start or from the joint coming free, whichever is first.
+:func:`run_budget` runs it all; :func:`match_sentence` says what would have to be true of the hardware for an entry
+to match the paper.
 """
 
 from __future__ import annotations
@@ -118,13 +121,19 @@ def _path_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
     title, which, offset, _ = PATH_EXPERIMENTS[key]
     path = path_paths()[which]
     run = assumptions.effects(model, effects)
-    brakes = Brakes(engaged=True, release_at=LAUNCH_S, release_delay=run.brake_release_delay_s,
+    brakes = Brakes(engaged=True, release_at=LAUNCH_S - run.brake_release_anticipation_s,
+                    release_delay=run.brake_release_delay_s,
                     engage_delay=run.brake_engage_delay_s)
     entry, log, tracker = run_path_experiment(model, path, speed=SPEED_M_S, offset=offset, predict=False,
                                               pole_rad_s=assumptions.pole_rad_s,
                                               duration=PATH_DURATION_S, plant=run.plant(model),
                                               simulate_kwargs={"hardware": run.hardware, "brakes": brakes})
-    rel = log.t >= LAUNCH_S - 1e-12
+    # after release: from the planned path start, or from the joint coming free if a brake that is faster than its
+    # nominal delay frees it before (the release is commanded early by that nominal delay)
+    free = np.flatnonzero(~log.brake)
+    start = min(LAUNCH_S, float(log.t[free[0]])) if free.size else LAUNCH_S
+    rel = log.t >= start - 1e-12
+    measured = max(entry["max_deviation_m"], float(np.nanmax(np.abs(log.p[rel, :-1]))))
     tips = tip_positions(model, log)[rel][:, :2]
     hint = None
     true = 0.0
@@ -133,7 +142,7 @@ def _path_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
         hint = float(p[-1])
         if 0.0 <= hint <= path.length:
             true = max(true, float(np.abs(p[:-1]).max()))
-    return {"measured_m": entry["max_deviation_m"], "true_m": true}, log, tracker
+    return {"measured_m": measured, "true_m": true}, log, tracker
 
 
 def run_hardware_like(key: str, effects=EFFECTS, *, assumptions: HardwareAssumptions = ASSUMPTIONS,

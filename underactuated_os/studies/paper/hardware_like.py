@@ -66,6 +66,12 @@ class HardwareAssumptions:
             [s]: such brakes release in 10-30 ms (the armature's air gap and the coil's decay); 20 ms.
         brake_engage_delay_s: its delay from the engage command to the joint locking [s]: 20 ms (the same range;
             the paper notes that this delay keeps the passive joint from stopping at an exact angle).
+        brake_release_anticipation_s: how long before the planned path start the paths' release is commanded [s]:
+            the brake's nominal (catalogue) release delay, 20 ms: an experimenter who knows the brake is slow (the
+            paper does, Sec. II-C) commands the release early by its nominal delay, so that the joint comes free
+            where the launch was planned to end; used only with the brake's delay on (an ideal brake is released
+            on time). The true delay, ``brake_release_delay_s``, may differ from the nominal one (``--budget
+            sweep`` sweeps it with this anticipation fixed).
         torque_noise_std_N_m: Gaussian noise on joint 1's torque, a draw per period [N m]: the servo amplifier's
             current noise and the brushed motor's commutation ripple, about 0.1 % of the ~50 N m range at the
             joint (one step of a 12-bit DAC over +-50 N m is 0.024 N m).
@@ -90,6 +96,7 @@ class HardwareAssumptions:
     passive_static_N_m: float = 0.015
     brake_release_delay_s: float = 0.02
     brake_engage_delay_s: float = 0.02
+    brake_release_anticipation_s: float = 0.02
     torque_noise_std_N_m: float = 0.05
     torque_time_constant_s: float = 0.001
     pole_rad_s: float = 10.0
@@ -142,8 +149,10 @@ class HardwareAssumptions:
         motor = Motor(noise_std_N_m=self.torque_noise_std_N_m if "torque_noise" in which else 0.0,
                       time_constant_s=self.torque_time_constant_s if "torque_lag" in which else 0.0)
         hardware = Hardware(motors=motor, encoders=encoders, seed=self.seed)
-        delays = (self.brake_release_delay_s, self.brake_engage_delay_s) if "brake_delay" in which else (0.0, 0.0)
-        return RunEffects(tuple(e for e in EFFECTS if e in which), friction, hardware, *delays)
+        brake = "brake_delay" in which
+        delays = (self.brake_release_delay_s, self.brake_engage_delay_s) if brake else (0.0, 0.0)
+        return RunEffects(tuple(e for e in EFFECTS if e in which), friction, hardware, *delays,
+                          self.brake_release_anticipation_s if brake else 0.0)
 
 
 @dataclass(frozen=True)
@@ -156,6 +165,8 @@ class RunEffects:
         hardware: the motors and encoders.
         brake_release_delay_s: release delay of the passive brake [s].
         brake_engage_delay_s: engage delay of the passive brake [s].
+        brake_release_anticipation_s: how long before the planned release the release is commanded [s] (0 with an
+            ideal brake).
     """
 
     effects: tuple[str, ...]
@@ -163,6 +174,7 @@ class RunEffects:
     hardware: Hardware
     brake_release_delay_s: float
     brake_engage_delay_s: float
+    brake_release_anticipation_s: float = 0.0
 
     def plant(self, plant: Robot) -> Robot:
         """The simulated arm with this run's dry friction (``plant`` itself without)."""
