@@ -29,7 +29,7 @@ from ...controllers.supervisor import StepOutput, Supervisor, TrackingSupervisor
 from ...coordinates import Cartesian
 from ...exceptions import InvalidArgument
 from ...model import Robot, load_robot
-from ...simulation import Brakes, simulate
+from ...simulation import Brakes, SimulationLog, simulate
 from .budget import HARDWARE_STEADY_WINDOW_S, PATH_DURATION_S, kind_of
 from .common import ELBOW_GUESS, LAUNCH_S
 from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
@@ -134,26 +134,28 @@ class BrakeWhenSettled(Supervisor):
 
 
 def braked_step(key: str, rule: BrakeRule, *, seeds: int = 3, assumptions: HardwareAssumptions = ASSUMPTIONS,
-                model: Robot | None = None) -> dict:
+                model: Robot | None = None, duration_s: float | None = None) -> tuple[dict, list[SimulationLog]]:
     """A step (``"fig6a"``, ...) on the hardware-like plant (all effects, the brake's engage delay included) whose
-    passive joint is stopped with the brake by ``rule``, over ``seeds`` torque-noise seeds.
+    passive joint is stopped with the brake by ``rule``, over ``seeds`` torque-noise seeds (each ``duration_s``
+    long [s]; None: the experiment's 3 s).
 
     Returns:
-        ``{"rule", "measured_m"`` (per seed, from the encoders, over the budget's last-second window),
-        ``"true_m"``, ``"median_m"``, ``"t_command_s"`` (per seed; None: never)``}``.
+        (``{"rule", "measured_m"`` (per seed, from the encoders, over the budget's last-second window),
+        ``"true_m"``, ``"median_m"``, ``"t_command_s"`` (per seed; None: never)``}``, the runs' logs).
     """
     if kind_of(key) != "step":
         raise InvalidArgument("key", key, "it is not a step experiment", "Pass 'fig6a', 'fig6b', 'payload6a' or "
                               "'payload6b'.")
     model = load_robot("arai2dof") if model is None else model
-    measured, true, t_cmd = [], [], []
+    measured, true, t_cmd, logs = [], [], [], []
     for k in range(seeds):
         a = dataclasses.replace(assumptions, seed=assumptions.seed + k)
         s = setup_experiment(key, robot=model, pole_rad_s=a.pole_rad_s)
         run = a.effects(model, EFFECTS)
         ctrl: OperationalSpaceController = s.controller
         sup = BrakeWhenSettled(TrackingSupervisor(ctrl, s.reference), rule)
-        log = simulate(run.plant(s.plant), sup, s.q0, None, s.experiment.duration_s, control_dt=ctrl.dt,
+        duration = s.experiment.duration_s if duration_s is None else duration_s
+        log = simulate(run.plant(s.plant), sup, s.q0, None, duration, control_dt=ctrl.dt,
                        hardware=run.hardware, brakes=Brakes(engaged=False, engage_delay=a.brake_engage_delay_s))
         window = log.t >= log.t[-1] - HARDWARE_STEADY_WINDOW_S - 1e-12
         measured.append(float(np.abs(log.error[window, 0]).max()))
@@ -162,5 +164,6 @@ def braked_step(key: str, rule: BrakeRule, *, seeds: int = 3, assumptions: Hardw
         x_true = np.array([coords.value(q)[active] for q in log.q[window]])
         true.append(float(np.abs(log.x_des[window, 0] - x_true).max()))
         t_cmd.append(sup.t_command)
+        logs.append(log)
     return {"rule": rule.label(), "measured_m": measured, "true_m": true, "median_m": float(np.median(measured)),
-            "t_command_s": t_cmd}
+            "t_command_s": t_cmd}, logs
