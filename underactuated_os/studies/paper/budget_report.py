@@ -58,7 +58,9 @@ def budget_markdown(budget: dict) -> list[str]:
         f"by {a['velocity_estimate']}; Coulomb / static friction {a['active_coulomb_N_m']:g} / "
         f"{a['active_static_N_m']:g} N m on joint 1 (harmonic drive) and {a['passive_coulomb_N_m']:g} / "
         f"{a['passive_static_N_m']:g} N m on joint 2; the brake's release / engage delay "
-        f"{a['brake_release_delay_s'] * 1e3:g} / {a['brake_engage_delay_s'] * 1e3:g} ms; torque noise "
+        f"{a['brake_release_delay_s'] * 1e3:g} / {a['brake_engage_delay_s'] * 1e3:g} ms, the paths' release "
+        f"commanded {a['brake_release_anticipation_s'] * 1e3:g} ms before the planned path start (the "
+        "brake's nominal delay: an experimenter who knows it is slow anticipates it); torque noise "
         f"{a['torque_noise_std_N_m']:g} N m (std per period) and a {a['torque_time_constant_s'] * 1e3:g} ms torque "
         f"lag on joint 1. {budget['note'].capitalize()}.", "",
         "Errors as the arm's encoders measure them (the paper's measure; the true error, from the true joint angles, "

@@ -206,7 +206,8 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
     PaperFact("drive", "joint 1: a dc servo motor with a harmonic-drive gear", "Sec. V-A",
               "ratio not given: assumed 100:1; its dry friction assumed (the paper reports none)"),
     PaperFact("brake", "joint 2: electromagnetic brake; because of the time delay in the brake operation the passive "
-              "joints cannot stop at an exact angle", "Sec. V-A, II-C", "delay not given: assumed 20 ms"),
+              "joints cannot stop at an exact angle", "Sec. V-A, II-C", "delay not given: assumed 20 ms; the paths' "
+              "release is commanded that nominal delay early (the paper knows the brake is slow)"),
     PaperFact("model parameters", "m1 = 2.0 kg, m2 = 1.0 kg, L = 0.3 m, D1 = 2.2 N m s/rad, J_M = 0.24 kg m^2, "
               "calculated or determined experimentally in advance", "Table I, Sec. V-D", "the same (arai2dof)"),
     PaperFact("passive friction", "'when the friction of the passive joint is negligibly small' (the condition of "
@@ -226,10 +227,13 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
               "the largest encoder-measured normal deviation after release, to the path's end"),
     PaperFact("path start", "the passive joint is fixed and the active joint accelerated; path tracking begins when "
               "the brake is released; y0 = 0, y0' = 0.7 m/s", "Sec. V-E",
-              "release commanded at the planned path start; the tracking law starts when the brake is free"),
+              "release commanded the brake's nominal delay (20 ms) before the planned path start, so that the joint "
+              "comes free there; the tracking law starts when the brake is free"),
     PaperFact("final passive velocity", "the final velocity of the passive components is generally not zero; in the "
               "experiments the passive joints were forced to stop with the brake (the instant is not given)",
-              "Sec. II-C", "steps run with the brake released (joint 2's friction stops it); not modelled"),
+              "Sec. II-C", "steps run with the brake released (joint 2's friction stops it); stopping it with the "
+              "brake is measured (`release_and_stop.braked_step`, not in the main job): braked after the "
+              "convergence the error is the unbraked run's, braked during it the error of that instant"),
 )
 """What the paper states about its arm and its measurements (each with its place), beside what our runs use: the
 paper gives no resolution, friction, delay or gain value, so those stay stated assumptions."""
