@@ -63,14 +63,24 @@ OUTSIDE_FACTOR_3: dict[str, str] = {
              "give: a low-pass on the differences of 2-20 ms leaves 0.008-0.029 mm, an alpha-beta observer of 2-20 ms "
              "0.012-0.049 mm, the 20 ms observer touching the limit, over 12 seeds median 0.042 mm, range "
              "0.006-0.22 mm): the level is where a frictional arm stops, not a resolution. The encoders alone (no "
-             "friction: the arm hunts across cells) give 0.22 mm, 1.6 x the paper's",
+             "friction: the arm hunts across cells) give 0.22 mm, 1.6 x the paper's. Stopping joint 2 with the brake, "
+             "as the paper's experiments did (Sec. II-C; the instant is not given; `release_and_stop.braked_step`, all "
+             "effects, the 20 ms engage delay): braked after the convergence the level is unchanged (at 1.5 s, 12 "
+             "seeds median 0.010 mm, range 0.003-0.045 mm; at 2 s, 3-seed median 0.031 mm), braked during it the "
+             "error of that instant is frozen (at 1 s 0.43 mm), and 'brake once the measured error is inside a band "
+             "and joint 2's reading still for 100 ms' freezes about the band (1 mm: 0.86 mm; 0.2 mm: 0.16 mm, with "
+             "0.044 / 0.17 / 0.20 mm for fig6b / payload6a / payload6b, all four within 3x): a band of about 0.2 mm "
+             "would explain the paper's step numbers, but the paper gives none, and the band would set the number, "
+             "so it is not adopted",
     "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; over 12 seeds "
                  "median 0.031 mm, range 0.006-0.20 mm, the paper's 0.24 mm just above it; no swept assumption lifts"
                  " the median within 3x (0.013-0.057 mm) but one: a slow velocity estimate, an alpha-beta observer "
                  "with a 20 ms time constant (10 periods), leaves the arm stuck farther out, 3-seed median 0.19 mm, "
                  "over 12 seeds median 0.14 mm, range 0.02-0.41 mm, within 3x of the paper's (at 10 ms 0.020 mm, and"
                  " a low-pass on the differences of 2-20 ms 0.007-0.021 mm, are not); the encoders alone give 0.24 "
-                 "mm, the paper's number",
+                 "mm, the paper's number. Stopped with the brake (as fig6a): after the convergence unchanged (at 1.5"
+                 " s, 12 seeds median 0.031 mm, range 0.006-0.069 mm), during it frozen (at 1 s 0.40 mm; once inside"
+                 " a 1 mm band 0.87 mm, a 0.2 mm band 0.17 mm, within 3x; not adopted: the band is not given)",
     "fig10a": "joint 1's uncompensated Coulomb friction, a step disturbance on the path-tracking law from the release"
               " on (the law has no friction model; its peak falls as 1/pole^2), on top of the encoders (0.42 mm "
               "alone). Not the launch (`release_and_stop.launch_split`): where the joint comes free the braked servo"
