@@ -1,7 +1,8 @@
 r"""What would have to be true of the hardware for each hardware-like entry to match the paper, as numbers.
 
 For every entry of :data:`~.budget.BUDGET_KEYS`, each assumption that sets its level (:data:`SWEEPS`: joint 1's
-Coulomb friction, joint 2's encoder resolution, the brake's release delay, the pole the paper does not give, and
+Coulomb friction, joint 2's encoder resolution, the brake's true release delay (against the fixed
+anticipation of its nominal one), the pole the paper does not give, and
 the velocity estimate, which the paper does not give either: a low-pass on the differences or an observer, by
 their time constant, 0 being the plain difference) is swept over its plausible range with every other assumption
 at :data:`~.hardware_like.ASSUMPTIONS`, all effects on.
@@ -74,7 +75,8 @@ VELOCITY_FIELDS = {"velocity_filter_time_constant_s": "filtered", "velocity_obse
 SWEEPS: tuple[Sweep, ...] = (
     Sweep("active_coulomb_N_m", "joint 1's Coulomb friction", "N m", 1.0, (0.1, 0.3, 1.0, 2.0)),
     Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 2000, 4000, 16384)),
-    Sweep("brake_release_delay_s", "the brake's release delay", "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
+    Sweep("brake_release_delay_s", "the brake's true release delay (the release commanded its nominal delay early)",
+          "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
     Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (7.0, 10.0, 20.0, 30.0)),
     Sweep("velocity_filter_time_constant_s", "the velocity low-pass (0: the difference)", "ms", 1e3,
           (0.0, 0.002, 0.005, 0.01, 0.02), log_scale=False),
