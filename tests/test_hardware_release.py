@@ -84,3 +84,46 @@ def test_step_stopped_with_the_brake_freezes(arai):
 def test_brake_rule_labels():
     assert BrakeRule(at_s=1.5).label() == "at 1.5 s"
     assert "0.2 mm" in BrakeRule().label() and "100 ms" in BrakeRule().label()
+
+
+class _Inner:
+    """A stand-in for a TrackingSupervisor: returns a given error, never commands the brake."""
+
+    def __init__(self, robot, error_m):
+        self.robot, self.coords, self.active, self.error_m, self.resets = robot, None, ["y"], error_m, 0
+
+    def controllers(self):
+        return []
+
+    def reset(self):
+        self.resets += 1
+
+    def step(self, t, q, v, brake_engaged):
+        from underactuated_os.controllers.supervisor import StepOutput
+
+        z = np.zeros(1)
+        return StepOutput(z, "operational", np.zeros(2), z, z, np.array([self.error_m(t)]))
+
+
+def test_settled_rule_commands_once_inside_the_band_and_still(arai):
+    """The brake is commanded at the first period where the error is inside the band and joint 2's reading has not
+    changed for ``still_s`` (joint 2 moves until 0.1 s, the error enters the band at 0.2 s), and only once.
+    """
+    from underactuated_os.studies.paper.release_and_stop import BrakeWhenSettled
+
+    inner = _Inner(arai, lambda t: 1e-3 if t < 0.2 - 1e-12 else 0.1e-3)
+    sup = BrakeWhenSettled(inner, BrakeRule(band_m=0.2e-3, still_s=0.15))
+    sup.reset()
+    commands = []
+    for k in range(200):
+        t = k * 0.002
+        q = np.array([0.0, min(t, 0.1)])  # joint 2's reading changes until 0.1 s
+        out = sup.step(t, q, np.zeros(2), False)
+        commands.append(bool(out.brake_command))
+    assert inner.resets == 1 and sum(commands) == 1
+    assert sup.t_command == pytest.approx(0.25, abs=1e-9)  # still since 0.1 s: 0.15 s later; inside the band by then
+    inner2 = _Inner(arai, lambda t: 0.1e-3)
+    timed = BrakeWhenSettled(inner2, BrakeRule(at_s=0.1))
+    timed.reset()
+    fired = [bool(timed.step(k * 0.002, np.zeros(2), np.zeros(2), False).brake_command) for k in range(100)]
+    assert fired.index(True) == 50 and sum(fired) == 1
