@@ -19,9 +19,11 @@ $(STAMP): pyproject.toml | $(PY)
 
 install: $(STAMP)
 
+# The suite on $(JOBS) worker processes (pytest-xdist), one test file per worker so that a file's module fixtures
+# (the paper's reproduction) run once.
 test: $(STAMP)
 	$(VENV)/bin/lint-imports --no-cache
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(JOBS) --dist loadfile
 
 demo: $(STAMP)
 	$(PY) -m underactuated_os reproduce --out $(OUT)
