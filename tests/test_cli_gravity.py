@@ -114,3 +114,15 @@ def test_loop_passes_the_robot_options_to_its_virtual_arm():
     # the child's parser reads what the parent wrote
     child = build_parser().parse_args(cmd[cmd.index("virtual-arm"):])
     assert load_from_args(child).model.gravity.linear[1] == -9.81
+
+
+@pytest.mark.parametrize("token, value", [("-1e3", -1000.0), ("-9.81E+0", -9.81), ("-.5", -0.5), ("-2.", -2.0)])
+def test_a_negative_number_in_exponent_form_is_a_number(token, value):
+    args = build_parser().parse_args(["info", "arai2dof", "--gravity", "0", "0", token])
+    assert args.gravity == ["0", "0", token]
+    np.testing.assert_array_equal(load_from_args(args).model.gravity.linear, [0.0, 0.0, value])
+
+
+def test_an_option_is_still_an_option_after_gravity():
+    args = build_parser().parse_args(["info", "arai2dof", "--gravity", "0", "0", "-1", "--tip", "link2"])
+    assert args.gravity == ["0", "0", "-1"] and args.tip == "link2"

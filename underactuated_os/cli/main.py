@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 
 from ..exceptions import UnderactuatedError
@@ -23,9 +24,18 @@ from .virtual_arm import add_virtual_arm_command
 
 __all__ = ["build_parser", "main"]
 
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+"""What argparse takes for a negative number rather than an option: -3, -0.5, -.5, -2., -1e3, -9.81E+0."""
+
 
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose usage errors are one line, as every other error of ``uos`` (exit 2)."""
+    """An argument parser whose usage errors are one line, as every other error of ``uos`` (exit 2), and that reads
+    a negative number in exponent form (``--gravity 0 0 -1e3``) as a number, not as an option.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str):
         self.exit(EXIT_USAGE, f"uos: error: {message} (see `{self.prog} --help`)\n")
