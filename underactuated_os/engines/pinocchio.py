@@ -125,6 +125,16 @@ class PinocchioPlant:
         q, v, step = self.q, self.v, self.step
         if step.before_period(q, v, tau):
             self._build()
+        free = self.free_period
+        if free is not None and not engaged and self.stick_slip is None and self.disturbance is None:
+            state = free(q, v, tau)  # the common period, as _period takes it
+            q1, v1 = (np.full_like(q, np.nan), v) if state is None else state
+            if step.accept(q, v, q1, v1, tau, None):
+                self.q, self.v = q1, v1
+                return
+            if not step.refine(q, v, tau):
+                raise step.error(q, v, tau, self.engine)
+            self._build()
         while True:
             q1, v1 = self._period(q, v, tau, engaged)
             if step.accept(q, v, q1, v1, tau, self.disturbance):

@@ -67,11 +67,19 @@ class SensorState:
         self._prismatic = robot.prismatic
         self._continuous = np.array([m.joints[i].nq == 2 for i in range(1, m.njoints)])
 
+    @property
+    def exact(self) -> bool:
+        """Whether :meth:`measure` returns the true state as it is (no sensor, or one without quantization and
+        noise).
+        """
+        s = self.sensor
+        return s is None or (s.counts_per_rev is None and s.position_noise_std == 0 and s.velocity_noise_std == 0)
+
     def measure(self, q, v):
         """The measured (q, v) of the true state (q, v); exact when there is no sensor."""
-        s = self.sensor
-        if s is None or (s.counts_per_rev is None and s.position_noise_std == 0 and s.velocity_noise_std == 0):
+        if self.exact:
             return q, v
+        s = self.sensor
         r = self.robot
         ang = r.angles(q)
         vm = np.array(v, dtype=float)

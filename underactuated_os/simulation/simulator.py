@@ -43,6 +43,8 @@ from .stiffness import closed_loop_pole
 
 __all__ = ["Brakes", "control_step", "divergence_cause", "prepare_run", "simulate"]
 
+_F64 = np.dtype(np.float64)
+
 
 @dataclass(frozen=True)
 class Brakes:
@@ -126,12 +128,14 @@ def control_step(sup, log: SimulationLog, i: int, t: float, q, v, q_meas, v_meas
         (the supervisor's output, the applied torque).
     """
     out = sup.step(t, q_meas, v_meas, engaged)
-    tau = np.asarray(out.tau, dtype=float)
+    tau = out.tau
+    if type(tau) is not np.ndarray or tau.dtype is not _F64:  # np.asarray returns a float64 array as it is
+        tau = np.asarray(tau, dtype=float)
     saturated = False
     if limit is not None:
         tau, saturated = (limit if isinstance(limit, TorqueLimit) else TorqueLimit(limit)).apply(tau)
-    for e in out.events:
-        log.events.append({"t": t, **e})
+    if out.events:
+        log.events.extend({"t": t, **e} for e in out.events)
     log.record(i, t, q, v, tau, out, engaged, saturated)
     return out, tau
 
@@ -282,43 +286,53 @@ def simulate(
         chosen = getattr(physics, "substeps", None)
         if substeps is None and isinstance(chosen, int) and chosen > 4:  # a stiff plant: its time, re-estimated
             check_run_size(plant, len(sup.coords.names), n_steps, chosen, limits, value=duration)
+        # the per-period calls hoisted (no attribute look-ups in the loop); the exact sensor and the monitor of an
+        # arm without limits are skipped (their calls return the state as it is, and no events)
+        state, check, measure, advance = physics.state, monitor.check, sensor_state.measure, physics.advance
+        has_brakes, events, exact, watch = physics.has_brakes, log.events, sensor_state.exact, monitor.active
         for i in range(N):
             t = i * control_dt
             while commands and commands[0][0] <= t + eps:
                 tc, eng = commands.pop(0)
                 _command(tc, eng, "schedule")
-            for item in sorted(pending):
-                if item[0] <= t + eps:
-                    pending.remove(item)
-                    if item[1] != engaged:
-                        engaged = item[1]
-                        if engaged:
-                            physics.lock()
-                        log.events.append({"t": t, "kind": "brake", "engaged": engaged})
-            q, v = physics.state()
-            log.events += monitor.check(t, q, v)
-            q_m, v_m = sensor_state.measure(q, v)
+            if pending:
+                for item in sorted(pending):
+                    if item[0] <= t + eps:
+                        pending.remove(item)
+                        if item[1] != engaged:
+                            engaged = item[1]
+                            if engaged:
+                                physics.lock()
+                            events.append({"t": t, "kind": "brake", "engaged": engaged})
+            q, v = state()
+            if watch:
+                new = check(t, q, v)
+                if new:
+                    events += new
+            q_m, v_m = (q, v) if exact else measure(q, v)
             if hw is not None:
                 q_m, v_m = hw.measure(q_m, v_m)
             # The last sample is evaluated like the others (for its log row); its torque is never applied.
             out, tau = control_step(sup, log, i, t, q, v, q_m, v_m, engaged, clip)
-            if out.brake_command and not physics.has_brakes:
-                raise SimulationError(
-                    f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has no "
-                    "brakes; use engine='pinocchio' for this run")
-            if out.brake_command is not None and i < n_steps:
-                _command(t, bool(out.brake_command), "controller")
+            command = out.brake_command
+            if command is not None:
+                if command and not has_brakes:
+                    raise SimulationError(
+                        f"the supervisor commanded the brakes at t = {t:.4f} s, and the {physics.engine} engine has "
+                        "no brakes; use engine='pinocchio' for this run")
+                if i < n_steps:
+                    _command(t, bool(command), "controller")
             count = i + 1
             if i == n_steps:
                 break
             if out.stop:
-                log.events.append({"t": t, "kind": "stop", "reason": out.stop})
+                events.append({"t": t, "kind": "stop", "reason": out.stop})
                 break
             if pushed is not None:
                 pushed.apply(t, q, v)
             try:
                 if hw is None:
-                    physics.advance(tau, engaged)
+                    advance(tau, engaged)
                 else:
                     log.tau_applied[i] = hw.advance(physics, tau, engaged, t)
             except StiffnessError as e:

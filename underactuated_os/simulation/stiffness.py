@@ -68,6 +68,7 @@ MAX_SUBSTEPS = 4096
 
 _ENERGY_REL = 0.05   # energy gained beyond the torque's work, as a fraction of the kinetic energy, that is a blow-up
 _ENERGY_ABS = 1e-10  # [J per J of |E|]: the round-off floor of the energy balance
+_mechanical_energy = pin.computeMechanicalEnergy  # returns data.mechanical_energy
 
 
 def rk4_amplification(z) -> np.ndarray:
@@ -219,6 +220,7 @@ class StepControl:
         self.damping_max_1_s = 0.0
         self.history: list[tuple[int, int]] = []
         self.period = 0
+        self._model = robot.model
         self._data = robot.model.createData()
         self._lin_data = robot.model.createData()
         self._active = robot.active_idx
@@ -323,12 +325,13 @@ class StepControl:
         its energy gain within the torque's work (see the module doc), and the held ``disturbance``'s (nv,
         generalized forces, or None). On True the period is counted.
         """
-        if self._energy is None:
-            self._energy = self._energies(q0, v0)
-        e0, t0 = self._energy
+        energy = self._energy
+        if energy is None:
+            energy = self._energies(q0, v0)
+        e0, t0 = energy
         data = self._data
-        pin.computeMechanicalEnergy(self.robot.model, data, q1, v1)  # NaN for a non-finite state
-        e1, t1 = data.mechanical_energy, data.kinetic_energy
+        e1 = _mechanical_energy(self._model, data, q1, v1)  # data.mechanical_energy; NaN for a non-finite state
+        t1 = data.kinetic_energy
         if self._vector_q:  # the torque's work tau . (q1 - q0)_active, in Python floats: a few active joints
             a1, a0, work = q1.tolist(), q0.tolist(), 0.0
             for k, i in enumerate(self._active_list):
@@ -339,6 +342,7 @@ class StepControl:
             work += float(np.dot(disturbance, q1 - q0 if self._vector_q else pin.difference(self.robot.model, q0, q1)))
         excess = e1 - e0 - work
         if not excess <= _ENERGY_REL * (t0 + t1) + _ENERGY_ABS * (1.0 + abs(e0)):  # also False on NaN
+            self._energy = energy
             return False
         self._energy = (e1, t1)
         self.period += 1

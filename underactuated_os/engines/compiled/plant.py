@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import math
 import shutil
 import tempfile
 from pathlib import Path
@@ -20,6 +21,8 @@ from .build import build_library, compiler
 from .model_data import check_no_continuous_joints, plant_source
 
 __all__ = ["CompiledPlant", "compile_plant"]
+
+_isfinite = math.isfinite
 
 
 class CompiledPlant:
@@ -49,7 +52,8 @@ class CompiledPlant:
         self._tau[:] = tau
         if self._call(*self._args) != 0:
             raise CompiledBackendError("the compiled plant failed")
-        if not np.isfinite(self._out).all():
+        # finite: checked on Python floats (a few joints), the same verdict as np.isfinite(out).all()
+        if not all(map(_isfinite, self._out.tolist())):
             return None
         return self._q_out.copy(), self._v_out.copy()
 
