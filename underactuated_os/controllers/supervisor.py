@@ -68,6 +68,7 @@ class StepOutput:
 
 
 _F64 = np.dtype(np.float64)
+_ND = np.ndarray
 
 
 def _flat(a) -> np.ndarray:
@@ -237,10 +238,26 @@ class TrackingSupervisor(Supervisor):
 
     def step(self, t, q, v, brake_engaged):
         ctrl = self.controller
-        rows = ctrl.active_rows
         x_des, xd_des, xdd_des = self.reference(t)
-        x_des, xd_des, xdd_des = _flat(x_des), _flat(xd_des), _flat(xdd_des)
+        if not (type(x_des) is _ND and type(xd_des) is _ND and type(xdd_des) is _ND and x_des.dtype is _F64
+                and xd_des.dtype is _F64 and xdd_des.dtype is _F64 and x_des.ndim == xd_des.ndim == xdd_des.ndim == 1):
+            x_des, xd_des, xdd_des = _flat(x_des), _flat(xd_des), _flat(xdd_des)
         events: list[dict] = []
+        if not (brake_engaged or self._braked_for_good or self._was_braked or self._switched is not None):
+            # the common period (operational, not switched): _operational's last lines, without its call
+            try:
+                cmd = ctrl.command(q, v, x_des, xd_des, xdd_des, t=t)
+            except DynamicSingularityError as e:
+                out = self._singular(e, t, q, v, x_des, xd_des, events)
+            else:
+                out = StepOutput(cmd.tau, "operational", cmd.p, x_des, xd_des, cmd.error, cmd.measure)
+            self._was_braked = brake_engaged
+            if events:
+                out.events = events + out.events
+            if self.stop_when is not None:
+                out.stop = self.stop_when(t, q, v, out)
+            return out
+        rows = ctrl.active_rows
         if brake_engaged or self._braked_for_good:
             if self.launch is not None and not self._braked_for_good:
                 tau = self.joint_control.torque(q, v, *self.launch(t))
@@ -319,22 +336,29 @@ class TrackingSupervisor(Supervisor):
         try:
             cmd = ctrl.command(q, v, x_des, xd_des, xdd_des, t=t)
         except DynamicSingularityError as e:
-            if self.policy == "raise":
-                raise
-            events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
-                           "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
-            if self.policy == "brake":
-                self._braked_for_good = True
-                self._hold = None
-                tau = self._hold_torque(q, v)
-                p = self._components(q, v)
-                return StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[ctrl.active_rows], e.measure,
-                                  brake_command=True)
-            alt = self.alternate
-            s = self.coords.evaluate(q, v)
-            self._switched = (t, s.value[alt.active_rows].copy(), s.velocity[alt.active_rows].copy())
-            self._next_guard = t
-            alt.reset()
-            events.append({"kind": "switch", "from": list(self.active), "to": list(alt.active)})
-            return self._alternate_command(t, q, v, x_des, xd_des, e.measure, events)
+            return self._singular(e, t, q, v, x_des, xd_des, events)
         return StepOutput(cmd.tau, "operational", cmd.p, x_des, xd_des, cmd.error, cmd.measure)
+
+    def _singular(self, e: DynamicSingularityError, t, q, v, x_des, xd_des, events) -> StepOutput:
+        """The controller met a dynamic singularity (``e``) in operational mode: raise, brake or switch (the
+        policy).
+        """
+        ctrl = self.controller
+        if self.policy == "raise":
+            raise e
+        events.append({"kind": "singularity", "policy": self.policy, "measure": e.measure,
+                       "threshold": e.threshold, "q": list(map(float, np.asarray(q)))})
+        if self.policy == "brake":
+            self._braked_for_good = True
+            self._hold = None
+            tau = self._hold_torque(q, v)
+            p = self._components(q, v)
+            return StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[ctrl.active_rows], e.measure,
+                              brake_command=True)
+        alt = self.alternate
+        s = self.coords.evaluate(q, v)
+        self._switched = (t, s.value[alt.active_rows].copy(), s.velocity[alt.active_rows].copy())
+        self._next_guard = t
+        alt.reset()
+        events.append({"kind": "switch", "from": list(self.active), "to": list(alt.active)})
+        return self._alternate_command(t, q, v, x_des, xd_des, e.measure, events)

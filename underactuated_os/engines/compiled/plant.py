@@ -34,13 +34,15 @@ class CompiledPlant:
         self.lib = ctypes.CDLL(str(lib_path))
         self.lib_path = lib_path
         P = ctypes.POINTER(ctypes.c_double)
-        self.lib.uos_period.argtypes = [P] * 5
-        self.lib.uos_period.restype = ctypes.c_int
         self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
         self._out = np.zeros(2 * nv)
         self._q_out, self._v_out = self._out[:nv], self._out[nv:]
-        self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
+        # the period is called with its five buffers' addresses as c_void_p and no argtypes: ctypes then passes
+        # them as they are (converting POINTER(c_double) arguments through argtypes costs ~1 us a call); the
+        # buffers live as long as this object
         self._call = self.lib.uos_period
+        self._call.restype = ctypes.c_int
+        self._args = [ctypes.c_void_p(a.ctypes.data) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self.lib.uos_terms.argtypes = [P] * 4
         self.lib.uos_terms.restype = None
         self.nv = nv
