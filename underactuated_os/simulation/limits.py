@@ -111,8 +111,22 @@ class LimitMonitor:
         """Check one sample (configuration q (nq,), velocities v (nv,)); returns the new events (also kept)."""
         if not self.active:
             return []
-        if self._scalar is not None and self._inside(q, v):
-            return []
+        if self._scalar is not None:  # _inside, without its call: every joint clearly within its limits
+            v_limits, positions = self._scalar
+            if type(v) is np.ndarray and type(q) is np.ndarray:
+                vs, qs = v.tolist(), q.tolist()
+                if len(vs) == len(v_limits) and len(qs) == self._nq:
+                    for x, lim in zip(vs, v_limits, strict=True):
+                        if not -lim <= x <= lim:
+                            break
+                    else:
+                        for i, lo, hi in positions:
+                            if not lo <= qs[i] <= hi:
+                                break
+                        else:
+                            return []
+            elif self._inside(q, v):
+                return []
         new: list[dict] = []
         over = np.abs(v) > self.v_limit
         if over.any():

@@ -87,10 +87,10 @@ def _linearization(robot: Robot, q, v, u, data=None) -> tuple[np.ndarray, np.nda
     if data is None:
         data = robot.model.createData()  # alive while its arrays are read: Pinocchio returns views into it
     da_dq, da_dv, minv = (np.array(x) for x in pin.computeABADerivatives(robot.model, data, q, v, u - D * v))
-    if not np.array_equal(minv, minv.T):  # some Pinocchio versions fill only the upper triangle
-        minv = np.triu(minv) + np.triu(minv, 1).T
+    if not (minv == minv.T).all():  # some Pinocchio versions fill only the upper triangle (np.array_equal's
+        minv = np.triu(minv) + np.triu(minv, 1).T  # verdict, without its Python-level checks)
     A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
+    A[:n, n:].flat[:: n + 1] = 1.0  # the identity block
     A[n:, :n] = da_dq
     A[n:, n:] = da_dv - minv * D  # d(u - D v)/dv = -D: the columns of M^-1 scaled by D
     return A, minv * D
