@@ -56,17 +56,21 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
     return lib
 
 
-def build_extension(cc: str, source: str, digest: str, tmp: Path):
-    """Compile the law as a CPython extension module (no ctypes overhead); None without Python headers."""
+def build_extension(cc: str, source: str, digest: str, tmp: Path, *, template: str = EXTENSION,
+                    prefix: str = "uos_ext_"):
+    """Compile ``source`` with the CPython extension ``template`` appended (default the law's, ``step``; the
+    plant's is ``templates.PLANT_EXTENSION``, ``period``) as a module named ``prefix + digest`` (no ctypes
+    overhead); None without Python headers or when it does not compile.
+    """
     import importlib.util
     import sysconfig
 
     include = sysconfig.get_paths().get("include")
     if not include or not (Path(include) / "Python.h").exists():
         return None
-    name = f"uos_ext_{digest}"
+    name = f"{prefix}{digest}"
     try:
-        path = build_library(cc, source + "\n" + EXTENSION.replace("@MOD@", name), name, tmp,
+        path = build_library(cc, source + "\n" + template.replace("@MOD@", name), name, tmp,
                              flags=(f"-I{include}", f"-I{np.get_include()}"),
                              suffix=sysconfig.get_config_var("EXT_SUFFIX") or ".so")
     except CompiledBackendError:

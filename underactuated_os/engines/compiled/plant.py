@@ -17,8 +17,9 @@ import numpy as np
 from ...exceptions import CompiledBackendError
 from ...model import Robot
 from ...progress import status
-from .build import build_library, compiler
+from .build import build_extension, build_library, compiler
 from .model_data import check_no_continuous_joints, plant_source
+from .templates import PLANT_EXTENSION
 
 __all__ = ["CompiledPlant", "compile_plant"]
 
@@ -30,7 +31,9 @@ class CompiledPlant:
     :func:`compile_plant` and used by ``simulate(..., engine="compiled")``.
     """
 
-    def __init__(self, lib_path: Path, nv: int, r: int):
+    def __init__(self, lib_path: Path, nv: int, r: int, extension=None):
+        self.extension = extension  # the CPython module of the same source (``period``), or None
+        self._fast = None if extension is None else extension.period
         self.lib = ctypes.CDLL(str(lib_path))
         self.lib_path = lib_path
         P = ctypes.POINTER(ctypes.c_double)
@@ -49,6 +52,12 @@ class CompiledPlant:
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
+        fast = self._fast
+        if fast is not None:  # the extension takes contiguous float64 arrays of the sizes, in place
+            try:
+                return fast(q, v, tau)
+            except ValueError:  # another input: through the buffers below
+                pass
         self._q[:] = q
         self._v[:] = v
         self._tau[:] = tau
@@ -95,8 +104,12 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
         with status(f"compiling the plant of {plant.name} to C ({Path(cc).name}; cached on disk after the first "
                     "time) ..."):
-            lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+            # one compilation: the extension module (``period`` called from Python without ctypes) also exports
+            # uos_period / uos_terms for ctypes; a plain library only where it cannot be built (no Python headers)
+            extension = build_extension(cc, source, digest, tmp, template=PLANT_EXTENSION, prefix="uos_plant_ext_")
+            lib = (Path(extension.__file__) if extension is not None
+                   else build_library(cc, source, f"uos_plant_{digest}", tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
+    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active, extension)
     return out

@@ -7,7 +7,7 @@ components); the models ``UOS_MODEL_C`` (the controller's) and ``UOS_MODEL_P`` (
 ``@MOD@`` is the extension module's name (:mod:`.build`).
 """
 
-__all__ = ["EXTENSION", "LAW", "LOOP_DRIVER", "PERIOD", "PLANT_DRIVER"]
+__all__ = ["EXTENSION", "LAW", "LOOP_DRIVER", "PERIOD", "PLANT_DRIVER", "PLANT_EXTENSION"]
 
 # one command of the controller: the square system of controllers/law.py, term for term
 LAW = r"""
@@ -139,8 +139,8 @@ int uos_run(int n, const double* q0, const double* v0, const double* x, const do
 """
 
 
-# the law as a CPython extension (appended to the loop's source): ``step(...)`` on buffers, in place
-EXTENSION = r"""
+# what both extensions open with: the headers and the buffers of numpy arrays
+_EXTENSION_HEAD = r"""
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
@@ -170,7 +170,10 @@ static double* uos_data(PyObject* o, Py_ssize_t n, int writable) {
   }
   return data;
 }
+"""
 
+# the law as a CPython extension (appended to the loop's source): ``step(...)`` on buffers, in place
+EXTENSION = _EXTENSION_HEAD + r"""
 static PyObject* uos_py_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
   if (nargs != 7) {
     PyErr_SetString(PyExc_TypeError, "step(q, v, x_des, xd_des, xdd_des, integral, tau_out)");
@@ -211,5 +214,53 @@ void uos_terms(const double* q, const double* v, double* M, double* b) {
   uos_kinematics(&UOS_MODEL_P, q, v, &uos_wp);
   uos_nle(&UOS_MODEL_P, v, &uos_wp, b);
   uos_crba(&UOS_MODEL_P, &uos_wp, M);
+}
+"""
+
+# the plant's period as a CPython extension (appended to the plant's source): ``period(q, v, tau)`` returns the
+# state one period later as two new arrays, or None when it is not finite (CompiledPlant.period without ctypes'
+# argument conversion and the copies in and out)
+PLANT_EXTENSION = _EXTENSION_HEAD + r"""
+static PyObject* uos_py_period(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "period(q, v, tau)");
+    return NULL;
+  }
+  const double* q = uos_data(args[0], UOS_NV, 0);
+  if (!q) return NULL;
+  const double* v = uos_data(args[1], UOS_NV, 0);
+  if (!v) return NULL;
+  const double* tau = uos_data(args[2], UOS_NR_P, 0);
+  if (!tau) return NULL;
+  npy_intp n = UOS_NV;
+  PyObject* q_out = PyArray_SimpleNew(1, &n, NPY_DOUBLE);
+  PyObject* v_out = PyArray_SimpleNew(1, &n, NPY_DOUBLE);
+  if (!q_out || !v_out) {
+    Py_XDECREF(q_out);
+    Py_XDECREF(v_out);
+    return NULL;
+  }
+  double* qd = (double*)PyArray_DATA((PyArrayObject*)q_out);
+  double* vd = (double*)PyArray_DATA((PyArrayObject*)v_out);
+  period(q, v, tau, qd, vd);
+  for (int i = 0; i < UOS_NV; ++i)
+    if (!isfinite(qd[i]) || !isfinite(vd[i])) {
+      Py_DECREF(q_out);
+      Py_DECREF(v_out);
+      Py_RETURN_NONE;
+    }
+  PyObject* out = PyTuple_Pack(2, q_out, v_out);
+  Py_DECREF(q_out);
+  Py_DECREF(v_out);
+  return out;
+}
+
+static PyMethodDef uos_methods[] = {
+  {"period", (PyCFunction)(void (*)(void))uos_py_period, METH_FASTCALL, "one control period of the plant"},
+  {NULL, NULL, 0, NULL}};
+static struct PyModuleDef uos_module = {PyModuleDef_HEAD_INIT, "@MOD@", NULL, -1, uos_methods};
+PyMODINIT_FUNC PyInit_@MOD@(void) {
+  import_array();
+  return PyModule_Create(&uos_module);
 }
 """
