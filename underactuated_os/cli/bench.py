@@ -35,8 +35,10 @@ def _cmd_bench(args) -> int:
         if args.readme:
             bench.update_readme(args.readme, text)
             print("updated", args.readme)
-    if not (args.table or args.plot or args.readme or args.timing):
-        print("nothing to do: pass --table, --plot PATH, --timing or --readme docs/speed.md", file=sys.stderr)
+    elif args.peers:  # the simulator against its peers alone (the table's Fig. 6(a) lines), to iterate on
+        print(bench.speed_markdown(bench.simulator_peers(), bench.control_step_tight()))
+    if not (args.table or args.plot or args.readme or args.timing or args.peers):
+        print("nothing to do: pass --table, --plot PATH, --timing, --peers or --readme docs/speed.md", file=sys.stderr)
         return 2
     return 0
 
@@ -47,6 +49,9 @@ def add_bench_command(sub) -> None:
     s.add_argument("--table", action="store_true", help="print the multiplication-count table (n = 2..12)")
     s.add_argument("--plot", metavar="PNG", help="plot ours and the paper's count against n")
     s.add_argument("--timing", action="store_true", help="time the control step, simulator and maps")
+    s.add_argument("--peers", action="store_true",
+                   help="time only simulate (Python and compiled plant) against its peers on Fig. 6(a), and print "
+                        "those lines of the table (not written to a file)")
     s.add_argument("--readme", metavar="FILE",
                    help="time them and rewrite the speed table between the bench markers of FILE (docs/speed.md)")
     s.set_defaults(func=_cmd_bench)

@@ -25,6 +25,7 @@ from ..model import Robot, load_robot
 
 __all__ = [
     "BENCH_ROBOTS",
+    "COMPILED",
     "SIM_PEER_TARGETS",
     "control_step_tight",
     "machine_load",
@@ -179,15 +180,19 @@ def control_step_tight(rounds: int = 31) -> dict:
 
 
 def simulator_peers(rounds: int = 7) -> dict:
-    """``simulate`` on the Fig. 6(a) step against its peers and baselines, interleaved round by round: the bare
-    MuJoCo loop and Drake (when installed) with the same controller (:mod:`.peers`), the MuJoCo engine with and
-    without its own checks, and the call floor of 1500 periods (:func:`~.baselines.period_floor`).
+    """``simulate`` on the Fig. 6(a) step, with the Python plant and with the compiled one (``engine="compiled"``,
+    when a C compiler is there), against its peers and baselines, interleaved round by round: the bare MuJoCo
+    loop and Drake (when installed) with the same controller (:mod:`.peers`), the MuJoCo engine with and without
+    its own checks, and the call floor of 1500 periods (:func:`~.baselines.period_floor`).
 
     Returns:
-        ``{"real_time_factor": {name: simulated s per wall s}, "faster_than": {peer: peer time / simulate time},
-        "mujoco_checks_fraction": the checks' share of the MuJoCo engine's time, "load": machine_load()}``.
+        ``{"real_time_factor": {name: simulated s per CPU s}, "faster_than": {peer: peer time / simulate time
+        (Python plant)}, "faster_than_compiled": {peer: peer time / compiled-plant simulate time} (empty without
+        the compiled plant), "floor_share": the call floor's time / simulate's, "mujoco_checks_fraction": the
+        checks' share of the MuJoCo engine's time, "load": machine_load(), "rounds"}``.
     """
     from ..engines.mujoco import MujocoPlant
+    from ..exceptions import CompiledBackendError
     from .baselines import interleaved, period_floor, ratio
     from .paper.experiments import setup_experiment
     from .peers import DrakeLoop, MujocoLoop, drake_available
@@ -210,42 +215,61 @@ def simulator_peers(rounds: int = 7) -> dict:
 
     # both engines built once (a run by name would build its MuJoCo model inside the timing)
     checked, unchecked = MujocoPlant(s.plant, s.controller.dt, None), UncheckedMujoco(s.plant, s.controller.dt, None)
-    fns = {"simulate": s.simulate, "call floor": floor_run, "mujoco loop": MujocoLoop(s).run,
-           "mujoco engine": lambda: s.simulate(engine=checked),
-           "mujoco engine, no checks": lambda: s.simulate(engine=unchecked)}
+    fns = {"simulate": s.simulate}
+    try:
+        s.simulate(engine="compiled", duration=s.controller.dt)  # compiles the plant (cached), outside the timing
+        fns[COMPILED] = lambda: s.simulate(engine="compiled")
+    except (ImportError, CompiledBackendError):  # no C compiler: the Python plant's rows only
+        pass
+    fns.update({"call floor": floor_run, "mujoco loop": MujocoLoop(s).run,
+                "mujoco engine": lambda: s.simulate(engine=checked),
+                "mujoco engine, no checks": lambda: s.simulate(engine=unchecked)})
     if drake_available():
         fns["drake"] = DrakeLoop(s).run
     load_before = machine_load()
     t = interleaved(fns, rounds=rounds)
+    peers = [k for k in ("mujoco loop", "drake") if k in t]
     return {"real_time_factor": {k: duration / t[k]["median_s"] for k in t},
-            "faster_than": {k: ratio(t, k, "simulate") for k in ("mujoco loop", "drake") if k in t},
+            "faster_than": {k: ratio(t, k, "simulate") for k in peers},
+            "faster_than_compiled": {k: ratio(t, k, COMPILED) for k in peers} if COMPILED in t else {},
             "floor_share": ratio(t, "call floor", "simulate"),
             "mujoco_checks_fraction": 1.0 - ratio(t, "mujoco engine, no checks", "mujoco engine"),
             "load": f"{load_before} before, {machine_load()} after", "rounds": rounds}
 
 
+COMPILED = "simulate, compiled plant"
+"""The name of ``simulate(..., engine="compiled")`` in :func:`simulator_peers`."""
+
+
 def speed_markdown(peers: dict, tight: dict) -> str:
     """The simulator's and the control step's lines of the README's speed table."""
     rtf = peers["real_time_factor"]
-    lines = ["| Fig. 6(a) run (3 s, 2 ms hold, 0.5 ms steps) | x real time | simulate is faster by (target) |",
-             "|---|---|---|"]
+    compiled = peers.get("faster_than_compiled") or {}
+    lines = ["| Fig. 6(a) run (3 s, 2 ms hold, 0.5 ms steps) | x real time | Python-plant `simulate` is faster by "
+             "(target) | compiled-plant `simulate` is faster by (target) |", "|---|---|---|---|"]
     for name, label in (("simulate", "`simulate` (Python plant, every check on)"),
-                        ("call floor", "its call floor (the Pinocchio/BLAS calls of 1500 periods, nothing else)"),
+                        (COMPILED, "`simulate(engine=\"compiled\")` (the plant's period in C, the rest as above)"),
+                        ("call floor", "the Python plant's call floor (the Pinocchio/BLAS calls of 1500 periods, "
+                                       "nothing else)"),
                         ("mujoco loop", "same controller, bare MuJoCo loop (RK4 0.5 ms)"),
                         ("drake", "same controller as a Drake LeafSystem, MultibodyPlant (RK3 0.5 ms)"),
                         ("mujoco engine", "`simulate(engine=\"mujoco\")`"),
                         ("mujoco engine, no checks", "the same without its divergence checks and warning capture")):
         if name not in rtf:
             continue
-        f = peers["faster_than"].get(name)
         target = SIM_PEER_TARGETS.get(name)
-        cell = f"{f:.2f} (>= {target})" if f is not None else "-"
-        lines.append(f"| {label} | {rtf[name]:.1f} | {cell} |")
+        cells = []
+        for f in (peers["faster_than"].get(name), compiled.get(name)):
+            cells.append(f"{f:.2f} (>= {target})" if f is not None else "-")
+        lines.append(f"| {label} | {rtf[name]:.1f} | {cells[0]} | {cells[1]} |")
     if "drake" not in rtf:
-        lines.append("| Drake | not installed (`pip install \".[peers]\"`) | - |")
-    lines += ["", f"The MuJoCo engine's own checks: {100 * peers['mujoco_checks_fraction']:.1f} % of its run time "
-              f"(target <= {100 * MUJOCO_CHECKS_TARGET:.0f} %). The call floor takes "
-              f"{100 * peers['floor_share']:.0f} % of `simulate`'s time.",
+        lines.append("| Drake | not installed (`pip install \".[peers]\"`) | - | - |")
+    plant = (f"; with the plant's period compiled (`engine=\"compiled\"`) `simulate` runs at {rtf[COMPILED]:.1f} x"
+             if COMPILED in rtf else "")
+    lines += ["", f"The Python plant cannot reach 50 x real time: its call floor alone runs at "
+              f"{rtf['call floor']:.1f} x, and it takes {100 * peers['floor_share']:.0f} % of `simulate`'s time"
+              f"{plant}. The MuJoCo engine's own checks: {100 * peers['mujoco_checks_fraction']:.1f} % of its run "
+              f"time (target <= {100 * MUJOCO_CHECKS_TARGET:.0f} %).",
               "",
               f"Control step on arai2dof (x active): `command` {tight['command_us']:.2f} us = "
               f"{tight['command_over_tight']:.2f} x a tight rewrite with the same checks and calls (target <= "
@@ -253,7 +277,7 @@ def speed_markdown(peers: dict, tight: dict) -> str:
               f"scalar path on Python floats ({tight['scalar_us']:.2f} us, not the same bits: OpenBLAS fuses the "
               f"multiply-adds); computeAllTerms {tight['computeAllTerms_us']:.2f} us.",
               "",
-              f"Medians over {peers['rounds']} interleaved rounds; {peers['load']}."]
+              f"Medians over {peers['rounds']} interleaved rounds of CPU time; {peers['load']}."]
     return "\n".join(lines)
 
 
