@@ -29,6 +29,11 @@ _isfinite = math.isfinite
 class CompiledPlant:
     """One control period of a plant (zero-order-hold torque, RK4 substeps) compiled to C; built by
     :func:`compile_plant` and used by ``simulate(..., engine="compiled")``.
+
+    :meth:`period` calls the CPython extension of the same source (``extension.period``: the arrays' buffers
+    read in place, the new state in two new arrays) when it could be built, and the library's ``uos_period``
+    through ctypes (copies into and out of its buffers) for inputs that are not contiguous float64 arrays, or
+    without Python headers; both run the same compiled period, so they give the same bits.
     """
 
     def __init__(self, lib_path: Path, nv: int, r: int, extension=None):
