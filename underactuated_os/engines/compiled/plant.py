@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import math
 import shutil
 import tempfile
 from pathlib import Path
@@ -16,40 +17,59 @@ import numpy as np
 from ...exceptions import CompiledBackendError
 from ...model import Robot
 from ...progress import status
-from .build import build_library, compiler
+from .build import build_extension, build_library, compiler
 from .model_data import check_no_continuous_joints, plant_source
+from .templates import PLANT_EXTENSION
 
 __all__ = ["CompiledPlant", "compile_plant"]
+
+_isfinite = math.isfinite
 
 
 class CompiledPlant:
     """One control period of a plant (zero-order-hold torque, RK4 substeps) compiled to C; built by
     :func:`compile_plant` and used by ``simulate(..., engine="compiled")``.
+
+    :meth:`period` calls the CPython extension of the same source (``extension.period``: the arrays' buffers
+    read in place, the new state in two new arrays) when it could be built, and the library's ``uos_period``
+    through ctypes (copies into and out of its buffers) for inputs that are not contiguous float64 arrays, or
+    without Python headers; both run the same compiled period, so they give the same bits.
     """
 
-    def __init__(self, lib_path: Path, nv: int, r: int):
+    def __init__(self, lib_path: Path, nv: int, r: int, extension=None):
+        self.extension = extension  # the CPython module of the same source (``period``), or None
+        self._fast = None if extension is None else extension.period
         self.lib = ctypes.CDLL(str(lib_path))
         self.lib_path = lib_path
         P = ctypes.POINTER(ctypes.c_double)
-        self.lib.uos_period.argtypes = [P] * 5
-        self.lib.uos_period.restype = ctypes.c_int
         self._q, self._v, self._tau = np.zeros(nv), np.zeros(nv), np.zeros(r)
         self._out = np.zeros(2 * nv)
         self._q_out, self._v_out = self._out[:nv], self._out[nv:]
-        self._args = [a.ctypes.data_as(P) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
+        # the period is called with its five buffers' addresses as c_void_p and no argtypes: ctypes then passes
+        # them as they are (converting POINTER(c_double) arguments through argtypes costs ~1 us a call); the
+        # buffers live as long as this object
         self._call = self.lib.uos_period
+        self._call.restype = ctypes.c_int
+        self._args = [ctypes.c_void_p(a.ctypes.data) for a in (self._q, self._v, self._tau, self._q_out, self._v_out)]
         self.lib.uos_terms.argtypes = [P] * 4
         self.lib.uos_terms.restype = None
         self.nv = nv
 
     def period(self, q, v, tau) -> tuple[np.ndarray, np.ndarray] | None:
         """The state one control period later under the active torques tau (r,); None when it is not finite."""
+        fast = self._fast
+        if fast is not None:  # the extension takes contiguous float64 arrays of the sizes, in place
+            try:
+                return fast(q, v, tau)
+            except ValueError:  # another input: through the buffers below
+                pass
         self._q[:] = q
         self._v[:] = v
         self._tau[:] = tau
         if self._call(*self._args) != 0:
             raise CompiledBackendError("the compiled plant failed")
-        if not np.isfinite(self._out).all():
+        # finite: checked on Python floats (a few joints), the same verdict as np.isfinite(out).all()
+        if not all(map(_isfinite, self._out.tolist())):
             return None
         return self._q_out.copy(), self._v_out.copy()
 
@@ -89,8 +109,12 @@ def compile_plant(plant: Robot, control_dt: float, substeps: int = 4) -> Compile
         digest = hashlib.sha256(source.encode()).hexdigest()[:16]
         with status(f"compiling the plant of {plant.name} to C ({Path(cc).name}; cached on disk after the first "
                     "time) ..."):
-            lib = build_library(cc, source, f"uos_plant_{digest}", tmp)
+            # one compilation: the extension module (``period`` called from Python without ctypes) also exports
+            # uos_period / uos_terms for ctypes; a plain library only where it cannot be built (no Python headers)
+            extension = build_extension(cc, source, digest, tmp, template=PLANT_EXTENSION, prefix="uos_plant_ext_")
+            lib = (Path(extension.__file__) if extension is not None
+                   else build_library(cc, source, f"uos_plant_{digest}", tmp))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active)
+    _PLANTS[key] = out = CompiledPlant(lib, plant.nv, plant.n_active, extension)
     return out
