@@ -109,7 +109,7 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     """The plants ``idx`` (all with ``m`` substeps) run by the compiled loop; their logs, or reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
-    from . import kernel_loop  # numba: only here (simulate_batch checked that it is installed)
+    from . import kernel_loop, lanes  # numba: only here (simulate_batch checked that it is installed)
 
     dyn = TapedPlants(group)
     module = kernel_module(dyn, law)
@@ -140,12 +140,20 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     v0 = np.array([runs[i]["v"] for i in idx], dtype=float)
     rate = np.array([steps[i].rate_max_1_s for i in idx], dtype=float)
     step_q = np.where(np.isfinite(sensing.step), sensing.step, 1.0)
-    kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, q0, v0, dyn.param_rows, dt / m, dt,
-                          REF, ref_of, sensing.pos, sensing.vel, step_q, sensing.noisy, sensing.quantized, limit,
-                          has_limit, rate, ints, floats, gains, comp, np.asarray(law.active, dtype=np.int64),
-                          np.asarray(law.passive, dtype=np.int64), np.asarray(law.rows, dtype=np.int64), row_scale,
-                          law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
-                          out["saturated"], reason)
+    args = (q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q, sensing.noisy,
+            sensing.quantized, limit, has_limit, rate, ints, floats, gains, comp,
+            np.asarray(law.active, dtype=np.int64), np.asarray(law.passive, dtype=np.int64),
+            np.asarray(law.rows, dtype=np.int64), row_scale,
+            law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
+            out["saturated"], reason)
+    n_lanes = lanes.LANES  # read at the call: 1 runs the plants one by one (kernel_loop), the same bits
+    if n_lanes > 1:
+        from . import kernel_lanes
+
+        address = lanes.lanes_stage(dyn, _cache_dir(), n_lanes)
+        kernel_lanes.run_batch_lanes(module.plant_stage.address, address, n_lanes, module.model_terms.address, *args)
+    else:
+        kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, *args)
     monitors = [LimitMonitor(plants[i]) for i in idx]
     crossed = _limit_rows(monitors, out["q"], out["v"])
     for k, i in enumerate(idx):

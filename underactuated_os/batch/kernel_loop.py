@@ -93,7 +93,7 @@ def shift_trig(z, at, sc, base, new, n):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _linearization_norm(stage, z, n, out, ap, sums):
+def linearization_norm(stage, z, n, out, ap, sums):
     r"""The infinity norm of the linearization :math:`[[0, I], [\partial a/\partial q, \partial a/\partial v]]` at
     the stage input z = (q, v, u, params, sin q, cos q) by central differences, as
     ``simulate._linearization_norm`` (z is restored; ap: work array (n)).
@@ -126,7 +126,7 @@ def _linearization_norm(stage, z, n, out, ap, sums):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
+def energy_rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
     """Whether the energy guard would reject the period from q0 to q1, or is too close to its bound to tell."""
     work = 0.0
     for j in range(active.size):
@@ -138,7 +138,7 @@ def _rejected(e0, t0, q0, tau, e1, t1, q1, active, fl):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
+def period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows, row_scale, mout,
          p_out, e_out, tau, V, W, X):
     """One period of the law for one plant: (coupling measure, good); tau (r), p_out (k), e_out (r) filled. V: the
     work arrays (J, bias, Jx, Mp, rhs), W those of :func:`_measures`.
@@ -262,7 +262,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             for a in range(r):
                 if not np.isfinite(REF[i, c, a]):
                     return C_REF
-        measure, good = _law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active,
+        measure, good = period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active,
                              passive, rows, row_scale, mout, p_row, e_row, tau, V, W, X)
         if not good:
             return C_SINGULAR
@@ -299,7 +299,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
                 for j in range(n):
                     z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
                     z[at + j], z[at + n + j] = sc[j], sc[n + j]
-                norm = _linearization_norm(stage, z, n, out, a1, sums)
+                norm = linearization_norm(stage, z, n, out, a1, sums)
                 for j in range(n):
                     q_checked[j] = q[j]
                 estimated_at = i
@@ -313,8 +313,8 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             for j in range(n):
                 a1[j] = out[j]
             if s == 0:
-                if pending and _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active,
-                                         fl):
+                if pending and energy_rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q,
+                                               active, fl):
                     return C_ENERGY
                 pending = True
                 e_prev, t_prev = out[n] + out[n + 1], out[n]
@@ -354,7 +354,7 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
             z[j], z[n + j], z[2 * n + j] = q[j], v[j], 0.0
         exact_trig(z, q, at, n)
         call(stage, z, out)
-        if _rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
+        if energy_rejected(e_prev, t_prev, q_prev, tau_prev, out[n] + out[n + 1], out[n], q, active, fl):
             return C_ENERGY
     return C_OK
 

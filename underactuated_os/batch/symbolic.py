@@ -219,6 +219,13 @@ class TapedPlants:
         width = sum(self.groups)
         return self.tape.scalar_source(name, self.outputs, [width + 2 * self.n], trig=(self.n, width))
 
+    def vector_source(self, name: str, lanes: int) -> str:
+        """LLVM IR of :meth:`scalar_source`'s function for ``lanes`` plants at once (:meth:`.Tape.vector_ir`: the
+        inputs and outputs lane-interleaved, each lane the scalar function's results bit for bit).
+        """
+        width = sum(self.groups)
+        return self.tape.vector_ir(name, self.outputs, width + 2 * self.n, lanes, (self.n, width))
+
     def forward(self, q: np.ndarray, v: np.ndarray, u: np.ndarray):
         n = self.n
         out = self.f([*np.concatenate((q, v, u), axis=1).T.copy(), *self.params])

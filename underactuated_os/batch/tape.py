@@ -10,6 +10,7 @@ operation whatever N, so its cost per plant falls with N until memory bandwidth 
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 
 import numpy as np
@@ -90,6 +91,45 @@ class Tape:
         lines += [f"    out[{j}] = " + (f"r{x}" if is_sym else repr(float(x))) for j, (is_sym, x) in enumerate(outs)]
         return "\n".join(lines) + "\n"
 
+    def vector_ir(self, name: str, outputs: Sequence, width: int, lanes: int, trig: tuple[int, int]) -> str:
+        """The tape as LLVM IR of ``void name(const double *z, double *out)`` on ``lanes`` plants at once: input c
+        of lane l at ``z[c * lanes + l]`` (``width`` inputs), output j at ``out[j * lanes + l]``; every operation of
+        :meth:`scalar_source` in the same order on ``<lanes x double>`` vectors (one SIMD lane per plant), flagged
+        ``contract`` as the scalar function's ``fastmath={"contract"}``, so each lane computes its scalar result
+        bit for bit. ``trig`` as in :meth:`scalar_source`; other sines, cosines and square roots are not supported.
+        """
+        keep, outs = self._program(outputs)
+        n_trig, at = trig
+        vec = f"<{lanes} x double>"
+        n_in = self.n_inputs
+
+        def const(x: float) -> str:
+            bits = f"0x{struct.unpack('<Q', struct.pack('<d', float(x)))[0]:016X}"
+            return "<" + ", ".join([f"double {bits}"] * lanes) + ">"
+
+        def ref(a) -> str:
+            return const(a[1]) if isinstance(a, tuple) else (f"%i{a}" if a < n_in else f"%r{a}")
+
+        lines = [f"define void @{name}(ptr noalias nocapture readonly %z, ptr noalias nocapture writeonly %out) {{",
+                 "entry:"]
+        for c in range(width):
+            lines += [f"  %p{c} = getelementptr inbounds double, ptr %z, i64 {c * lanes}",
+                      f"  %i{c} = load {vec}, ptr %p{c}, align 8"]
+        for reg, f, args in keep:
+            op = f.__name__
+            if op in ("sin", "cos") and not isinstance(args[0], tuple) and args[0] < n_trig:
+                c = at + args[0] + (n_trig if op == "cos" else 0)
+                lines += [f"  %g{reg} = getelementptr inbounds double, ptr %z, i64 {c * lanes}",
+                          f"  %r{reg} = load {vec}, ptr %g{reg}, align 8"]
+            elif op in _IR_OPS:
+                lines.append(f"  %r{reg} = {_IR_OPS[op]} contract {vec} " + ", ".join(ref(a) for a in args))
+            else:
+                raise NotImplementedError(f"the vector form of the tape's {op!r}")
+        for j, (is_sym, x) in enumerate(outs):
+            lines += [f"  %o{j} = getelementptr inbounds double, ptr %out, i64 {j * lanes}",
+                      f"  store {vec} {ref(x) if is_sym else const(x)}, ptr %o{j}, align 8"]
+        return "\n".join([*lines, "  ret void", "}"]) + "\n"
+
     def function(self, outputs: Sequence):
         """The evaluator of ``outputs`` (Syms or numbers): ``f(inputs) -> list of arrays``, the inputs a sequence of
         arrays of one shape (or numbers); only the operations the outputs need are kept.
@@ -146,6 +186,7 @@ class Tape:
         return evaluate
 
 
+_IR_OPS = {"add": "fadd", "subtract": "fsub", "multiply": "fmul", "divide": "fdiv", "negative": "fneg"}
 _JIT_OPS = {"add": "{} + {}", "subtract": "{} - {}", "multiply": "{} * {}", "divide": "{} / {}", "negative": "-{}",
             "sin": "math.sin({})", "cos": "math.cos({})", "sqrt": "math.sqrt({})"}
 
