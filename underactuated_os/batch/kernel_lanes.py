@@ -40,14 +40,19 @@ __all__ = ["run_batch_lanes"]
 _RUNNING = -1  # a lane's reason while its plant runs
 
 
-@numba.njit(cache=True, error_model="numpy", _nrt=False)
-def _control(stage, model, i, l, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it,
-             fl, gains, comp, active, passive, rows, row_scale, LQ, LV, LTAU, LP, LE, LMEAS, LSAT, vec, V, W, X, Z4,
-             state):
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _control(stage, model, i, l, kp, q, v, h, dt, REF, plant, law, logs, vec, work, Z4, state):
     """Period i of lane l (plant kp) up to its substeps, as :func:`~.kernel_loop._loop`: the reason code that stops
-    it, or _RUNNING; its torque written to the lane's column of Z4.
+    it, or _RUNNING; its torque written to the lane's column of Z4. The arguments packed in tuples (fewer than 30:
+    numba inlines no call that Python passes as ``*args``).
     """
-    integral, qm, vm, prev, u, out, mout, a1, z, zm, q_checked, p_row, e_row, tau, sums, sc = vec
+    POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate = plant
+    it, fl, gains, comp, active, passive, rows, row_scale = law
+    LQ, LV, LTAU, LP, LE, LMEAS, LSAT = logs
+    V, W, X = work
+    integral, qm, vm, prev, u, out, mout, a1, z, zm, q_checked, p_row, e_row, tau, sums, sc = (
+        vec[0][l], vec[1][l], vec[2][l], vec[3][l], vec[4][l], vec[5][l], vec[6][l], vec[7][l], vec[8][l], vec[9][l],
+        vec[10][l], vec[11][l], vec[12][l], vec[13][l], vec[14][l], vec[15][l])
     n, r, k = q.size, it[I_R], LP.shape[2]
     at = z.size - 2 * n
     every = it[I_RECHECK]
@@ -183,6 +188,9 @@ def _lanes_loop(stage, lanes_fn, model, g0, G, Q, Vel, h, dt, REF, ref_of, POS, 
     a2, a3, q_new, q_prev, tau_prev = rk
     n = Q.shape[1]
     at = z.shape[1] - 2 * n
+    law = (it, fl, gains, comp, active, passive, rows, row_scale)
+    logs = (LQ, LV, LTAU, LP, LE, LMEAS, LSAT)
+    work = (V, W, X)
     n_steps, m = it[I_NSTEPS], it[I_SUBSTEPS]
     hh = 0.5 * h
     pending = False  # the energy guard's pending period: the same for every lane (all start and step together)
@@ -192,11 +200,9 @@ def _lanes_loop(stage, lanes_fn, model, g0, G, Q, Vel, h, dt, REF, ref_of, POS, 
             if code[l] != _RUNNING:
                 continue
             kp = g0 + l
-            code[l] = _control(stage, model, i, l, kp, Q[l], Vel[l], h, dt, REF[ref_of[kp]], POS[:, kp], VEL[:, kp],
-                               QSTEP[kp], noisy[kp], quant[kp], LIMIT[kp], has_limit[kp], RATE[kp], it, fl, gains,
-                               comp, active, passive, rows, row_scale, LQ, LV, LTAU, LP, LE, LMEAS, LSAT,
-                               (integral[l], qm[l], vm[l], prev[l], u[l], out[l], mout[l], a1[l], z[l], zm[l],
-                                q_checked[l], p_row[l], e_row[l], tau[l], sums[l], sc[l]), V, W, X, Z4, state[l])
+            plant = (POS[:, kp], VEL[:, kp], QSTEP[kp], noisy[kp], quant[kp], LIMIT[kp], has_limit[kp], RATE[kp])
+            code[l] = _control(stage, model, i, l, kp, Q[l], Vel[l], h, dt, REF[ref_of[kp]], plant, law, logs, lane,
+                               work, Z4, state[l])
             if code[l] == _RUNNING:
                 alive += 1
         if i == n_steps or alive == 0:

@@ -32,26 +32,27 @@ _LIBRARIES: dict[str, object] = {}  # the compiled libraries of this process, by
 
 
 def lanes_stage(plants: TapedPlants, cache_dir: Path, lanes: int = LANES) -> int:
-    """The address of the compiled ``void plant_lanes(const double *z, double *out)`` of ``plants``' arm for
+    """The address of the compiled ``void uos_lanes_<hash>(const double *z, double *out)`` of ``plants``' arm for
     ``lanes`` plants (inputs and outputs lane-interleaved, see :meth:`~.tape.Tape.vector_ir`).
     """
-    text = plants.vector_source(_NAME, lanes)
     codegen = cpu_target.target_context.codegen()
+    text = plants.vector_source(_NAME, lanes)
     key = hashlib.sha256((text + repr(codegen.magic_tuple())).encode()).hexdigest()[:24]
+    name = f"uos_lanes_{key}"  # one symbol per library: numba's engine finds functions by name
     lib = _LIBRARIES.get(key)
     if lib is None:
         with global_compiler_lock:
-            lib = _load(codegen, cache_dir / f"uos_lanes_{key}.pkl")
+            lib = _load(codegen, cache_dir / f"{name}.pkl")
             if lib is None:
-                lib = _compile(codegen, text, key)
-                with atomic_path(cache_dir / f"uos_lanes_{key}.pkl") as tmp:
+                lib = _compile(codegen, plants.vector_source(name, lanes), name)
+                with atomic_path(cache_dir / f"{name}.pkl") as tmp:
                     tmp.write_bytes(pickle.dumps(lib.serialize_using_object_code()))
         _LIBRARIES[key] = lib
-    return lib.get_pointer_to_function(_NAME)
+    return lib.get_pointer_to_function(name)
 
 
-def _compile(codegen, text: str, key: str):
-    lib = codegen.create_library(f"uos_lanes_{key}")
+def _compile(codegen, text: str, name: str):
+    lib = codegen.create_library(name)
     lib.enable_object_caching()  # its machine code kept for serialize_using_object_code
     module = llvm.parse_assembly(text)
     module.triple = llvm.get_process_triple()
