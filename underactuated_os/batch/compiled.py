@@ -34,7 +34,7 @@ from .logs import plant_log
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
 
-__all__ = ["kernel_module", "require_numba", "run_group_compiled"]
+__all__ = ["cache_dir", "kernel_module", "require_numba", "run_group_compiled"]
 
 _MODULES: dict[str, object] = {}  # the generated modules loaded in this process, by their text's hash
 _MARGIN = 1e-9  # the law's threshold margin (law.py)
@@ -48,7 +48,7 @@ def require_numba() -> None:
                                "pip install 'underactuated_os[batch-jit]', or pass jit=False.")
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
     """Where the generated modules go: the user's cache (``$XDG_CACHE_HOME`` or ``~/.cache``, then
     ``underactuated_os/batch``), else the temporary directory; numba's cache of each goes beside it.
     """
@@ -76,7 +76,7 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     module = _MODULES.get(key)
     if module is not None:
         return module
-    path = _cache_dir() / f"uos_batch_{key}.py"
+    path = cache_dir() / f"uos_batch_{key}.py"
     if not path.exists() or path.read_text() != text:  # an unchanged file keeps numba's cache valid
         atomic_write_text(path, text)
     name = f"uos_batch_{key}"
@@ -150,7 +150,7 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     if n_lanes > 1:
         from . import kernel_lanes
 
-        address = lanes.lanes_stage(dyn, _cache_dir(), n_lanes)
+        address = lanes.lanes_stage(dyn, cache_dir(), n_lanes)
         kernel_lanes.run_batch_lanes(module.plant_stage.address, address, n_lanes, module.model_terms.address, *args)
     else:
         kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, *args)
