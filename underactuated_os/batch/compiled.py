@@ -170,14 +170,15 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
 
 def _limit_rows(monitors: list[LimitMonitor], q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(G, rows): where plant k's state crosses a velocity or position limit its monitor watches (the other rows
-    report nothing), for all plants at once.
+    report nothing), for all plants at once (:func:`.kernel_loop.limit_rows`).
     """
+    from . import kernel_loop
+
     G, _, n = v.shape
-    v_lim = np.array([mon.v_limit for mon in monitors], dtype=float).reshape(G, 1, n)
-    flag = (np.abs(v) > v_lim).any(axis=2)
-    lo, hi = np.full((G, 1, q.shape[2]), -np.inf), np.full((G, 1, q.shape[2]), np.inf)
+    v_lim = np.array([mon.v_limit for mon in monitors], dtype=float).reshape(G, n)
+    lo, hi = np.full((G, q.shape[2]), -np.inf), np.full((G, q.shape[2]), np.inf)
     for k, mon in enumerate(monitors):
-        lo[k, 0, mon.idx_q], hi[k, 0, mon.idx_q] = mon.lower, mon.upper
-    flag |= ((q < lo) | (q > hi)).any(axis=2)
-    active = np.array([mon.active for mon in monitors], dtype=bool)
-    return flag & active[:, None]
+        lo[k, mon.idx_q], hi[k, mon.idx_q] = mon.lower, mon.upper
+    flag = np.zeros(q.shape[:2], dtype=np.bool_)
+    kernel_loop.limit_rows(q, v, v_lim, lo, hi, np.array([mon.active for mon in monitors], dtype=np.bool_), flag)
+    return flag

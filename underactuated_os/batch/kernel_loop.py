@@ -370,3 +370,20 @@ def run_batch(stage, model, Q0, V0, P, h, dt, REF, ref_of, POS, VEL, QSTEP, nois
                               VEL[:, kp], QSTEP[kp], noisy[kp], quant[kp], LIMIT[kp], has_limit[kp], RATE[kp], it,
                               fl, gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE,
                               LMEAS, LSAT)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def limit_rows(Q, V, v_lim, lo, hi, active, flag):
+    """flag[k, row] = plant k's state at that row is beyond a velocity limit (|v| > v_lim[k]) or outside its
+    position bounds (lo[k], hi[k]), for the plants whose monitor is active (the others False).
+    """
+    for k in range(Q.shape[0]):
+        if not active[k]:
+            continue
+        for row in range(Q.shape[1]):
+            out = False
+            for j in range(V.shape[2]):
+                out = out or abs(V[k, row, j]) > v_lim[k, j]
+            for j in range(Q.shape[2]):
+                out = out or Q[k, row, j] < lo[k, j] or Q[k, row, j] > hi[k, j]
+            flag[k, row] = out
