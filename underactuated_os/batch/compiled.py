@@ -37,6 +37,7 @@ from .symbolic import TapedPlants
 __all__ = ["cache_dir", "kernel_module", "require_numba", "run_group_compiled"]
 
 _MODULES: dict[str, object] = {}  # the generated modules loaded in this process, by their text's hash
+_BY_TAPES: dict[tuple[int, int], tuple] = {}  # (plants' tape, model's tape, module) by the tapes' ids
 _MARGIN = 1e-9  # the law's threshold margin (law.py)
 _ENERGY_REL, _ENERGY_ABS, _GUARD_MARGIN, _SCREEN_MARGIN = 0.05, 1e-10, 1e-12, 1e-3  # as simulate.py
 
@@ -68,6 +69,9 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     """The generated module of this arm and controller model (see the module doc), loaded once per process: its
     ``plant_stage`` and ``model_terms`` are numba ``cfunc`` objects (``.address`` for :mod:`.kernel_loop`).
     """
+    memo = _BY_TAPES.get((id(plants.tape), id(law.model.tape)))
+    if memo is not None and memo[0] is plants.tape and memo[1] is law.model.tape:
+        return memo[2]  # the same tapes (recorded once per arm and model): no source generated again
     head = "import math\n\nimport numba\n\nfrom underactuated_os.batch.kernel_loop import SIGNATURE\n\n"
     deco = '@numba.cfunc(SIGNATURE, cache=True, error_model="numpy", fastmath={"contract"})\n'
     text = (f"{head}\n{deco}" + plants.scalar_source("plant_stage") + f"\n\n{deco}"
@@ -75,6 +79,7 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     key = hashlib.sha256(text.encode()).hexdigest()[:24]
     module = _MODULES.get(key)
     if module is not None:
+        _BY_TAPES[(id(plants.tape), id(law.model.tape))] = (plants.tape, law.model.tape, module)
         return module
     path = cache_dir() / f"uos_batch_{key}.py"
     if not path.exists() or path.read_text() != text:  # an unchanged file keeps numba's cache valid
@@ -85,6 +90,7 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     sys.modules[name] = module  # numba's cache finds the module by its name when it loads the machine code
     spec.loader.exec_module(module)
     _MODULES[key] = module
+    _BY_TAPES[(id(plants.tape), id(law.model.tape))] = (plants.tape, law.model.tape, module)
     return module
 
 

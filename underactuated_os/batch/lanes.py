@@ -29,12 +29,16 @@ xmm registers on older CPUs, still correct)."""
 
 _NAME = "plant_lanes"
 _LIBRARIES: dict[str, object] = {}  # the compiled libraries of this process, by key (they must outlive the calls)
+_BY_TAPE: dict[tuple[int, int], tuple] = {}  # (tape, address) by the tape's id and the lanes
 
 
 def lanes_stage(plants: TapedPlants, cache_dir: Path, lanes: int = LANES) -> int:
     """The address of the compiled ``void uos_lanes_<hash>(const double *z, double *out)`` of ``plants``' arm for
     ``lanes`` plants (inputs and outputs lane-interleaved, see :meth:`~.tape.Tape.vector_ir`).
     """
+    memo = _BY_TAPE.get((id(plants.tape), lanes))
+    if memo is not None and memo[0] is plants.tape:
+        return memo[1]  # the same tape (recorded once per arm): no IR generated again
     codegen = cpu_target.target_context.codegen()
     text = plants.vector_source(_NAME, lanes)
     key = hashlib.sha256((text + repr(codegen.magic_tuple())).encode()).hexdigest()[:24]
@@ -48,7 +52,9 @@ def lanes_stage(plants: TapedPlants, cache_dir: Path, lanes: int = LANES) -> int
                 with atomic_path(cache_dir / f"{name}.pkl") as tmp:
                     tmp.write_bytes(pickle.dumps(lib.serialize_using_object_code()))
         _LIBRARIES[key] = lib
-    return lib.get_pointer_to_function(name)
+    address = lib.get_pointer_to_function(name)
+    _BY_TAPE[(id(plants.tape), lanes)] = (plants.tape, address)
+    return address
 
 
 def _compile(codegen, text: str, name: str):
