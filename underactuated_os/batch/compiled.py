@@ -1,7 +1,9 @@
 """The batch's whole run compiled (``simulate_batch(..., jit=True)``, the optional ``batch-jit`` extra): the Python
 side prepares the inputs, one numba function runs every plant's loop, and the logs are wrapped as the numpy path's.
 
-The loop (:mod:`.kernel_loop`) is compiled once per machine (numba's cache beside it). Per arm and controller
+The loop (:mod:`.kernel_lanes`: the plants in lockstep lanes, the plants' stage one vector call for :data:`.lanes.LANES`
+plants, :mod:`.lanes`; or :mod:`.kernel_loop`, one plant after the other, when ``lanes.LANES`` is 1: the same bits)
+is compiled once per machine (numba's cache beside it). Per arm and controller
 model, a module of two numba ``cfunc`` is generated: the arm's scalar functions recorded on tapes
 (:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as inputs;
 :meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in), which the loop calls by address. It is
