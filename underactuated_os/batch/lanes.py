@@ -3,9 +3,9 @@
 (the host CPU's features and numba's optimisation passes, as the scalar ``cfunc`` of :mod:`.compiled`), so that one
 call evaluates the stage of :data:`LANES` plants on the CPU's SIMD units, each lane bit for bit the scalar stage.
 
-The machine code is cached beside the generated modules of :mod:`.compiled`, named by the hash of the IR and of
-numba's code generator (target, CPU, features): the first process compiles (some 0.5 to 1 s on a 6-DOF arm),
-later ones load it.
+The machine code is cached beside the generated modules of :mod:`.compiled`, named by the hash of the IR, of
+numba's code generator (target, CPU, features) and numba's version: the first process compiles (some 0.5 to 1 s
+on a 6-DOF arm), later ones load it.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import pickle
 from pathlib import Path
 
 import llvmlite.binding as llvm
+import numba
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import cpu_target
 
@@ -41,7 +42,7 @@ def lanes_stage(plants: TapedPlants, cache_dir: Path, lanes: int = LANES) -> int
         return memo[1]  # the same tape (recorded once per arm): no IR generated again
     codegen = cpu_target.target_context.codegen()
     text = plants.vector_source(_NAME, lanes)
-    key = hashlib.sha256((text + repr(codegen.magic_tuple())).encode()).hexdigest()[:24]
+    key = hashlib.sha256((text + repr((codegen.magic_tuple(), numba.__version__))).encode()).hexdigest()[:24]
     name = f"uos_lanes_{key}"  # one symbol per library: numba's engine finds functions by name
     lib = _LIBRARIES.get(key)
     if lib is None:
