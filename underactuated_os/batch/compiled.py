@@ -1,7 +1,9 @@
 """The batch's whole run compiled (``simulate_batch(..., jit=True)``, the optional ``batch-jit`` extra): the Python
 side prepares the inputs, one numba function runs every plant's loop, and the logs are wrapped as the numpy path's.
 
-The loop (:mod:`.kernel_loop`) is compiled once per machine (numba's cache beside it). Per arm and controller
+The loop (:mod:`.kernel_lanes`: the plants in lockstep lanes, the plants' stage one vector call for :data:`.lanes.LANES`
+plants, :mod:`.lanes`; or :mod:`.kernel_loop`, one plant after the other, when ``lanes.LANES`` is 1: the same bits)
+is compiled once per machine (numba's cache beside it). Per arm and controller
 model, a module of two numba ``cfunc`` is generated: the arm's scalar functions recorded on tapes
 (:meth:`~.symbolic.TapedPlants.scalar_source`, the plants' parameters as inputs;
 :meth:`~.symbolic.TapedModel.scalar_source`, the nominal model folded in), which the loop calls by address. It is
@@ -34,9 +36,10 @@ from .logs import plant_log
 from .sensing import BatchSensors
 from .symbolic import TapedPlants
 
-__all__ = ["kernel_module", "require_numba", "run_group_compiled"]
+__all__ = ["cache_dir", "kernel_module", "require_numba", "run_group_compiled"]
 
 _MODULES: dict[str, object] = {}  # the generated modules loaded in this process, by their text's hash
+_BY_TAPES: dict[tuple[int, int], tuple] = {}  # (plants' tape, model's tape, module) by the tapes' ids
 _MARGIN = 1e-9  # the law's threshold margin (law.py)
 _ENERGY_REL, _ENERGY_ABS, _GUARD_MARGIN, _SCREEN_MARGIN = 0.05, 1e-10, 1e-12, 1e-3  # as simulate.py
 
@@ -48,7 +51,7 @@ def require_numba() -> None:
                                "pip install 'underactuated_os[batch-jit]', or pass jit=False.")
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
     """Where the generated modules go: the user's cache (``$XDG_CACHE_HOME`` or ``~/.cache``, then
     ``underactuated_os/batch``), else the temporary directory; numba's cache of each goes beside it.
     """
@@ -68,6 +71,9 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     """The generated module of this arm and controller model (see the module doc), loaded once per process: its
     ``plant_stage`` and ``model_terms`` are numba ``cfunc`` objects (``.address`` for :mod:`.kernel_loop`).
     """
+    memo = _BY_TAPES.get((id(plants.tape), id(law.model.tape)))
+    if memo is not None and memo[0] is plants.tape and memo[1] is law.model.tape:
+        return memo[2]  # the same tapes (recorded once per arm and model): no source generated again
     head = "import math\n\nimport numba\n\nfrom underactuated_os.batch.kernel_loop import SIGNATURE\n\n"
     deco = '@numba.cfunc(SIGNATURE, cache=True, error_model="numpy", fastmath={"contract"})\n'
     text = (f"{head}\n{deco}" + plants.scalar_source("plant_stage") + f"\n\n{deco}"
@@ -75,8 +81,9 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     key = hashlib.sha256(text.encode()).hexdigest()[:24]
     module = _MODULES.get(key)
     if module is not None:
+        _BY_TAPES[(id(plants.tape), id(law.model.tape))] = (plants.tape, law.model.tape, module)
         return module
-    path = _cache_dir() / f"uos_batch_{key}.py"
+    path = cache_dir() / f"uos_batch_{key}.py"
     if not path.exists() or path.read_text() != text:  # an unchanged file keeps numba's cache valid
         atomic_write_text(path, text)
     name = f"uos_batch_{key}"
@@ -85,6 +92,7 @@ def kernel_module(plants: TapedPlants, law: BatchLaw):
     sys.modules[name] = module  # numba's cache finds the module by its name when it loads the machine code
     spec.loader.exec_module(module)
     _MODULES[key] = module
+    _BY_TAPES[(id(plants.tape), id(law.model.tape))] = (plants.tape, law.model.tape, module)
     return module
 
 
@@ -109,7 +117,7 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     """The plants ``idx`` (all with ``m`` substeps) run by the compiled loop; their logs, or reruns, into result."""
     G = len(idx)
     group = [plants[i] for i in idx]
-    from . import kernel_loop  # numba: only here (simulate_batch checked that it is installed)
+    from . import kernel_loop, lanes  # numba: only here (simulate_batch checked that it is installed)
 
     dyn = TapedPlants(group)
     module = kernel_module(dyn, law)
@@ -140,12 +148,20 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
     v0 = np.array([runs[i]["v"] for i in idx], dtype=float)
     rate = np.array([steps[i].rate_max_1_s for i in idx], dtype=float)
     step_q = np.where(np.isfinite(sensing.step), sensing.step, 1.0)
-    kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, q0, v0, dyn.param_rows, dt / m, dt,
-                          REF, ref_of, sensing.pos, sensing.vel, step_q, sensing.noisy, sensing.quantized, limit,
-                          has_limit, rate, ints, floats, gains, comp, np.asarray(law.active, dtype=np.int64),
-                          np.asarray(law.passive, dtype=np.int64), np.asarray(law.rows, dtype=np.int64), row_scale,
-                          law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
-                          out["saturated"], reason)
+    args = (q0, v0, dyn.param_rows, dt / m, dt, REF, ref_of, sensing.pos, sensing.vel, step_q, sensing.noisy,
+            sensing.quantized, limit, has_limit, rate, ints, floats, gains, comp,
+            np.asarray(law.active, dtype=np.int64), np.asarray(law.passive, dtype=np.int64),
+            np.asarray(law.rows, dtype=np.int64), row_scale,
+            law.model.n_outputs, out["q"], out["v"], out["tau"], out["p"], out["error"], out["measure"],
+            out["saturated"], reason)
+    n_lanes = lanes.LANES  # read at the call: 1 runs the plants one by one (kernel_loop), the same bits
+    if n_lanes > 1:
+        from . import kernel_lanes
+
+        address = lanes.lanes_stage(dyn, cache_dir(), n_lanes)
+        kernel_lanes.run_batch_lanes(module.plant_stage.address, address, n_lanes, module.model_terms.address, *args)
+    else:
+        kernel_loop.run_batch(module.plant_stage.address, module.model_terms.address, *args)
     monitors = [LimitMonitor(plants[i]) for i in idx]
     crossed = _limit_rows(monitors, out["q"], out["v"])
     for k, i in enumerate(idx):
@@ -162,14 +178,15 @@ def run_group_compiled(plants, runs, steps, idx, m: int, law: BatchLaw, sensors,
 
 def _limit_rows(monitors: list[LimitMonitor], q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(G, rows): where plant k's state crosses a velocity or position limit its monitor watches (the other rows
-    report nothing), for all plants at once.
+    report nothing), for all plants at once (:func:`.kernel_loop.limit_rows`).
     """
+    from . import kernel_loop
+
     G, _, n = v.shape
-    v_lim = np.array([mon.v_limit for mon in monitors], dtype=float).reshape(G, 1, n)
-    flag = (np.abs(v) > v_lim).any(axis=2)
-    lo, hi = np.full((G, 1, q.shape[2]), -np.inf), np.full((G, 1, q.shape[2]), np.inf)
+    v_lim = np.array([mon.v_limit for mon in monitors], dtype=float).reshape(G, n)
+    lo, hi = np.full((G, q.shape[2]), -np.inf), np.full((G, q.shape[2]), np.inf)
     for k, mon in enumerate(monitors):
-        lo[k, 0, mon.idx_q], hi[k, 0, mon.idx_q] = mon.lower, mon.upper
-    flag |= ((q < lo) | (q > hi)).any(axis=2)
-    active = np.array([mon.active for mon in monitors], dtype=bool)
-    return flag & active[:, None]
+        lo[k, mon.idx_q], hi[k, mon.idx_q] = mon.lower, mon.upper
+    flag = np.zeros(q.shape[:2], dtype=np.bool_)
+    kernel_loop.limit_rows(q, v, v_lim, lo, hi, np.array([mon.active for mon in monitors], dtype=np.bool_), flag)
+    return flag
