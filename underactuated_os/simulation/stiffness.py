@@ -248,6 +248,10 @@ class StepControl:
         self._estimated_at = self.period
         if screen and np.abs(A).sum(axis=1).max() * self.h <= 0.5 * self.h_lambda_max:  # ||A||_inf >= rho
             return None
+        if not np.isfinite(A).all():  # a NaN torque (or state): no stiffness, and no period to integrate
+            raise SimulationError(f"the plant's dynamics are not finite at this period's start (the held active "
+                                  f"torques tau = {np.asarray(tau, dtype=float).tolist() if tau is not None else None} "
+                                  "[N m or N], or the state, are not finite), so no step can integrate it")
         est = _from_linearization(self.robot, np.asarray(q, dtype=float), A, minv_d, damping=not screen)
         self.estimate = est
         self.rate_max_1_s = max(self.rate_max_1_s, est.rate_1_s)

@@ -59,16 +59,21 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
 def build_extension(cc: str, source: str, digest: str, tmp: Path, *, template: str = EXTENSION,
                     prefix: str = "uos_ext_"):
     """Compile ``source`` with the CPython extension ``template`` appended (default the law's, ``step``; the
-    plant's is ``templates.PLANT_EXTENSION``, ``period``) as a module named ``prefix + digest`` (no ctypes
-    overhead); None without Python headers or when it does not compile.
+    plant's is ``templates.PLANT_EXTENSION``, ``period``) as a module (no ctypes overhead); None without Python
+    headers or when it does not compile.
+
+    The module is named ``prefix`` + a hash of ``digest`` (the source's), the template and numpy's version (whose
+    headers it is compiled against): a changed template or numpy is a new module, never a stale one from the cache.
     """
+    import hashlib
     import importlib.util
     import sysconfig
 
     include = sysconfig.get_paths().get("include")
     if not include or not (Path(include) / "Python.h").exists():
         return None
-    name = f"{prefix}{digest}"
+    key = hashlib.sha256("\n".join((digest, template, np.__version__)).encode()).hexdigest()[:16]
+    name = f"{prefix}{key}"
     try:
         path = build_library(cc, source + "\n" + template.replace("@MOD@", name), name, tmp,
                              flags=(f"-I{include}", f"-I{np.get_include()}"),

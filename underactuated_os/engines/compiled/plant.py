@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...exceptions import CompiledBackendError
+from ...exceptions import CompiledBackendError, InvalidArgument
 from ...model import Robot
 from ...progress import status
 from .build import build_extension, build_library, compiler
@@ -63,9 +63,8 @@ class CompiledPlant:
                 return fast(q, v, tau)
             except ValueError:  # another input: through the buffers below
                 pass
-        self._q[:] = q
-        self._v[:] = v
-        self._tau[:] = tau
+        for name, x, buf in (("q", q, self._q), ("v", v, self._v), ("tau", tau, self._tau)):
+            buf[:] = self._values(name, x, buf.size)
         if self._call(*self._args) != 0:
             raise CompiledBackendError("the compiled plant failed")
         # finite: checked on Python floats (a few joints), the same verdict as np.isfinite(out).all()
@@ -73,6 +72,20 @@ class CompiledPlant:
             return None
         return self._q_out.copy(), self._v_out.copy()
 
+
+    @staticmethod
+    def _values(name: str, x, n: int) -> np.ndarray:
+        """``x`` as n float64 numbers (any shape of n elements); :class:`InvalidArgument` for anything else (a
+        wrong length would otherwise be broadcast into the buffer, None read as NaN).
+        """
+        try:
+            a = None if x is None else np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            a = None
+        if a is None or a.size != n:
+            raise InvalidArgument(f"CompiledPlant.period {name}", x, f"an array of {n} numbers",
+                                  f"Pass {name} with shape ({n},).")
+        return a.reshape(n)
 
     def terms(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         """The plant's joint-space inertia M (nv, nv) (armature included) and b(q, v) (nv,) (gravity, Coriolis and

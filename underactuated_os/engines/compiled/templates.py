@@ -146,13 +146,15 @@ _EXTENSION_HEAD = r"""
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
-/* the data of a contiguous float64 array of n elements (writable if asked): numpy arrays by their header (a few
-   loads), anything else through the buffer protocol (released at once: the caller holds its reference) */
+/* the data of a contiguous, aligned, native-byte-order float64 array of n elements (writable if asked): numpy arrays
+   by their header (a few loads; NPY_DOUBLE is also the type of a byte-swapped float64 array, whose bytes would be
+   read as garbage: refused), anything else through the buffer protocol (format "d": native order; released at
+   once: the caller holds its reference) */
 static double* uos_data(PyObject* o, Py_ssize_t n, int writable) {
   if (PyArray_Check(o)) {
     PyArrayObject* a = (PyArrayObject*)o;
-    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_IS_C_CONTIGUOUS(a) && PyArray_SIZE(a) == n
-        && (!writable || PyArray_ISWRITEABLE(a)))
+    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_IS_C_CONTIGUOUS(a) && PyArray_ISNOTSWAPPED(a)
+        && PyArray_ISALIGNED(a) && PyArray_SIZE(a) == n && (!writable || PyArray_ISWRITEABLE(a)))
       return (double*)PyArray_DATA(a);
   }
   Py_buffer b;
