@@ -114,3 +114,20 @@ def test_extension_name_covers_the_template(monkeypatch, tmp_path):
     if not names:
         pytest.skip("no Python headers: no extension is built")
     assert len(set(names)) == 2 and names[0] == names[2] and all(n.startswith("uos_ext_") for n in names)
+
+
+def test_floor_sentence_says_what_was_measured():
+    """The speed table's sentence on the Python plant's call floor follows the numbers (before the fix it said
+    'cannot reach 50 x real time' also when the floor ran faster than 50 x, as it does at load 1): below the target
+    floor it says the target is out of reach; above it, by how much the rest of the period (1/simulate - 1/floor)
+    would have to shrink to fit 1/50 - 1/floor; at or over the target, that it is reached."""
+    from underactuated_os.studies.bench import REAL_TIME_TARGET, floor_sentence
+
+    assert REAL_TIME_TARGET == 50.0
+    slow = floor_sentence(15.7, 24.9, 0.64)
+    assert slow.startswith("The Python plant cannot reach 50 x real time here") and "24.9 x" in slow and "64 %" in slow
+    quick = floor_sentence(35.3, 54.7, 0.65)
+    assert "cannot" not in quick and "35.3 x" in quick and "54.7 x" in quick
+    factor = (1 / 35.3 - 1 / 54.7) / (1 / 50 - 1 / 54.7)
+    assert f"{factor:.1f} x shorter" in quick and f"{factor:.1f}" == "5.8"
+    assert floor_sentence(52.0, 80.0, 0.65).startswith("The Python plant reaches 50 x real time here (52.0 x)")

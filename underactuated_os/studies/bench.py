@@ -26,8 +26,10 @@ from ..model import Robot, load_robot
 __all__ = [
     "BENCH_ROBOTS",
     "COMPILED",
+    "REAL_TIME_TARGET",
     "SIM_PEER_TARGETS",
     "control_step_tight",
+    "floor_sentence",
     "machine_load",
     "simulator_peers",
     "speed_markdown",
@@ -56,6 +58,8 @@ SIM_PEER_TARGETS = {"mujoco loop": 1.2, "drake": 2.0}
 """How many times faster than each peer ``simulate`` should run the Fig. 6(a) step (issue 17)."""
 TIGHT_TARGET = 1.1
 """The control step's time may be at most this multiple of the tight rewrite's (:class:`~.baselines.TightLaw`)."""
+REAL_TIME_TARGET = 50.0
+"""How many times real time ``simulate`` should run the Fig. 6(a) step (issue 17)."""
 MUJOCO_CHECKS_TARGET = 0.10
 """The MuJoCo engine's own checks may cost at most this fraction of its run time."""
 
@@ -241,6 +245,23 @@ COMPILED = "simulate, compiled plant"
 """The name of ``simulate(..., engine="compiled")`` in :func:`simulator_peers`."""
 
 
+def floor_sentence(simulate_x: float, floor_x: float, floor_share: float) -> str:
+    """What the Python plant's call floor (``floor_x`` x real time, ``floor_share`` of ``simulate``'s time) says of
+    the :data:`REAL_TIME_TARGET` for ``simulate`` (``simulate_x`` x real time), as measured: below the floor the
+    target is out of reach; above it, by how much the rest of the period would have to shrink.
+    """
+    head = (f"its call floor alone runs at {floor_x:.1f} x, and it takes {100 * floor_share:.0f} % of `simulate`'s "
+            "time")
+    if simulate_x >= REAL_TIME_TARGET:
+        return f"The Python plant reaches {REAL_TIME_TARGET:g} x real time here ({simulate_x:.1f} x): {head}"
+    if floor_x <= REAL_TIME_TARGET:
+        return f"The Python plant cannot reach {REAL_TIME_TARGET:g} x real time here: {head}"
+    rest, allowed = 1.0 / simulate_x - 1.0 / floor_x, 1.0 / REAL_TIME_TARGET - 1.0 / floor_x
+    return (f"The Python plant runs below {REAL_TIME_TARGET:g} x real time here ({simulate_x:.1f} x): {head}; "
+            f"{REAL_TIME_TARGET:g} x would need the rest of its period (all but those calls) {rest / allowed:.1f} x "
+            "shorter")
+
+
 def speed_markdown(peers: dict, tight: dict) -> str:
     """The simulator's and the control step's lines of the README's speed table."""
     rtf = peers["real_time_factor"]
@@ -266,8 +287,7 @@ def speed_markdown(peers: dict, tight: dict) -> str:
         lines.append("| Drake | not installed (`pip install \".[peers]\"`) | - | - |")
     plant = (f"; with the plant's period compiled (`engine=\"compiled\"`) `simulate` runs at {rtf[COMPILED]:.1f} x"
              if COMPILED in rtf else "")
-    lines += ["", f"The Python plant cannot reach 50 x real time: its call floor alone runs at "
-              f"{rtf['call floor']:.1f} x, and it takes {100 * peers['floor_share']:.0f} % of `simulate`'s time"
+    lines += ["", f"{floor_sentence(rtf['simulate'], rtf['call floor'], peers['floor_share'])}"
               f"{plant}. The MuJoCo engine's own checks: {100 * peers['mujoco_checks_fraction']:.1f} % of its run "
               f"time (target <= {100 * MUJOCO_CHECKS_TARGET:.0f} %).",
               "",
