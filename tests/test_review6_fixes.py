@@ -131,3 +131,20 @@ def test_floor_sentence_says_what_was_measured():
     factor = (1 / 35.3 - 1 / 54.7) / (1 / 50 - 1 / 54.7)
     assert f"{factor:.1f} x shorter" in quick and f"{factor:.1f}" == "5.8"
     assert floor_sentence(52.0, 80.0, 0.65).startswith("The Python plant reaches 50 x real time here (52.0 x)")
+
+
+def test_a_read_only_cache_says_how_to_fix_it(monkeypatch, tmp_path):
+    """A cache directory that cannot be written: a cold build is a CompiledBackendError that names the directory
+    and UOS_CACHE_DIR (before: the linker's 'cannot open output file'); a library already in it is used as it is;
+    a cache path that cannot be created (a file in the way) is the same typed error (before: NotADirectoryError)."""
+    monkeypatch.setenv("UOS_CACHE_DIR", str(tmp_path / "cache"))
+    cc = build.compiler()
+    warm = build.build_library(cc, "int uos_review6(void) { return 6; }\n", "uos_review6_warm", tmp_path)
+    monkeypatch.setattr(build, "_writable", lambda d: False)
+    assert build.build_library(cc, "unused", "uos_review6_warm", tmp_path) == warm
+    with pytest.raises(CompiledBackendError, match="is not writable .* set UOS_CACHE_DIR to a writable directory"):
+        build.build_library(cc, "int uos_review6_cold(void) { return 7; }\n", "uos_review6_cold", tmp_path)
+    (tmp_path / "file").write_text("in the way")
+    monkeypatch.setenv("UOS_CACHE_DIR", str(tmp_path / "file"))
+    with pytest.raises(CompiledBackendError, match="cannot be created .* set UOS_CACHE_DIR"):
+        build.cache_dir()

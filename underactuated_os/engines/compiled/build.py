@@ -26,8 +26,16 @@ def cache_dir() -> Path:
     base = os.environ.get("UOS_CACHE_DIR") or os.path.join(os.environ.get("XDG_CACHE_HOME", str(Path.home() /
                                                                                                ".cache")), "uos")
     d = Path(base) / "compiled"
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CompiledBackendError(f"the cache of compiled code {d} cannot be created ({e}): set UOS_CACHE_DIR to a "
+                                   "writable directory") from e
     return d
+
+
+def _writable(d: Path) -> bool:
+    return os.access(d, os.W_OK | os.X_OK)
 
 
 def compiler() -> str:
@@ -45,6 +53,10 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
     """
     lib = cache_dir() / f"{name}{suffix}"
     if not lib.exists():
+        if not _writable(lib.parent):
+            raise CompiledBackendError(f"the cache of compiled code {lib.parent} is not writable and does not hold "
+                                       f"{lib.name} yet: set UOS_CACHE_DIR to a writable directory (or make this one "
+                                       "writable)")
         src = tmp / f"{name}.c"
         src.write_text(source)
         part = lib.with_name(f"{name}.{os.getpid()}.tmp")
