@@ -26,8 +26,16 @@ def cache_dir() -> Path:
     base = os.environ.get("UOS_CACHE_DIR") or os.path.join(os.environ.get("XDG_CACHE_HOME", str(Path.home() /
                                                                                                ".cache")), "uos")
     d = Path(base) / "compiled"
-    d.mkdir(parents=True, exist_ok=True)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CompiledBackendError(f"the cache of compiled code {d} cannot be created ({e}): set UOS_CACHE_DIR to a "
+                                   "writable directory") from e
     return d
+
+
+def _writable(d: Path) -> bool:
+    return os.access(d, os.W_OK | os.X_OK)
 
 
 def compiler() -> str:
@@ -45,6 +53,10 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
     """
     lib = cache_dir() / f"{name}{suffix}"
     if not lib.exists():
+        if not _writable(lib.parent):
+            raise CompiledBackendError(f"the cache of compiled code {lib.parent} is not writable and does not hold "
+                                       f"{lib.name} yet: set UOS_CACHE_DIR to a writable directory (or make this one "
+                                       "writable)")
         src = tmp / f"{name}.c"
         src.write_text(source)
         part = lib.with_name(f"{name}.{os.getpid()}.tmp")
@@ -59,16 +71,21 @@ def build_library(cc: str, source: str, name: str, tmp: Path, *, flags: Sequence
 def build_extension(cc: str, source: str, digest: str, tmp: Path, *, template: str = EXTENSION,
                     prefix: str = "uos_ext_"):
     """Compile ``source`` with the CPython extension ``template`` appended (default the law's, ``step``; the
-    plant's is ``templates.PLANT_EXTENSION``, ``period``) as a module named ``prefix + digest`` (no ctypes
-    overhead); None without Python headers or when it does not compile.
+    plant's is ``templates.PLANT_EXTENSION``, ``period``) as a module (no ctypes overhead); None without Python
+    headers or when it does not compile.
+
+    The module is named ``prefix`` + a hash of ``digest`` (the source's), the template and numpy's version (whose
+    headers it is compiled against): a changed template or numpy is a new module, never a stale one from the cache.
     """
+    import hashlib
     import importlib.util
     import sysconfig
 
     include = sysconfig.get_paths().get("include")
     if not include or not (Path(include) / "Python.h").exists():
         return None
-    name = f"{prefix}{digest}"
+    key = hashlib.sha256("\n".join((digest, template, np.__version__)).encode()).hexdigest()[:16]
+    name = f"{prefix}{key}"
     try:
         path = build_library(cc, source + "\n" + template.replace("@MOD@", name), name, tmp,
                              flags=(f"-I{include}", f"-I{np.get_include()}"),
