@@ -193,3 +193,14 @@ def test_factor_band_on_a_linear_axis_is_its_closed_form(c, k):
         factor_band(values, c * np.exp(k * values), paper)
     with pytest.raises(InvalidArgument, match=">= 0"):
         factor_band([-1.0, 0.0], [1.0, 1.0], 1.0, log_scale=False)
+
+
+def test_a_one_run_entry_shows_no_range():
+    """A path's all-effects number is one run: its table row gives no 'range a-a mm' (a step's 3 seeds do)."""
+    budget = _synthetic_budget(None)
+    path = {**budget["experiments"]["fig6a"], "metric": "max deviation after release", "paper_m": 0.29e-3,
+            "all": {"measured_m": 1.3e-3, "true_m": 1.2e-3, "seeds": 1, "measured_range_m": [1.3e-3, 1.3e-3]}}
+    budget["experiments"]["fig10a"] = path
+    rows = {line.split("`")[1]: line for line in budget_markdown(budget) if line.startswith("| `")}
+    assert "range 0.003-0.19 mm" in rows["fig6a"]
+    assert "range" not in rows["fig10a"]

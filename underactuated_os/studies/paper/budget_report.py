@@ -83,7 +83,7 @@ def budget_markdown(budget: dict) -> list[str]:
             cells.append("-" if b is None else f"{_mm(b['measured_m'])} ({_mm(b['true_m'])})")
         lines.append(
             f"| `{key}` {x['metric']} | {_mm(x['paper_m'])} | {_mm(al['measured_m'])} ({_mm(al['true_m'])})"
-            + (f", range {rng[0] * 1e3:.2g}-{rng[1] * 1e3:.2g} mm" if rng else "")
+            + (f", range {rng[0] * 1e3:.2g}-{rng[1] * 1e3:.2g} mm" if rng and al.get("seeds", 1) > 1 else "")
             + f" | {x['ratio_to_paper']:.2g} | " + " | ".join(cells)
             + (f" | [{x['plot']}]({x['plot']}) |" if x.get("plot") else " | - |"))
     lines += ["", "What is compared: the paper reports one run per entry. For a step we compare it with the median "
