@@ -148,3 +148,11 @@ def test_a_read_only_cache_says_how_to_fix_it(monkeypatch, tmp_path):
     monkeypatch.setenv("UOS_CACHE_DIR", str(tmp_path / "file"))
     with pytest.raises(CompiledBackendError, match="cannot be created .* set UOS_CACHE_DIR"):
         build.cache_dir()
+
+
+def test_a_nan_torque_s_fix_points_at_the_controller_first(planar3_two_passive):
+    """A NaN torque's message names the controller's output as the first thing to check, before the singularity."""
+    with pytest.raises(uos.SimulationError) as info:
+        _nan_run(planar3_two_passive)
+    fix = str(info.value).split("Fix: ", 1)[1]
+    assert fix.startswith("find where the controller's torque became NaN or inf")

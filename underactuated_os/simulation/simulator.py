@@ -378,7 +378,8 @@ def divergence_cause(plant: Robot, sup, tau, out, control_dt: float) -> str:
         fix = ["limit the torque (torque_limit=...)"] if over else []
     else:
         parts.append("the torque held over the last period was not finite")
-        fix = []
+        fix = ["find where the controller's torque became NaN or inf (a custom controller or supervisor, a reference "
+               "or a sensor reading that is not finite; the run's log holds the states up to here)"]
     ctrls = _controllers(sup)
     measure = float(getattr(out, "measure", np.nan))
     threshold = ctrls[0].singularity_threshold if ctrls and hasattr(ctrls[0], "singularity_threshold") else None
