@@ -207,10 +207,11 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
               "encoders on both joints; their resolution is not given: assumed (motor encoder behind the drive on "
               "joint 1, directly on joint 2)"),
     PaperFact("drive", "joint 1: a dc servo motor with a harmonic-drive gear", "Sec. V-A",
-              f"ratio not given: assumed {ASSUMPTIONS.harmonic_drive_ratio:g}:1; its dry friction assumed (the paper reports none)"),
+              f"ratio not given: assumed {ASSUMPTIONS.harmonic_drive_ratio:g}:1; its dry friction assumed (the "
+              "paper reports none)"),
     PaperFact("brake", "joint 2: electromagnetic brake; because of the time delay in the brake operation the passive "
-              "joints cannot stop at an exact angle", "Sec. V-A, II-C", f"delay not given: assumed {ASSUMPTIONS.brake_release_delay_s * 1e3:g} ms; "
-              "the paths' release is commanded that nominal delay early (the paper knows the brake is slow)"),
+              "joints cannot stop at an exact angle", "Sec. V-A, II-C",
+              f"delay not given: assumed {ASSUMPTIONS.brake_release_delay_s * 1e3:g} ms; the paths' release is commanded that nominal delay early (the paper knows the brake is slow)"),
     PaperFact("model parameters", "m1 = 2.0 kg, m2 = 1.0 kg, L = 0.3 m, D1 = 2.2 N m s/rad, J_M = 0.24 kg m^2, "
               "calculated or determined experimentally in advance", "Table I, Sec. V-D", "the same (arai2dof)"),
     PaperFact("passive friction", "'when the friction of the passive joint is negligibly small' (the condition of "
@@ -220,7 +221,8 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
               "of the encoder readings assumed"),
     PaperFact("sampling", "sampling interval 2 ms (16-MHz i80386 + 80387)", "Sec. V-B", "2 ms, as the paper"),
     PaperFact("gains", "the feedback gains are set so that the pole of the system is a triple root (Fig. 6); no "
-              "value, and none for the path law", "Sec. V-B, eq. (22)", f"triple pole at {ASSUMPTIONS.pole_rad_s:g} rad/s assumed"),
+              "value, and none for the path law", "Sec. V-B, eq. (22)",
+              f"triple pole at {ASSUMPTIONS.pole_rad_s:g} rad/s assumed"),
     PaperFact("step error", "the measured value of the active component converges to the reference; 'the error "
               "from the reference after the convergence' is 0.14 / 0.08 mm; with the payload 'the error of the "
               "active components after the step response' x 0.18, y 0.24 mm; one run each", "Sec. V-B, V-D",
@@ -230,9 +232,9 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
               "the largest encoder-measured normal deviation after release, to the path's end"),
     PaperFact("path start", "the passive joint is fixed and the active joint accelerated; path tracking begins when "
               "the brake is released; y0 = 0, y0' = 0.7 m/s", "Sec. V-E",
-              f"release commanded the brake's nominal delay ({ASSUMPTIONS.brake_release_anticipation_s * 1e3:g} ms) before the planned path "
-              "start, so that the joint "
-              "comes free there; the tracking law starts when the brake is free"),
+              f"release commanded the brake's nominal delay ({ASSUMPTIONS.brake_release_anticipation_s * 1e3:g} ms) "
+              "before the planned path start, so that the joint comes free there; the tracking law starts when the "
+              "brake is free"),
     PaperFact("final passive velocity", "the final velocity of the passive components is generally not zero; in the "
               "experiments the passive joints were forced to stop with the brake (the instant is not given)",
               "Sec. II-C", "steps run with the brake released (joint 2's friction stops it); stopping it with the "
