@@ -211,7 +211,8 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
               "paper reports none)"),
     PaperFact("brake", "joint 2: electromagnetic brake; because of the time delay in the brake operation the passive "
               "joints cannot stop at an exact angle", "Sec. V-A, II-C",
-              f"delay not given: assumed {ASSUMPTIONS.brake_release_delay_s * 1e3:g} ms; the paths' release is commanded that nominal delay early (the paper knows the brake is slow)"),
+              f"delay not given: assumed {ASSUMPTIONS.brake_release_delay_s * 1e3:g} ms; the paths' release is "
+              "commanded that nominal delay early (the paper knows the brake is slow)"),
     PaperFact("model parameters", "m1 = 2.0 kg, m2 = 1.0 kg, L = 0.3 m, D1 = 2.2 N m s/rad, J_M = 0.24 kg m^2, "
               "calculated or determined experimentally in advance", "Table I, Sec. V-D", "the same (arai2dof)"),
     PaperFact("passive friction", "'when the friction of the passive joint is negligibly small' (the condition of "
