@@ -124,8 +124,10 @@ def test_extension_step_equals_command():
         np.testing.assert_allclose(tau, ref.tau, rtol=0, atol=1e-12 * np.abs(ref.tau).max())
         np.testing.assert_allclose(a.integral, b.integral, atol=1e-15)
         assert 0.0 < measure <= 1.0
-    with pytest.raises(ValueError, match="float64"):
+    with pytest.raises(uos.InvalidArgument, match="float64"):  # typed, naming the arrays and their shapes
         loop.step_into(q[:3], v, x, zero, zero, tau)
+    with pytest.raises(uos.InvalidArgument, match="shape"):
+        loop.step_into(q.astype(np.float32), v, x, zero, zero, tau)
 
 
 def test_unsupported_coordinates_refused():

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...exceptions import CompiledBackendError
+from ...exceptions import CompiledBackendError, InvalidArgument
 from ...model import Robot
 from ...simulation.log import SimulationLog
 from ...simulation.run_size import check_run_size, run_periods
@@ -84,7 +84,13 @@ class CompiledLoop:
         if self.extension is None:
             tau_out[:] = self.step(q, v, x_des, xd_des, xdd_des)
             return float(self._out["measure"][0])
-        return self.extension.step(q, v, x_des, xd_des, xdd_des, self.controller.pid.integral, tau_out)
+        try:
+            return self.extension.step(q, v, x_des, xd_des, xdd_des, self.controller.pid.integral, tau_out)
+        except (TypeError, ValueError) as e:  # the extension checks types, sizes and contiguity
+            raise InvalidArgument("CompiledLoop.step_into's arrays", str(e),
+                                  f"contiguous float64 arrays: q and v of shape ({self.nv},), x_des, xd_des, xdd_des "
+                                  f"and tau_out of shape ({self.r},)",
+                                  "Convert with np.ascontiguousarray(a, dtype=float), or call step().") from e
 
     def run(self, q0, v0, duration: float, reference) -> SimulationLog:
         """Simulate ``duration`` seconds from (q0, v0) following ``reference(t) -> (x, xd, xdd)``, in one C call.
