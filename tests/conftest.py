@@ -9,6 +9,18 @@ from support.robots import ROBOT_CASES, get_robot
 
 import underactuated_os as uos
 
+LONGEST_FIRST = ("test_paper.py", "test_robustness.py", "test_batch_compiled.py", "test_batch_lanes.py",
+                 "test_examples.py", "test_acceptance.py")
+"""The test files that take longest (the paper's reproduction, the campaigns, the compiled batch's cold compile),
+collected first so that `make test`'s workers (pytest-xdist, one file per worker) start them first and the suite
+does not end waiting on one of them."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """The files of :data:`LONGEST_FIRST` first, in that order; every other test in its collected order."""
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(LONGEST_FIRST)))
+
 
 @pytest.fixture(scope="session")
 def robot_case():
