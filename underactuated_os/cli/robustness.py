@@ -17,7 +17,9 @@ from ..studies.robustness import (
     AXES,
     SCENARIOS,
     SerialExecutor,
+    TipStepScenario,
     default_perturbations,
+    default_scenario,
     format_number,
     process_pool,
     robustness_campaign,
@@ -76,12 +78,15 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         executor = client.get_executor(pure=False)
     elif args.workers is not None:
         executor = SerialExecutor() if args.workers <= 1 else process_pool(args.workers)
-    print(f"robustness of '{args.scenario}' on {robot.name}: {len(perts)} perturbations, n = {args.n}, "
+    scenario = _scenario_from_args(args, robot)
+    print(f"robustness of '{scenario.name}' on {robot.name}: {len(perts)} perturbations, n = {args.n}, "
           f"seed {args.seed}; results in {results}/")
+    if isinstance(scenario, TipStepScenario):
+        print(f"  {_describe_tip_step(scenario)}")
     set_quiet(args.quiet)
     try:
         with progress_bar(0, "campaign chunks") as bar:
-            res = robustness_campaign(robot, args.scenario, perts, args.n, args.seed, executor, results_path=results,
+            res = robustness_campaign(robot, scenario, perts, args.n, args.seed, executor, results_path=results,
                                       chunk_size=args.chunk_size, progress=None if args.quiet else _chunk_done(bar),
                                       limits=limits_from_args(args),
                                       batch={"off": False, "numpy": True, "jit": "jit"}[args.batch])
@@ -109,6 +114,30 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario_from_args(args: argparse.Namespace, robot):
+    """The campaign's scenario, chosen on the nominal ``robot``: ``--scenario``, else the paper's step where it fits
+    the arm and the tip step of ``uos simulate`` elsewhere; ``--active``, ``--q0``, ``--step`` set the tip step's.
+    """
+    given = {k: v for k, v in (("active", tuple(args.active or ())), ("q0", tuple(args.q0 or ())),
+                               ("step_m", args.step)) if v not in ((), None)}
+    name = args.scenario
+    if given and name not in (None, "tip_step"):
+        flags = ", ".join("--" + ("step" if k == "step_m" else k) for k in given)
+        raise InvalidArgument(flags, name, "--active, --q0 and --step set the tip_step scenario's move",
+                              "Drop them, or pass --scenario tip_step.")
+    if given:
+        return TipStepScenario(**given).resolved(robot)
+    return (default_scenario(robot) if name is None else SCENARIOS[name]).resolved(robot)
+
+
+def _describe_tip_step(sc: TipStepScenario) -> str:
+    how = (f"the advisor's choice #{sc.rank}" if sc.family != "given" else "given") + (
+        ", the passive brakes engaged after the move" if sc.settle else "")
+    return (f"tip step ({how}): active {list(sc.components)} moves {sc.step_m:g} (first component) from q0 = "
+            f"[{', '.join(f'{a:.4f}' for a in sc.q_start)}] rad; success: error < {sc.tolerance_m:g} from "
+            f"{sc.settle_s:g} s to {sc.duration_s:g} s")
+
+
 def _chunk_done(bar):
     """The campaign's per-chunk callback: the line above the bar, and the bar moved to ``chunk k/N``."""
 
@@ -132,8 +161,17 @@ def add_robustness_command(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--passive", nargs="+", metavar="JOINT", help="passive joints (overrides the sidecar spec)")
     s.add_argument("--payload-kg", type=float, default=None, help="known payload in the nominal model [kg]")
     add_physics_args(s)
-    s.add_argument("--scenario", choices=list(SCENARIOS), default="step",
-                   help="step = Fig. 6(a), ramp = Fig. 7(a), path = Fig. 10(a) (default: step)")
+    s.add_argument("--scenario", choices=list(SCENARIOS), default=None,
+                   help="step = Fig. 6(a), ramp = Fig. 7(a), path = Fig. 10(a) (on arai2dof's x-y plane); tip_step = "
+                        "the tip move of `uos simulate` on any arm (default: step where it fits the arm, else "
+                        "tip_step)")
+    s.add_argument("--active", nargs="+", metavar="COMPONENT",
+                   help="tip_step: the active components (default, without --q0 either: the advisor's choice, as "
+                        "uos simulate)")
+    s.add_argument("--q0", type=float, nargs="+", metavar="RAD",
+                   help="tip_step: the start posture, one angle per joint [rad] (default: the advisor's)")
+    s.add_argument("--step", type=float, default=None,
+                   help="tip_step: move of the first active component [m or rad] (default 0.01)")
     s.add_argument("--axes", nargs="+", metavar="AXIS", choices=list(AXES),
                    help=f"perturbation axes (default: all of {', '.join(AXES)})")
     s.add_argument("--size", action="append", metavar="AXIS=V1,V2,...",

@@ -43,8 +43,8 @@ from ..singularity import typical_row_scale
 from ..sizes import SizeLimits
 from .arms import ArmScenario, arm_coordinates, with_orientation_components
 
-__all__ = ["COMPENSATIONS", "DEFAULT_COMPENSATION", "STUCK_POLICY", "AdvisedChoice", "TipMove", "move_compensation",
-           "simulate_tip_move", "stuck_policy"]
+__all__ = ["COMPENSATIONS", "DEFAULT_COMPENSATION", "STUCK_POLICY", "AdvisedChoice", "TipMove", "given_coords",
+           "given_start", "move_compensation", "simulate_tip_move", "stuck_policy"]
 
 COMPENSATIONS = ("none", "smooth", "breakaway")
 """The dry-friction compensations of a move (:func:`move_compensation`)."""
@@ -229,16 +229,21 @@ def move_compensation(robot: Robot, kind: str) -> FrictionCompensation | None:
 
 def move_supervisor(robot: Robot, coords: OperationalCoordinates, names: Sequence[str], q: np.ndarray,
                     reference, pole_rad_s: float, *, settle: bool, policy: str = "raise",
-                    switch_to: Sequence[str] | None = None, stuck: str | None = None, compensation: str = "none"):
+                    switch_to: Sequence[str] | None = None, stuck: str | None = None, compensation: str = "none",
+                    controller: OperationalSpaceController | None = None):
     """The move's controller (:func:`controller_class`), wrapped in a
     :class:`~underactuated_os.controllers.settle.SettlingSupervisor` when ``settle``, and that (or the tracking
     supervisor) in a :class:`~underactuated_os.controllers.StuckPassiveSupervisor` of policy ``stuck`` when it is
     given; returns (controller, what ``simulate`` runs: the controller itself when neither wraps it, then
-    ``simulate`` needs the reference and the policy, else a supervisor that holds them).
+    ``simulate`` needs the reference and the policy, else a supervisor that holds them). ``controller``: wrap this
+    one instead (e.g. a robustness campaign's adaptive controller on the same coordinates and components).
     """
-    ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s),
-                                      friction_compensation=move_compensation(robot, compensation))
-    ctrl.dt = CONTROL_DT_S
+    if controller is None:
+        ctrl = controller_class(robot, q)(robot, coords, list(names), PIDGains.triple_pole(pole_rad_s),
+                                          friction_compensation=move_compensation(robot, compensation))
+        ctrl.dt = CONTROL_DT_S
+    else:
+        ctrl = controller
     if not settle and stuck is None:
         return ctrl, ctrl
     run = TrackingSupervisor(ctrl, reference, policy=policy, switch_to=switch_to)
@@ -330,6 +335,35 @@ def default_coords(robot: Robot, axes: str | None = None) -> OperationalCoordina
     return coords if coords is not None else arm_coordinates(robot)
 
 
+def given_coords(robot: Robot, axes: str | None, active: Sequence[str] | None,
+                 switch_to: Sequence[str] | None = None) -> tuple[OperationalCoordinates, list[str]]:
+    """(coordinates, active component names) of a move whose ``active`` or ``q0`` the user gave: the tip's
+    :func:`default_coords`, stacked with the last active joints' angles when there are more motors than components
+    and no ``active``, or with the partial-orientation coordinates ``active`` (and ``switch_to``) name; the names are
+    ``active``, else the first r components.
+    """
+    coords = default_coords(robot, axes)
+    extra = robot.n_active - coords.size
+    if extra > 0 and not active:
+        # more motors than components: the last active joints join as joint coordinates
+        coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[-extra:])))
+    if active:  # partial orientation by name (roll, pitch, yaw, xaxis_x, ...): coordinates, not rx, ry, rz
+        coords = with_orientation_components(robot, coords, list(active) + list(switch_to or []))
+    names = list(active) if active else list(coords.names[: robot.n_active])
+    return coords, names
+
+
+def given_start(robot: Robot, q0: Sequence[float] | None, scenario_q0: Sequence[float] | None = None) -> np.ndarray:
+    """The start configuration (nq,) of a move given ``active`` or ``q0``: ``q0`` (one angle per joint [rad]), else
+    the arm scenario's posture, else 0.4 rad on every joint (the all-zero pose is singular for most arms).
+    """
+    if q0 is not None:
+        return robot.configuration(np.array(q0, dtype=float))
+    if scenario_q0 is not None:
+        return robot.configuration(np.array(scenario_q0))
+    return robot.configuration(np.full(robot.nv, 0.4))
+
+
 def simulate_tip_move(
     robot: Robot,
     *,
@@ -402,20 +436,8 @@ def simulate_tip_move(
             on_advice(advised)
         coords, names, q_start = advised.choice.coords, list(advised.choice.components), advised.choice.q
     else:
-        coords = default_coords(robot, axes)
-        extra = robot.n_active - coords.size
-        if extra > 0 and not active:
-            # more motors than components: the last active joints join as joint coordinates
-            coords = Stack(coords, JointCoordinates(robot, list(robot.active_joints[-extra:])))
-        if active:  # partial orientation by name (roll, pitch, yaw, xaxis_x, ...): coordinates, not rx, ry, rz
-            coords = with_orientation_components(robot, coords, list(active) + list(switch_to or []))
-        names = list(active) if active else list(coords.names[: robot.n_active])
-        if q0 is not None:
-            q_start = robot.configuration(np.array(q0, dtype=float))
-        elif scenario_start:
-            q_start = robot.configuration(np.array(scenario.q0))
-        else:  # the all-zero pose is singular for most arms (stretched out): start from a generic posture
-            q_start = robot.configuration(np.full(robot.nv, 0.4))
+        coords, names = given_coords(robot, axes, active, switch_to)
+        q_start = given_start(robot, q0, scenario.q0 if scenario_start else None)
     settle = advised is not None and advised.settle
     rows = coords.index(names)  # the controller's active_rows
     if advised is None and isinstance(coords, Cartesian | Stack):

@@ -1,7 +1,8 @@
 r"""Robustness campaigns: a scenario run many times on perturbed plants while the controller keeps the nominal model.
 
 A campaign takes a nominal :class:`~underactuated_os.model.robot.Robot` (the controller's model), a :class:`Scenario`
-(the paper's Fig. 6(a) step, Fig. 7(a) ramp or Fig. 10(a) line tracking) and a list of :class:`Perturbation`\ s,
+(the paper's Fig. 6(a) step, Fig. 7(a) ramp or Fig. 10(a) line tracking on arai2dof; on any other arm the tip
+step of ``uos simulate``, :class:`TipStepScenario`) and a list of :class:`Perturbation`\ s,
 one axis and one size each. Every perturbation is run ``n`` times (once when its axis has no randomness) on a plant
 that differs from the model along that axis only, and every run is recorded: success (target reached within the
 scenario's tolerance, no singularity or simulation error), the final and largest errors, the deviation of the active
@@ -76,7 +77,17 @@ from .plants import PLANT_AXES, copy_robot, perturbed_robot
 from .report import format_number, plot_scores, scores_markdown
 from .results import CampaignResult, campaign_size, robustness_campaign
 from .runner import RunSpec, SerialExecutor, execute_run, plan_runs, run_generator, run_scenario
-from .scenarios import SCENARIOS, Nominal, PathScenario, RampScenario, Scenario, StepScenario, get_scenario
+from .scenarios import (
+    SCENARIOS,
+    Nominal,
+    PathScenario,
+    RampScenario,
+    Scenario,
+    StepScenario,
+    TipStepScenario,
+    default_scenario,
+    get_scenario,
+)
 from .store import FORMAT_VERSION
 from .workers import die_with_parent, process_pool
 
@@ -103,9 +114,11 @@ __all__ = [
     "Scenario",
     "SerialExecutor",
     "StepScenario",
+    "TipStepScenario",
     "campaign_size",
     "copy_robot",
     "default_perturbations",
+    "default_scenario",
     "die_with_parent",
     "execute_run",
     "format_number",

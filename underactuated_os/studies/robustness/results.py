@@ -28,7 +28,7 @@ from .axes import AXES, Perturbation, perturbation_list
 from .batched import run_chunk_batched
 from .report import plot_scores, scores_markdown
 from .runner import ChunkTask, executor_workers, nominal_run, plan_runs, run_chunk
-from .scenarios import Scenario, get_scenario
+from .scenarios import Scenario, default_scenario, get_scenario
 from .store import FORMAT_VERSION, ResultStore
 from .workers import process_pool
 
@@ -171,7 +171,7 @@ def campaign_size(robot: Robot, scenario: Scenario, perturbations: Sequence[Pert
 
 def robustness_campaign(
     robot: Robot | str,
-    scenario: Scenario | str,
+    scenario: Scenario | str | None,
     perturbations: Sequence[Perturbation] | Mapping[str, Sequence[float]],
     n: int,
     seed: int,
@@ -189,7 +189,10 @@ def robustness_campaign(
 
     Args:
         robot: the nominal arm (or a name for :func:`~underactuated_os.model.robot.load_robot`).
-        scenario: a :class:`Scenario` or a name of :data:`SCENARIOS`.
+        scenario: a :class:`Scenario` or a name of :data:`SCENARIOS`; None: :func:`~.scenarios.default_scenario`
+            (the paper's step where it fits the arm, else :class:`~.scenarios.TipStepScenario`). What it chooses on
+            the nominal model (:meth:`Scenario.resolved`: the tip step's components and posture) is chosen once,
+            here, and stored in the campaign's description.
         perturbations: :class:`Perturbation` s (or ``(axis, size[, controller])`` tuples), or ``{axis: sizes}``.
         n: replicates of each perturbation whose axis is random (>= 1).
         seed: the campaign's seed (each run's generator derives from it and the run's index, see
@@ -226,7 +229,7 @@ def robustness_campaign(
     t_start = time.perf_counter()
     if isinstance(robot, str):
         robot = load_robot(robot)
-    scenario = get_scenario(scenario)
+    scenario = (default_scenario(robot) if scenario is None else get_scenario(scenario)).resolved(robot)
     perts = perturbation_list(perturbations)
     if int(n) != n or n < 1:
         raise CampaignError(f"n must be a whole number of runs >= 1, got {n}")

@@ -4,7 +4,8 @@ A :class:`Scenario` builds a run's supervisor and initial state on the controlle
 and turns the run's log into metrics and a success (:meth:`Scenario.evaluate`), against the :class:`Nominal` run
 (plant = model) for the deviation metrics. The paper's runs: :class:`StepScenario` (Fig. 6(a)),
 :class:`RampScenario` (Fig. 7(a)) and :class:`PathScenario` (Fig. 10(a)), by name in :data:`SCENARIOS`; their
-defaults are the paper's setup of :mod:`underactuated_os.studies.paper.common`.
+defaults are the paper's setup of :mod:`underactuated_os.studies.paper.common`. On an arm they do not fit,
+:class:`TipStepScenario` steps the tip as ``uos simulate`` does (:func:`default_scenario` picks it).
 """
 
 from __future__ import annotations
@@ -14,20 +15,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...advisor import ComponentSet
 from ...controllers.adaptive import PayloadEstimatingController
 from ...controllers.gains import PIDGains
 from ...controllers.operational_space import OperationalSpaceController
 from ...controllers.path_tracking import PathTrackingController
 from ...controllers.supervisor import Supervisor, TrackingSupervisor
-from ...coordinates import Cartesian
-from ...exceptions import CampaignError
+from ...coordinates import Cartesian, Stack
+from ...exceptions import CampaignError, NoRegularChoice, UnderactuatedError
 from ...kinematics import inverse_kinematics
 from ...model import Robot
 from ...paths import LinePath
 from ...simulation import Ramp, SimulationLog, Step
+from ..arms import ARM_SCENARIOS
 from ..paper.common import CONTROL_DT_S, ELBOW_GUESS, LAUNCH_S, PATH_SPEED_M_S, POLE_RAD_S, START_XY_M
+from ..tip_move import (
+    CONVERGED_TOL,
+    advised_choice,
+    check_reach,
+    given_coords,
+    given_start,
+    move_supervisor,
+    step_reference,
+    stuck_policy,
+)
 
-__all__ = ["SCENARIOS", "Nominal", "PathScenario", "RampScenario", "Scenario", "StepScenario", "get_scenario"]
+__all__ = ["SCENARIOS", "Nominal", "PathScenario", "RampScenario", "Scenario", "StepScenario", "TipStepScenario",
+           "default_scenario", "get_scenario"]
 
 _ELBOW_GUESS = tuple(float(x) for x in ELBOW_GUESS)  # a frozen dataclass default is a tuple
 
@@ -85,6 +99,20 @@ class Scenario:
         """The run's metrics and success."""
         raise NotImplementedError
 
+    def resolved(self, robot: Robot) -> Scenario:
+        """The scenario with everything it chooses on the nominal model chosen (the campaign calls it once, before
+        its description is stored): itself, for the paper's scenarios.
+        """
+        return self
+
+    def fits(self, robot: Robot) -> bool:
+        """Whether the scenario can be set up on ``robot`` (its components, posture and controller exist there)."""
+        try:
+            self.setup(robot.copy(), "nominal")
+        except (UnderactuatedError, np.linalg.LinAlgError):
+            return False
+        return True
+
     def _controller(self, model: Robot, coords, active, kind: str) -> OperationalSpaceController:
         gains = PIDGains.triple_pole(self.pole_rad_s)
         if kind == "adaptive":
@@ -135,6 +163,22 @@ def _common_metrics(log: SimulationLog, nominal: Nominal | None, window_s: float
     }
 
 
+def _settled_metrics(sc, log: SimulationLog, nominal: Nominal | None) -> dict:
+    """The metrics of a step or ramp ``sc`` (its ``settle_s``, ``window_s``, ``tolerance_m``, ``duration_s``): success
+    when the run lasts ``duration_s`` and its active error stays below ``tolerance_m`` from ``settle_s`` on.
+    """
+    m = _common_metrics(log, nominal, sc.window_s)
+    e = np.abs(log.error)
+    after = log.t >= sc.settle_s - 1e-12
+    m["max_error_m"] = float(e[after].max()) if after.any() else None
+    done = log.t[-1] >= sc.duration_s - 1e-9
+    m["success"] = bool(done and m["max_error_m"] is not None and m["max_error_m"] < sc.tolerance_m)
+    m["reason"] = None if m["success"] else (
+        f"error {m['max_error_m']:.3g} m after {sc.settle_s:g} s >= tolerance {sc.tolerance_m:g} m" if done
+        else f"stopped at t = {log.t[-1]:.3f} s")
+    return m
+
+
 @dataclass(frozen=True)
 class StepScenario(Scenario):
     """A step of one Cartesian component of the tip (default: the paper's Fig. 6(a), y from 0 to 0.05 m).
@@ -175,16 +219,7 @@ class StepScenario(Scenario):
         return TrackingSupervisor(ctrl, self._reference(x0)), q0
 
     def evaluate(self, log, nominal):
-        m = _common_metrics(log, nominal, self.window_s)
-        e = np.abs(log.error)
-        after = log.t >= self.settle_s - 1e-12
-        m["max_error_m"] = float(e[after].max()) if after.any() else None
-        done = log.t[-1] >= self.duration_s - 1e-9
-        m["success"] = bool(done and m["max_error_m"] is not None and m["max_error_m"] < self.tolerance_m)
-        m["reason"] = None if m["success"] else (
-            f"error {m['max_error_m']:.3g} m after {self.settle_s:g} s >= tolerance {self.tolerance_m:g} m" if done
-            else f"stopped at t = {log.t[-1]:.3f} s")
-        return m
+        return _settled_metrics(self, log, nominal)
 
 
 @dataclass(frozen=True)
@@ -256,12 +291,130 @@ class PathScenario(Scenario):
         return m
 
 
+@dataclass(frozen=True)
+class TipStepScenario(Scenario):
+    """A step of the tip for any arm: the move of ``uos simulate`` (:mod:`underactuated_os.studies.tip_move`).
+
+    The first active component moves by ``step_m`` (default 1 cm; a minimum-jerk reference in 0.5 s,
+    :func:`~underactuated_os.studies.tip_move.step_reference`), the others hold, for ``duration_s`` (default 2 s)
+    with a triple pole at ``pole_rad_s`` (default 10 rad/s). The active components and the start posture are those
+    ``uos simulate`` takes: given (``active`` and/or ``q0``, as its ``--active`` and ``--q0``), else the advisor's
+    first choice whose run predicted on the model converges
+    (:func:`~underactuated_os.studies.tip_move.advised_choice`, with the passive brakes engaged after the move when
+    no choice settles without them). They are chosen once, on the nominal model, by :meth:`resolved` (which the
+    campaign calls before it stores its description, so a resumed campaign, every worker and a Dask cluster run the
+    same scenario): ``components``, ``q_start``, ``family``, ``rank`` and ``settle`` hold the choice.
+
+    Success: no error, the run lasts ``duration_s``, and every active component's error stays within
+    ``tolerance_m`` (default 0.2 mm or 0.2 mrad for an angle, 2 % of the step as in :class:`StepScenario`) from
+    ``settle_s`` (default 1.5 s; the reference ends at 0.5 s, the nominal runs of ur5 and planar3 are within
+    1e-5 by 1 s) to the end. ``final_error_m`` is the largest error over the last ``window_s``.
+
+    Attributes:
+        step_m: the move of the first active component [m, or rad for a joint's angle].
+        axes: the tip's Cartesian components to choose from (default: those it can move along).
+        active: the active components given by the user (empty: chosen with the posture by the advisor unless
+            ``q0`` is given, then the first r components, as ``uos simulate`` does).
+        q0: the start posture given by the user, one angle per joint [rad] (empty: the advisor's, or with
+            ``active`` the arm scenario's, else 0.4 rad each).
+        components: the active components chosen (filled by :meth:`resolved`).
+        q_start: the start configuration chosen, shape (nq,) (filled by :meth:`resolved`).
+        family: how the coordinates are built: the advisor's set family (``"cartesian"``, ``"polar"``,
+            ``"joints"``), or ``"given"`` (:func:`~underactuated_os.studies.tip_move.given_coords`).
+        rank: the advisor's rank of the choice (0 when given).
+        settle: the passive brakes engage once the move is done (the advisor's ``settle``).
+        settle_s: time from which the error must stay within the tolerance [s].
+        window_s: the final window of ``final_error_m`` [s].
+    """
+
+    name: str = "tip_step"
+    duration_s: float = 2.0
+    tolerance_m: float = 2e-4
+    step_m: float = 0.01
+    axes: str | None = None
+    active: tuple[str, ...] = ()
+    q0: tuple[float, ...] = ()
+    components: tuple[str, ...] = ()
+    q_start: tuple[float, ...] = ()
+    family: str = ""
+    rank: int = 0
+    settle: bool = False
+    settle_s: float = 1.5
+    window_s: float = 0.2
+
+    def resolved(self, robot: Robot) -> TipStepScenario:
+        """The scenario with its active components and start posture chosen on ``robot`` (the nominal model), as
+        ``uos simulate`` chooses them; itself when they are chosen already.
+
+        Raises:
+            NoRegularChoice: the advisor chose and no tried choice's predicted run stays regular.
+            CoordinateError: given components that do not exist or cannot be active together.
+        """
+        if self.components:
+            return self
+        arm = ARM_SCENARIOS.get(robot.name)
+        arm_q0 = arm.q0 if arm is not None and list(arm.passive) == list(robot.passive_joints) else None
+        if not self.active and not self.q0:
+            check_reach(robot, None, None, self.step_m)
+            a = advised_choice(robot, axes=self.axes, starts=[np.array(arm_q0)] if arm_q0 is not None else [],
+                               step_m=self.step_m, duration_s=self.duration_s, pole_rad_s=self.pole_rad_s)
+            if not a.verified:
+                raise NoRegularChoice(robot.name, robot.passive_joints, a.rejected, tolerance=CONVERGED_TOL,
+                                      duration_s=self.duration_s)
+            c = a.choice
+            return dataclasses.replace(self, components=tuple(c.components), q_start=_floats(c.q),
+                                       family=c.set.family, rank=a.rank, settle=a.settle)
+        coords, names = given_coords(robot, self.axes, list(self.active) or None)
+        OperationalSpaceController(robot, coords, names, PIDGains.triple_pole(self.pole_rad_s))  # checks the names
+        q = given_start(robot, list(self.q0) or None, arm_q0)
+        if isinstance(coords, Cartesian | Stack):
+            check_reach(robot, names[0], q, self.step_m)
+        return dataclasses.replace(self, components=tuple(names), q_start=_floats(q), family="given", rank=0,
+                                   settle=False)
+
+    def coordinates(self, model: Robot):
+        """The operational coordinates of the chosen components on ``model``."""
+        if self.family == "given":
+            return given_coords(model, self.axes, list(self.active) or None)[0]
+        joints = tuple(c for c in self.components if c in model.active_joints)
+        tip = tuple(c for c in self.components if c not in joints)
+        return ComponentSet(tip, self.family, (), joints).coordinates(model)
+
+    def setup(self, model, controller):
+        sc = self if self.components else self.resolved(model)
+        coords = sc.coordinates(model)
+        q0 = np.array(sc.q_start, dtype=float)
+        rows = coords.index(list(sc.components))
+        reference = step_reference(coords.value(q0)[rows], sc.step_m, sc.duration_s)
+        own = None if controller == "nominal" else sc._controller(model, coords, list(sc.components), controller)
+        ctrl, run = move_supervisor(model, coords, sc.components, q0, reference, sc.pole_rad_s, settle=sc.settle,
+                                    stuck=stuck_policy(model), controller=own)
+        return (TrackingSupervisor(ctrl, reference) if run is ctrl else run), q0
+
+    def evaluate(self, log, nominal):
+        return _settled_metrics(self, log, nominal)
+
+
+def _floats(q) -> tuple[float, ...]:
+    return tuple(float(x) for x in np.asarray(q, dtype=float))
+
+
 SCENARIOS: dict[str, Scenario] = {
     "step": StepScenario(),
     "ramp": RampScenario(),
     "path": PathScenario(),
+    "tip_step": TipStepScenario(),
 }
-"""The named scenarios: ``step`` = Fig. 6(a), ``ramp`` = Fig. 7(a), ``path`` = Fig. 10(a), on arai2dof."""
+"""The named scenarios: ``step`` = Fig. 6(a), ``ramp`` = Fig. 7(a), ``path`` = Fig. 10(a), on arai2dof; ``tip_step``
+= the tip move of ``uos simulate`` on any arm (:class:`TipStepScenario`, chosen on the campaign's arm)."""
+
+
+def default_scenario(robot: Robot) -> Scenario:
+    """The scenario ``uos robustness ROBOT`` runs by default: the paper's step (Fig. 6(a)) when it fits the arm
+    (:meth:`Scenario.fits`: arai2dof), else :class:`TipStepScenario`.
+    """
+    step = SCENARIOS["step"]
+    return step if step.fits(robot) else SCENARIOS["tip_step"]
 
 
 def get_scenario(scenario: str | Scenario) -> Scenario:
