@@ -139,7 +139,8 @@ def test_stored_scenario_resumes(ur5_wrist, ur5_step, tmp_path):
     first = robustness_campaign(ur5_wrist, ur5_step, PERTS[:1], 2, seed=1, executor=SerialExecutor(),
                                 results_path=tmp_path)
     manifest = json.loads((tmp_path / "manifest.json").read_text())["campaign"]["scenario"]
-    assert manifest == json.loads(json.dumps(ur5_step.to_json())) and manifest["components"] == list(ur5_step.components)
+    assert manifest == json.loads(json.dumps(ur5_step.to_json()))
+    assert manifest["components"] == list(ur5_step.components)
     assert TipStepScenario(**{k: tuple(v) if isinstance(v, list) else v for k, v in manifest.items()
                               if k != "type"}) == ur5_step
     again = robustness_campaign(ur5_wrist, TipStepScenario(**SHORT), PERTS[:1], 2, seed=1,

@@ -381,14 +381,15 @@ class TipStepScenario(Scenario):
         return ComponentSet(tip, self.family, (), joints).coordinates(model)
 
     def setup(self, model, controller):
-        sc = self if self.components else self.resolved(model)
-        coords = sc.coordinates(model)
-        q0 = np.array(sc.q_start, dtype=float)
-        rows = coords.index(list(sc.components))
-        reference = step_reference(coords.value(q0)[rows], sc.step_m, sc.duration_s)
-        own = None if controller == "nominal" else sc._controller(model, coords, list(sc.components), controller)
-        ctrl, run = move_supervisor(model, coords, sc.components, q0, reference, sc.pole_rad_s, settle=sc.settle,
-                                    stuck=stuck_policy(model), controller=own)
+        if not self.components:  # not chosen yet (the campaign chooses once): choose on this model
+            return self.resolved(model).setup(model, controller)
+        coords = self.coordinates(model)
+        q0 = np.array(self.q_start, dtype=float)
+        rows = coords.index(list(self.components))
+        reference = step_reference(coords.value(q0)[rows], self.step_m, self.duration_s)
+        own = None if controller == "nominal" else self._controller(model, coords, list(self.components), controller)
+        ctrl, run = move_supervisor(model, coords, self.components, q0, reference, self.pole_rad_s,
+                                    settle=self.settle, stuck=stuck_policy(model), controller=own)
         return (TrackingSupervisor(ctrl, reference) if run is ctrl else run), q0
 
     def evaluate(self, log, nominal):
