@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 OUT ?= results
 JOBS ?= 2
 
-.PHONY: test demo bench arms docs tutorial lint install clean
+.PHONY: test test-jit demo bench arms docs tutorial lint install clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,14 @@ install: $(STAMP)
 test: $(STAMP)
 	$(VENV)/bin/lint-imports --no-cache
 	$(PY) -m pytest -q -n $(JOBS) --dist loadfile
+
+# The compiled batch's tests (simulate_batch(..., jit=True)): numba is not in the dev extra, because its cold compile
+# of the batch's loops and of each arm's functions (some 3 min of CPU, cached after) would double the suite's time;
+# `make test` skips these, this target installs the batch-jit extra and runs them.
+test-jit: $(STAMP)
+	$(PY) -m pip install --quiet -e ".[dev,batch-jit]"
+	$(PY) -m pytest -q -n $(JOBS) --dist loadfile tests/test_batch_compiled.py tests/test_batch_lanes.py \
+		tests/test_batch_speedups.py tests/test_robustness_any_arm.py
 
 demo: $(STAMP)
 	$(PY) -m underactuated_os reproduce --out $(OUT)
