@@ -17,12 +17,7 @@ from .kernel_loop import (
     C_ENERGY,
     C_FINITE,
     C_OK,
-    C_REF,
-    C_SINGULAR,
     C_STIFF,
-    F_HLMAX,
-    F_RECHECK_RAD,
-    F_SMARGIN,
     I_NSTEPS,
     I_R,
     I_RECHECK,
@@ -30,9 +25,9 @@ from .kernel_loop import (
     call,
     energy_rejected,
     exact_trig,
-    linearization_norm,
-    period_law,
+    period_control,
     shift_trig,
+    stiffness_recheck,
 )
 
 __all__ = ["run_batch_lanes"]
@@ -42,68 +37,23 @@ _RUNNING = -1  # a lane's reason while its plant runs
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _control(stage, model, i, l, kp, q, v, h, dt, REF, plant, law, logs, vec, work, Z4, state):
-    """Period i of lane l (plant kp) up to its substeps, as :func:`~.kernel_loop._loop`: the reason code that stops
+    """Period i of lane l (plant kp) up to its substeps, as :func:`~.kernel_loop._loop` (the same
+    :func:`~.kernel_loop.period_control` and :func:`~.kernel_loop.stiffness_recheck`): the reason code that stops
     it, or _RUNNING; its torque written to the lane's column of Z4. The arguments packed in tuples (fewer than 30:
     numba inlines no call that Python passes as ``*args``).
     """
     POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate = plant
-    it, fl, gains, comp, active, passive, rows, row_scale = law
-    LQ, LV, LTAU, LP, LE, LMEAS, LSAT = logs
-    V, W, X = work
+    it, fl, active = law[0], law[1], law[4]
     integral, qm, vm, prev, u, out, mout, a1, z, zm, q_checked, p_row, e_row, tau, sums, sc = (
         vec[0][l], vec[1][l], vec[2][l], vec[3][l], vec[4][l], vec[5][l], vec[6][l], vec[7][l], vec[8][l], vec[9][l],
         vec[10][l], vec[11][l], vec[12][l], vec[13][l], vec[14][l], vec[15][l])
-    n, r, k = q.size, it[I_R], LP.shape[2]
+    n, r = q.size, it[I_R]
     at = z.size - 2 * n
     every = it[I_RECHECK]
-    if noisy:
-        for j in range(n):
-            ang = q[j] + POS[i, j]
-            if quant:
-                ang = np.rint(ang / QSTEP[j]) * QSTEP[j]
-                vm[j] = (ang - prev[j]) / dt if i > 0 else v[j]
-                prev[j] = ang
-            else:
-                vm[j] = v[j]
-            qm[j] = ang
-            vm[j] = vm[j] + VEL[i, j]
-    else:
-        for j in range(n):
-            qm[j], vm[j] = q[j], v[j]
-    for j in range(n):
-        zm[j], zm[n + j] = qm[j], vm[j]
-    exact_trig(zm, qm, 2 * n, n)
-    if noisy:
-        exact_trig(sc, q, 0, n)
-    else:
-        for j in range(2 * n):
-            sc[j] = zm[2 * n + j]
-    for c in range(3):
-        for a in range(r):
-            if not np.isfinite(REF[i, c, a]):
-                return C_REF
-    measure, good = period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows,
-                               row_scale, mout, p_row, e_row, tau, V, W, X)
-    if not good:
-        return C_SINGULAR
-    sat = False
-    for a in range(r):
-        t = tau[a]
-        if t > limit[a]:
-            t = limit[a]
-        elif t < -limit[a]:
-            t = -limit[a]
-        if t != tau[a]:
-            sat = True
-        tau[a] = t
-    LSAT[kp, i] = has_limit and sat
-    for j in range(n):
-        LQ[kp, i, j], LV[kp, i, j] = q[j], v[j]
-    for a in range(r):
-        LTAU[kp, i, a], LE[kp, i, a] = tau[a], e_row[a]
-    for c in range(k):
-        LP[kp, i, c] = p_row[c]
-    LMEAS[kp, i] = measure
+    code = period_control(model, i, kp, q, v, dt, REF, (POS, VEL, QSTEP, noisy, quant, limit, has_limit), law, logs,
+                          (integral, qm, vm, prev, zm, sc, mout, p_row, e_row, tau), work)
+    if code != C_OK:
+        return code
     if i == it[I_NSTEPS]:
         return _RUNNING
     for a in range(r):
@@ -112,20 +62,11 @@ def _control(stage, model, i, l, kp, q, v, h, dt, REF, plant, law, logs, vec, wo
         z[2 * n + j] = u[j]
         Z4[2 * n + j, l] = u[j]
     if i > 0 and i % every == 0:
-        moved = 0.0
-        for j in range(n):
-            moved = max(moved, abs(q[j] - q_checked[j]))
-        thin = rate * h > 0.5 * fl[F_HLMAX]
-        if moved > fl[F_RECHECK_RAD] or thin or i >= state[0] + 5 * every:
-            for j in range(n):
-                z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
-                z[at + j], z[at + n + j] = sc[j], sc[n + j]
-            norm = linearization_norm(stage, z, n, out, a1, sums)
-            for j in range(n):
-                q_checked[j] = q[j]
-            state[0] = i
-            if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
-                return C_STIFF
+        estimated_at = stiffness_recheck(stage, i, q, v, u, z, sc, at, q_checked, state[0], rate, h, fl, every, out,
+                                         a1, sums)
+        if estimated_at < 0:
+            return C_STIFF
+        state[0] = estimated_at
     return _RUNNING
 
 

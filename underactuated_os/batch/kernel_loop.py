@@ -198,6 +198,94 @@ def period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, act
     return measure, True
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def period_control(model, i, kp, q, v, dt, REF, sense, law, logs, buf, work):
+    """Period i's control of plant kp, shared by :func:`_loop` and :mod:`.kernel_lanes`: the sensors' readings, the
+    reference's check, the law, the torque limit and the period's log row; C_OK, or the reason code that stops the
+    plant. The torque (limited) is left in ``buf``'s ``tau``. The arguments packed in tuples (numba inlines no call
+    that Python passes as ``*args``, i.e. with more than 30 arguments).
+    """
+    POS, VEL, QSTEP, noisy, quant, limit, has_limit = sense
+    it, fl, gains, comp, active, passive, rows, row_scale = law
+    LQ, LV, LTAU, LP, LE, LMEAS, LSAT = logs
+    integral, qm, vm, prev, zm, sc, mout, p_row, e_row, tau = buf
+    V, W, X = work
+    n, r, k = q.size, it[I_R], LP.shape[2]
+    if noisy:
+        for j in range(n):
+            ang = q[j] + POS[i, j]
+            if quant:
+                ang = np.rint(ang / QSTEP[j]) * QSTEP[j]
+                vm[j] = (ang - prev[j]) / dt if i > 0 else v[j]
+                prev[j] = ang
+            else:
+                vm[j] = v[j]
+            qm[j] = ang
+            vm[j] = vm[j] + VEL[i, j]
+    else:
+        for j in range(n):
+            qm[j], vm[j] = q[j], v[j]
+    for j in range(n):
+        zm[j], zm[n + j] = qm[j], vm[j]
+    exact_trig(zm, qm, 2 * n, n)
+    if noisy:
+        exact_trig(sc, q, 0, n)
+    else:  # measured = true state: the model's sines and cosines are the plant's
+        for j in range(2 * n):
+            sc[j] = zm[2 * n + j]
+    for c in range(3):
+        for a in range(r):
+            if not np.isfinite(REF[i, c, a]):
+                return C_REF
+    measure, good = period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active, passive, rows,
+                               row_scale, mout, p_row, e_row, tau, V, W, X)
+    if not good:
+        return C_SINGULAR
+    sat = False
+    for a in range(r):
+        t = tau[a]
+        if t > limit[a]:
+            t = limit[a]
+        elif t < -limit[a]:
+            t = -limit[a]
+        if t != tau[a]:
+            sat = True
+        tau[a] = t
+    LSAT[kp, i] = has_limit and sat
+    for j in range(n):
+        LQ[kp, i, j], LV[kp, i, j] = q[j], v[j]
+    for a in range(r):
+        LTAU[kp, i, a], LE[kp, i, a] = tau[a], e_row[a]
+    for c in range(k):
+        LP[kp, i, c] = p_row[c]
+    LMEAS[kp, i] = measure
+    return C_OK
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def stiffness_recheck(stage, i, q, v, u, z, sc, at, q_checked, estimated_at, rate, h, fl, every, out, a1, sums):
+    """The period's stiffness re-check (every ``every`` periods, when the arm moved, the substep is thin or the last
+    estimate is old), shared by :func:`_loop` and :mod:`.kernel_lanes`: the period of the last estimate, or -1 when
+    the linearization's norm leaves the substep's margin (C_STIFF).
+    """
+    n = q.size
+    moved = 0.0
+    for j in range(n):
+        moved = max(moved, abs(q[j] - q_checked[j]))
+    thin = rate * h > 0.5 * fl[F_HLMAX]
+    if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
+        for j in range(n):
+            z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
+            z[at + j], z[at + n + j] = sc[j], sc[n + j]
+        norm = linearization_norm(stage, z, n, out, a1, sums)
+        for j in range(n):
+            q_checked[j] = q[j]
+        estimated_at = i
+        if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
+            return -1
+    return estimated_at
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _run_one(stage, model, kp, q, v, P, h, dt, REF, POS, VEL, QSTEP, noisy, quant, limit, has_limit, rate, it, fl,
              gains, comp, active, passive, rows, row_scale, n_model, LQ, LV, LTAU, LP, LE, LMEAS, LSAT):
@@ -228,62 +316,22 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
     """
     integral, qm, vm, prev, u, out, mout, a1, a2, a3, z, zm, q_checked, q_prev, tau_prev, p_row, e_row, tau, sums, \
         sc, q_new = vec
-    n, r, k = q.size, it[I_R], LP.shape[2]
+    n, r = q.size, it[I_R]
     at = z.size - 2 * n  # where the stage reads sin q, cos q (the model: at 2 n)
     n_steps, m, every = it[I_NSTEPS], it[I_SUBSTEPS], it[I_RECHECK]
     hh = 0.5 * h
     estimated_at = 0
     pending = False
     e_prev, t_prev = 0.0, 0.0
+    sense = (POS, VEL, QSTEP, noisy, quant, limit, has_limit)
+    law = (it, fl, gains, comp, active, passive, rows, row_scale)
+    logs = (LQ, LV, LTAU, LP, LE, LMEAS, LSAT)
+    buf = (integral, qm, vm, prev, zm, sc, mout, p_row, e_row, tau)
+    work = (V, W, X)
     for i in range(n_steps + 1):
-        if noisy:
-            for j in range(n):
-                ang = q[j] + POS[i, j]
-                if quant:
-                    ang = np.rint(ang / QSTEP[j]) * QSTEP[j]
-                    vm[j] = (ang - prev[j]) / dt if i > 0 else v[j]
-                    prev[j] = ang
-                else:
-                    vm[j] = v[j]
-                qm[j] = ang
-                vm[j] = vm[j] + VEL[i, j]
-        else:
-            for j in range(n):
-                qm[j], vm[j] = q[j], v[j]
-        for j in range(n):
-            zm[j], zm[n + j] = qm[j], vm[j]
-        exact_trig(zm, qm, 2 * n, n)
-        if noisy:
-            exact_trig(sc, q, 0, n)
-        else:  # measured = true state: the model's sines and cosines are the plant's
-            for j in range(2 * n):
-                sc[j] = zm[2 * n + j]
-        for c in range(3):
-            for a in range(r):
-                if not np.isfinite(REF[i, c, a]):
-                    return C_REF
-        measure, good = period_law(model, qm, vm, zm, REF, i, integral, dt, it, fl, gains, comp, active,
-                             passive, rows, row_scale, mout, p_row, e_row, tau, V, W, X)
-        if not good:
-            return C_SINGULAR
-        sat = False
-        for a in range(r):
-            t = tau[a]
-            if t > limit[a]:
-                t = limit[a]
-            elif t < -limit[a]:
-                t = -limit[a]
-            if t != tau[a]:
-                sat = True
-            tau[a] = t
-        LSAT[kp, i] = has_limit and sat
-        for j in range(n):
-            LQ[kp, i, j], LV[kp, i, j] = q[j], v[j]
-        for a in range(r):
-            LTAU[kp, i, a], LE[kp, i, a] = tau[a], e_row[a]
-        for c in range(k):
-            LP[kp, i, c] = p_row[c]
-        LMEAS[kp, i] = measure
+        code = period_control(model, i, kp, q, v, dt, REF, sense, law, logs, buf, work)
+        if code != C_OK:
+            return code
         if i == n_steps:
             break
         for a in range(r):
@@ -291,20 +339,10 @@ def _loop(stage, model, kp, q, v, h, dt, REF, POS, VEL, QSTEP, noisy, quant, lim
         for j in range(n):
             z[2 * n + j] = u[j]
         if i > 0 and i % every == 0:
-            moved = 0.0
-            for j in range(n):
-                moved = max(moved, abs(q[j] - q_checked[j]))
-            thin = rate * h > 0.5 * fl[F_HLMAX]
-            if moved > fl[F_RECHECK_RAD] or thin or i >= estimated_at + 5 * every:
-                for j in range(n):
-                    z[j], z[n + j], z[2 * n + j] = q[j], v[j], u[j]
-                    z[at + j], z[at + n + j] = sc[j], sc[n + j]
-                norm = linearization_norm(stage, z, n, out, a1, sums)
-                for j in range(n):
-                    q_checked[j] = q[j]
-                estimated_at = i
-                if not norm * h <= 0.5 * fl[F_HLMAX] * (1.0 - fl[F_SMARGIN]):
-                    return C_STIFF
+            estimated_at = stiffness_recheck(stage, i, q, v, u, z, sc, at, q_checked, estimated_at, rate, h, fl, every,
+                                             out, a1, sums)
+            if estimated_at < 0:
+                return C_STIFF
         for s in range(m):
             for j in range(n):
                 z[j], z[n + j] = q[j], v[j]
