@@ -251,14 +251,7 @@ class TrackingSupervisor(Supervisor):
                 out = self._singular(e, t, q, v, x_des, xd_des, events)
             else:
                 out = StepOutput(cmd.tau, "operational", cmd.p, x_des, xd_des, cmd.error, cmd.measure)
-            self._was_braked = brake_engaged
-            if events:
-                out.events = events + out.events
-            if self.stop_when is not None:
-                out.stop = self.stop_when(t, q, v, out)
-            return out
-        rows = ctrl.active_rows
-        if brake_engaged or self._braked_for_good:
+        elif brake_engaged or self._braked_for_good:
             if self.launch is not None and not self._braked_for_good:
                 tau = self.joint_control.torque(q, v, *self.launch(t))
             else:
@@ -266,7 +259,7 @@ class TrackingSupervisor(Supervisor):
                     self._hold = None  # hold where the brakes engaged
                 tau = self._hold_torque(q, v)
             p = self._components(q, v)
-            out = StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[rows])
+            out = StepOutput(tau, "braked", p, x_des, xd_des, x_des - p[ctrl.active_rows])
         else:
             if self._was_braked:
                 ctrl.reset()
