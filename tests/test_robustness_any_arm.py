@@ -169,3 +169,15 @@ def test_cli_given_components_and_refusals(tmp_path, capsys):
     assert main(["robustness", "planar3", "--scenario", "step", "--active", "x", "y", "--out", str(tmp_path)]) == 2
     assert "--scenario tip_step" in capsys.readouterr().err
     assert main(["robustness", "planar3", "--active", "x", "w", "--out", str(tmp_path)]) == 2
+
+
+def test_a_long_campaign_run_one_by_one_is_told_of_the_batch():
+    from underactuated_os.cli.robustness import HINT_RUNS, HINT_WALL_S, batch_hint
+
+    hint = batch_hint("off", HINT_RUNS, HINT_WALL_S, have_numba=True)
+    assert hint.startswith(f"hint: {HINT_RUNS} runs one by one took") and "--batch jit runs" in hint
+    assert "pip install 'underactuated_os[batch-jit]'" in batch_hint("off", 500, 60.0, have_numba=False)
+    assert batch_hint("jit", 500, 60.0, have_numba=True) is None  # already batched
+    assert batch_hint("numpy", 500, 60.0, have_numba=True) is None
+    assert batch_hint("off", HINT_RUNS - 1, 60.0, have_numba=True) is None  # a short campaign: no hint
+    assert batch_hint("off", 500, HINT_WALL_S - 1, have_numba=True) is None

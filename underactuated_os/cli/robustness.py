@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import re
 from collections.abc import Sequence
 
@@ -111,7 +112,27 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     workers = "no new runs" if t["workers"] is None else f"{t['workers']} workers, overhead {ov}"
     print(f"{t['runs_executed']} runs executed, {t['runs_resumed']} resumed, in {t['wall_s']:.1f} s "
           f"({workers}); wrote {paths['scores']}, {paths['markdown']}, {paths['plot']}")
+    hint = batch_hint(args.batch, t["runs_executed"], t["wall_s"], importlib.util.find_spec("numba") is not None)
+    if hint:
+        print(hint)
     return 0
+
+
+def batch_hint(batch: str, runs: int, wall_s: float, have_numba: bool) -> str | None:
+    """The line ``uos robustness`` adds after a long campaign run one by one (``--batch off``, at least
+    :data:`HINT_RUNS` runs and :data:`HINT_WALL_S` seconds): how to run it batched; None otherwise.
+    """
+    if batch != "off" or runs < HINT_RUNS or wall_s < HINT_WALL_S:
+        return None
+    how = "--batch jit" if have_numba else "--batch jit (after pip install 'underactuated_os[batch-jit]': numba)"
+    return (f"hint: {runs} runs one by one took {wall_s:.0f} s; {how} runs the step/ramp runs of the nominal "
+            "controller together, compiled, with the same records (measured 9 to 28x faster: docs/speed.md)")
+
+
+HINT_RUNS = 100
+"""Fewest runs of a campaign after which :func:`batch_hint` suggests the batch."""
+HINT_WALL_S = 20.0
+"""Shortest wall time [s] of a campaign after which :func:`batch_hint` suggests the batch."""
 
 
 def _scenario_from_args(args: argparse.Namespace, robot):
