@@ -128,13 +128,21 @@ def _step_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
     run = assumptions.effects(model, effects)
     s.plant = run.plant(s.plant)
     log = s.simulate(hardware=run.hardware)
-    active = "xy".index(s.experiment.active)
+    return steady_errors(log, model, s.experiment.active), log
+
+
+def steady_errors(log: SimulationLog, model: Robot, active: str) -> dict:
+    """A step's steady errors over the last :data:`HARDWARE_STEADY_WINDOW_S` of ``log``: ``measured_m`` (the active
+    component's error as the encoders read it, the paper's measure) and ``true_m`` (from the true joint angles) [m];
+    ``active`` is ``"x"`` or ``"y"``.
+    """
     window = log.t >= log.t[-1] - HARDWARE_STEADY_WINDOW_S - 1e-12
     measured = float(np.abs(log.error[window, 0]).max())
     coords = Cartesian(model, axes="xy")
-    x_true = np.array([coords.value(q)[active] for q in log.q[window]])
+    i = "xy".index(active)
+    x_true = np.array([coords.value(q)[i] for q in log.q[window]])
     true = float(np.abs(log.x_des[window, 0] - x_true).max())
-    return {"measured_m": measured, "true_m": true}, log
+    return {"measured_m": measured, "true_m": true}
 
 
 def _path_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot) -> tuple[dict, SimulationLog, object]:

@@ -26,11 +26,10 @@ import numpy as np
 from ...controllers import OperationalSpaceController, PIDGains
 from ...controllers.path_tracking import PathTrackingController
 from ...controllers.supervisor import StepOutput, Supervisor, TrackingSupervisor
-from ...coordinates import Cartesian
 from ...exceptions import InvalidArgument
 from ...model import Robot, load_robot
 from ...simulation import Brakes, SimulationLog, simulate
-from .budget import HARDWARE_STEADY_WINDOW_S, PATH_DURATION_S, kind_of
+from .budget import PATH_DURATION_S, kind_of, steady_errors
 from .common import ELBOW_GUESS, LAUNCH_S
 from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import PATH_EXPERIMENTS, SPEED_M_S, path_paths
@@ -157,12 +156,9 @@ def braked_step(key: str, rule: BrakeRule, *, seeds: int = 3, assumptions: Hardw
         duration = s.experiment.duration_s if duration_s is None else duration_s
         log = simulate(run.plant(s.plant), sup, s.q0, None, duration, control_dt=ctrl.dt,
                        hardware=run.hardware, brakes=Brakes(engaged=False, engage_delay=a.brake_engage_delay_s))
-        window = log.t >= log.t[-1] - HARDWARE_STEADY_WINDOW_S - 1e-12
-        measured.append(float(np.abs(log.error[window, 0]).max()))
-        active = "xy".index(s.experiment.active)
-        coords = Cartesian(model, axes="xy")
-        x_true = np.array([coords.value(q)[active] for q in log.q[window]])
-        true.append(float(np.abs(log.x_des[window, 0] - x_true).max()))
+        e = steady_errors(log, model, s.experiment.active)
+        measured.append(e["measured_m"])
+        true.append(e["true_m"])
         t_cmd.append(sup.t_command)
         logs.append(log)
     return {"rule": rule.label(), "measured_m": measured, "true_m": true, "median_m": float(np.median(measured)),
