@@ -30,10 +30,11 @@ def test_effects_give_the_stated_hardware(arai):
     run = a.effects(arai, EFFECTS)
     enc = run.hardware.encoders_for(arai)
     assert enc[0].counts_per_joint_rev() == a.motor_encoder_counts_per_rev * a.harmonic_drive_ratio == 400_000
-    assert enc[1].counts_per_joint_rev() == a.joint2_encoder_counts_per_rev == 4000
-    assert a.resolution_rad() == pytest.approx((2 * math.pi / 4e5, 2 * math.pi / 4000), rel=1e-15)
+    assert enc[1].counts_per_joint_rev() == a.joint2_encoder_counts_per_rev == 16384
+    assert a.resolution_rad() == pytest.approx((2 * math.pi / 4e5, 2 * math.pi / 16384), rel=1e-15)
     np.testing.assert_array_equal(run.friction.coulomb_N_m, [a.active_coulomb_N_m, a.passive_coulomb_N_m])
     np.testing.assert_array_equal(run.friction.static_N_m, [a.active_static_N_m, a.passive_static_N_m])
+    np.testing.assert_array_equal(run.friction.stribeck_rad_s, [a.active_stribeck_rad_s, 0.0])  # joint 1's only
     (motor,) = run.hardware.motors_for(arai)
     assert motor.noise_std_N_m == a.torque_noise_std_N_m and motor.time_constant_s == a.torque_time_constant_s
     assert run.brake_release_delay_s == a.brake_release_delay_s and run.plant(arai).dry_friction == run.friction

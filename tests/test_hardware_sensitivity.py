@@ -60,10 +60,14 @@ def test_seed_distribution_places_the_paper_in_it():
 
 
 def test_with_value_changes_one_assumption_only():
-    a = with_value(ASSUMPTIONS, "active_coulomb_N_m", 2.0)
-    assert a.active_coulomb_N_m == 2.0
-    assert math.isclose(a.active_static_N_m / a.active_coulomb_N_m,
-                        ASSUMPTIONS.active_static_N_m / ASSUMPTIONS.active_coulomb_N_m, rel_tol=1e-12)
+    # the sliding level swept with the breakaway kept (raised only where it would fall below), and back
+    a = with_value(ASSUMPTIONS, "active_coulomb_N_m", 0.3)
+    assert a.active_coulomb_N_m == 0.3 and a.active_static_N_m == ASSUMPTIONS.active_static_N_m
+    high = with_value(ASSUMPTIONS, "active_coulomb_N_m", 2.0)
+    assert high.active_coulomb_N_m == 2.0 == high.active_static_N_m
+    low = with_value(ASSUMPTIONS, "active_static_N_m", 0.2)
+    assert low.active_static_N_m == 0.2 == low.active_coulomb_N_m
+    assert with_value(ASSUMPTIONS, "active_static_N_m", 1.2).active_coulomb_N_m == ASSUMPTIONS.active_coulomb_N_m
     b = with_value(ASSUMPTIONS, "joint2_encoder_counts_per_rev", 8192.0)
     assert b.joint2_encoder_counts_per_rev == 8192 and isinstance(b.joint2_encoder_counts_per_rev, int)
     back = dataclasses.replace(b, joint2_encoder_counts_per_rev=ASSUMPTIONS.joint2_encoder_counts_per_rev)
@@ -167,7 +171,8 @@ def test_velocity_estimate_axis_sets_both_encoders(arai):
         assert dataclasses.replace(a, velocity_estimate="difference", **{field: 0.0}) == ASSUMPTIONS
         encoders = a.effects(arai, ("encoders",)).hardware.encoders_for(arai)
         assert [(e.velocity_estimate, e.filter_time_constant_s) for e in encoders] == [(estimate, 0.005)] * 2
-        assert [e.counts_per_joint_rev() for e in encoders] == [4000 * 100.0, 4000.0]
+        counts = [4000 * 100.0, float(ASSUMPTIONS.joint2_encoder_counts_per_rev)]
+        assert [e.counts_per_joint_rev() for e in encoders] == counts
     # switching from one estimate to the other clears the first one's time constant
     b = with_value(with_value(ASSUMPTIONS, "velocity_filter_time_constant_s", 0.01),
                    "velocity_observer_time_constant_s", 0.002)

@@ -9,6 +9,7 @@ import pytest
 
 import underactuated_os as uos
 from underactuated_os.studies.paper.budget import match_sentence
+from underactuated_os.studies.paper.hardware_like import FIRST_ASSUMPTIONS
 
 PAPER_6A_M = 0.14e-3
 
@@ -19,16 +20,16 @@ def _entry(paper_m: float, all_m: float, encoders_m: float, friction_m: float) -
 
 
 def test_match_sentence_proposes_no_change_that_moves_the_all_effects_error_away():
-    """fig6a's numbers: all effects 0.0308 mm below the paper's 0.14 mm, encoders alone 0.219 mm above it. Scaling
-    the encoder so that encoders alone gives 0.14 mm means a finer one, which lowers the all-effects error further:
-    no proportional guess applies (the sentence used to propose 6.26e+03 counts/rev)."""
-    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.0308e-3, 0.219e-3, 0.00993e-3))
+    """The first assumption set's fig6a numbers: all effects 0.0308 mm below the paper's 0.14 mm, encoders alone
+    0.219 mm above it. Scaling the encoder so that encoders alone gives 0.14 mm means a finer one, which lowers the
+    all-effects error further: no proportional guess applies (the sentence used to propose 6.26e+03 counts/rev)."""
+    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.0308e-3, 0.219e-3, 0.00993e-3), FIRST_ASSUMPTIONS)
     assert "counts/rev" not in s and "would need" not in s
     assert "no proportional guess applies" in s
     assert "0.0308 mm against the paper's 0.14 mm (x 0.22)" in s and "encoders (0.219 mm alone)" in s
     assert "all effects together are below it" in s
     # the mirror case: all effects above the paper's, the effect alone below it (a coarser encoder raises both)
-    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.3e-3, 0.1e-3, 0.01e-3))
+    s = match_sentence("fig6a", _entry(PAPER_6A_M, 0.3e-3, 0.1e-3, 0.01e-3), FIRST_ASSUMPTIONS)
     assert "no proportional guess applies" in s and "at or below the paper's" in s and "together are above" in s
 
 
@@ -37,7 +38,7 @@ def test_match_sentence_proposes_no_change_that_moves_the_all_effects_error_away
 def test_match_sentence_keeps_the_guess_when_it_moves_toward_the_paper(all_m, alone_m, counts):
     """Both on the same side of the paper's 0.08 mm (fig6b above it; a case below it): the guess stays, counts /
     (paper / alone), a finer encoder when above, a coarser one when below."""
-    s = match_sentence("fig6b", _entry(0.08e-3, all_m, alone_m, 0.001e-3))
+    s = match_sentence("fig6b", _entry(0.08e-3, all_m, alone_m, 0.001e-3), FIRST_ASSUMPTIONS)
     assert f"joint 2's encoder would need about {counts:.3g} counts/rev" in s
     assert "no proportional guess" not in s
 

@@ -10,6 +10,23 @@ import numpy as np
 
 import underactuated_os as uos
 
+# A block sliding on a prismatic joint, carrying a wheel (the stick-slip tests' block on a slope)
+BLOCK_URDF = """<robot name="block">
+  <link name="world"/>
+  <link name="block"><inertial><origin xyz="0 0 0"/><mass value="2.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="wheel"><inertial><origin xyz="0 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.002" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"/>
+  <joint name="slide" type="prismatic"><parent link="world"/><child link="block"/><axis xyz="1 0 0"/>
+    <limit effort="100" velocity="10" lower="-10" upper="10"/></joint>
+  <joint name="spin" type="revolute"><parent link="block"/><child link="wheel"/><axis xyz="1 0 0"/>
+    <limit effort="100" velocity="10" lower="-10" upper="10"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="wheel"/><child link="tip"/><origin xyz="0 0.1 0"/></joint>
+</robot>
+"""
+SLIDING_MASS = 2.5  # block + wheel [kg]
+
 # Robots with their passive joints, used across the test modules (ids are readable in pytest's output).
 ROBOT_CASES = {
     "arai2dof": ("arai2dof", None),

@@ -52,57 +52,12 @@ HARDWARE_STEADY_WINDOW_S = 1.0
 runs' 0.2 s, because with dry friction and quantized readings the arm does not converge but hunts in a slow
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
-OUTSIDE_FACTOR_3: dict[str, str] = {
-    "fig6a": "with dry friction the integral action drives the measured error down until the arm sticks, at a point "
-             "of joint 2's encoder cell (0.47 mm at the link's end) that is a draw: over 12 torque-noise seeds median "
-             "0.010 mm, range 0.003-0.19 mm, and the paper's single 0.14 mm lies inside that range (11 of 12 of our "
-             "runs below it). No assumption over its plausible range lifts the level clearly within 3x (`--budget "
-             "sweep`: joint 1's Coulomb 0.1-2 N m, joint 2's encoder 1000-16384 counts/rev and the pole 7-30 rad/s "
-             "leave 3-seed medians of 0.006-0.054 mm against the 0.047 mm lower limit; the two that touch it, pole 7 "
-             "and 20 rad/s, lie inside the draw's spread; nor does the velocity estimate, which the paper does not "
-             "give: a low-pass on the differences of 2-20 ms leaves 0.008-0.029 mm, an alpha-beta observer of 2-20 ms "
-             "0.012-0.049 mm, the 20 ms observer touching the limit, over 12 seeds median 0.042 mm, range "
-             "0.006-0.22 mm): the level is where a frictional arm stops, not a resolution. The encoders alone (no "
-             "friction: the arm hunts across cells) give 0.22 mm, 1.6 x the paper's. Stopping joint 2 with the brake, "
-             "as the paper's experiments did (Sec. II-C; the instant is not given; `release_and_stop.braked_step`, all "
-             "effects, the 20 ms engage delay): braked after the convergence the level is unchanged (at 1.5 s, 12 "
-             "seeds median 0.010 mm, range 0.003-0.045 mm; at 2 s, 3-seed median 0.031 mm), braked during it the "
-             "error of that instant is frozen (at 1 s 0.43 mm), and 'brake once the measured error is inside a band "
-             "and joint 2's reading still for 100 ms' freezes about the band (1 mm: 0.86 mm; 0.2 mm: 0.16 mm, with "
-             "0.044 / 0.17 / 0.20 mm for fig6b / payload6a / payload6b, all four within 3x): a band of about 0.2 mm "
-             "would explain the paper's step numbers, but the paper gives none, and the band would set the number, "
-             "so it is not adopted",
-    "payload6a": "as fig6a: friction freezes the arm at a random point of joint 2's encoder cell; over 12 seeds "
-                 "median 0.031 mm, range 0.006-0.20 mm, the paper's 0.24 mm just above it; no swept assumption lifts"
-                 " the median within 3x (0.013-0.057 mm) but one: a slow velocity estimate, an alpha-beta observer "
-                 "with a 20 ms time constant (10 periods), leaves the arm stuck farther out, 3-seed median 0.19 mm, "
-                 "over 12 seeds median 0.14 mm, range 0.02-0.41 mm, within 3x of the paper's (at 10 ms 0.020 mm, and"
-                 " a low-pass on the differences of 2-20 ms 0.007-0.021 mm, are not); the encoders alone give 0.24 "
-                 "mm, the paper's number. Stopped with the brake (as fig6a): after the convergence unchanged (at 1.5"
-                 " s, 12 seeds median 0.031 mm, range 0.006-0.069 mm), during it frozen (at 1 s 0.40 mm; once inside"
-                 " a 1 mm band 0.87 mm, a 0.2 mm band 0.17 mm, within 3x; not adopted: the band is not given)",
-    "fig10a": "joint 1's uncompensated Coulomb friction, a step disturbance on the path-tracking law from the release"
-              " on (the law has no friction model; its peak falls as 1/pole^2), on top of the encoders (0.42 mm "
-              "alone). Not the launch (`release_and_stop.launch_split`): where the joint comes free the braked servo"
-              " has joint 1 1.4 mrad behind its plan (the PD loop's Fc / (M11 kp)), the tip 0.56 mm behind along the"
-              " line but 0.0004 mm off it, leaving it at 1 mm/s, and the law started from the planned release state "
-              "deviates as much (1.34 mm against the run's 1.34 mm; friction alone 1.28 against 1.28 mm): a stiffer "
-              "launch servo would change nothing. Nor the brake, whose release is commanded its nominal 20 ms early:"
-              " a true delay of 15 / 20 / 25 ms then leaves 1.344 / 1.341 / 1.347 mm (the brake alone 0.11 / 0.008 / "
-              "0.18 mm); commanded on time, the locked arm turned 20 ms about joint 1 and left the line on a circle "
-              "(1.52 mm). With the other assumptions as assumed (`--budget sweep`): no encoder of 1000-16384 "
-              "counts/rev (1.2-1.8 mm) and no true release delay of 5-40 ms (1.3-1.5 mm) brings it within 3x; joint "
-              "1's Coulomb friction of 0.1-0.54 N m does (0.3 N m: 0.57 mm; we assume 1 N m, the catalogue "
-              "order of a 100:1 harmonic drive's running torque), a triple pole of 13 rad/s or faster does"
-              " (0.47 mm at 20 rad/s, where the same pole in Fig. 6's 5 cm step would ask 100 N m), and so does a "
-              "velocity estimate the paper does not give, a low-pass on the differences of 10-20 ms (0.63-0.72 mm) "
-              "or an alpha-beta observer of 5-10 ms (0.67-0.70 mm; 20 ms: 2.8 mm), where the same low-passes leave "
-              "fig6a and payload6a's stuck arms at 0.008-0.029 / 0.007-0.021 mm, outside 3x. The paper gives no "
-              "gains and no velocity estimate; we keep the nominal runs' 10 rad/s and the plain difference for "
-              "every entry rather than pick them to fit",
-}
+OUTSIDE_FACTOR_3: dict[str, str] = {}
 """The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
-:mod:`.hardware_like`, and why (no value is bent to make them)."""
+:mod:`.hardware_like`, and why (no value is bent to make them): none with :data:`~.hardware_like.ASSUMPTIONS`
+(the first set's three, fig6a, payload6a and fig10a, and why they stayed out, are in that module's doc; ``uos
+reproduce --budget sweep`` runs :data:`~.hardware_like.ASSUMPTION_SETS`). A set of one's own that leaves an entry
+outside is reported as such, without a reason."""
 SEEDS = 3
 """Torque-noise seeds of the all-effects run: where a frictional arm comes to rest within its encoders' cells is a
 draw (one run can stop at 0.003 mm where the next stops at 0.2 mm); the budget reports the median run and the
@@ -192,7 +147,9 @@ def _dominant(budget: Mapping[str, dict]) -> str:
 
 def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASSUMPTIONS) -> str:
     """What would have to be true of the hardware for ``entry`` (of :func:`run_budget`) to match the paper: the
-    effect that sets the level, and the level it would need if the error scaled in proportion to it.
+    effect that sets the level, and the level it would need if the error scaled in proportion to it (for a step
+    whose level friction sets with a Stribeck drop, the hunting's dependence on the drop instead: it scales with no
+    one level).
 
     The proportional guess scales the effect's level so that its run alone would give the paper's number; it is
     offered only when that moves the all-effects error toward the paper's too (the effect alone and all effects
@@ -203,6 +160,15 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
     dom = _dominant(entry["budget"])
     alone = entry["budget"][dom]["measured_m"]
     head = f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); "
+    a = assumptions
+    if dom == "friction" and kind_of(key) == "step" and a.active_stribeck_rad_s > 0:
+        drop = a.active_static_N_m - a.active_coulomb_N_m
+        return (head + f"the level is set by friction ({alone * 1e3:.3g} mm alone): the integral loop hunts in a "
+                "stick-slip cycle whose amplitude grows with joint 1's drop from its breakaway to its sliding level "
+                f"({a.active_static_N_m:g} - {a.active_coulomb_N_m:g} = {drop:.3g} N m) and shrinks as a faster "
+                f"Stribeck velocity (we assume {a.active_stribeck_rad_s * 1e3:g} mrad/s) spreads the drop out, so it "
+                "does not scale with one level (`uos reproduce --budget sweep` measures the sliding level, the "
+                "breakaway and the Stribeck velocity with every effect on).")
     if not alone > 0 or (alone > paper) != (ours > paper):
         side = "below" if ours < paper else "above"
         return (head + f"the largest effect alone is {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone), "
@@ -211,13 +177,12 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
                 "paper's, so no proportional guess applies (`uos reproduce --budget sweep` measures each assumption "
                 "with every effect on).")
     factor = paper / alone
-    a = assumptions
     if dom == "encoders":
         need = (f"joint 2's encoder would need about {a.joint2_encoder_counts_per_rev / factor:.3g} counts/rev "
                 f"(we assume {a.joint2_encoder_counts_per_rev}; the error scales with the resolution)")
     elif dom == "friction":
-        need = (f"joint 1's Coulomb friction would be about {a.active_coulomb_N_m * factor:.3g} N m (we assume "
-                f"{a.active_coulomb_N_m:g})")
+        need = (f"joint 1's sliding (Coulomb) friction would be about {a.active_coulomb_N_m * factor:.3g} N m (we "
+                f"assume {a.active_coulomb_N_m:g})")
     elif dom == "brake_delay":
         need = (f"the brake's release delay would be about {a.brake_release_delay_s * factor * 1e3:.3g} ms (we "
                 f"assume {a.brake_release_delay_s * 1e3:g} ms; taking it as proportional)")

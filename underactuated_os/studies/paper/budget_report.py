@@ -11,6 +11,7 @@ from pathlib import Path
 from ...simulation import SimulationLog
 from .budget import run_budget
 from .hardware_like import EFFECTS, PAPER_FACTS
+from .sensitivity import run_sensitivity, sets_markdown
 
 __all__ = ["budget_markdown", "budget_progress_line", "run_main_job_budget"]
 
@@ -23,7 +24,6 @@ def run_main_job_budget(out: Path, *, full: bool, nominal_logs: Mapping[str, Sim
     """
     result = run_budget(out, full=full, nominal_logs=nominal_logs, progress=lambda line: None)
     if sensitivity:
-        from .sensitivity import run_sensitivity
         from .sensitivity_figure import plot_sensitivity
 
         result["sensitivity"] = run_sensitivity(progress=lambda line: None)
@@ -56,7 +56,10 @@ def budget_markdown(budget: dict) -> list[str]:
         f"{a['motor_encoder_counts_per_rev']} counts/rev on the motor behind a {a['harmonic_drive_ratio']:g}:1 "
         f"harmonic drive, joint 2's {a['joint2_encoder_counts_per_rev']} counts/rev directly on the joint, velocities "
         f"by {a['velocity_estimate']}; Coulomb / static friction {a['active_coulomb_N_m']:g} / "
-        f"{a['active_static_N_m']:g} N m on joint 1 (harmonic drive) and {a['passive_coulomb_N_m']:g} / "
+        f"{a['active_static_N_m']:g} N m on joint 1 (harmonic drive"
+        + (f", the level falling from the breakaway to the sliding one over a Stribeck velocity of "
+           f"{a['active_stribeck_rad_s'] * 1e3:g} mrad/s" if a.get("active_stribeck_rad_s") else "")
+        + f") and {a['passive_coulomb_N_m']:g} / "
         f"{a['passive_static_N_m']:g} N m on joint 2; the brake's release / engage delay "
         f"{a['brake_release_delay_s'] * 1e3:g} / {a['brake_engage_delay_s'] * 1e3:g} ms, the paths' release "
         f"commanded {a['brake_release_anticipation_s'] * 1e3:g} ms before the planned path start (the "
@@ -122,6 +125,7 @@ def _sensitivity_markdown(sens: dict | None) -> list[str]:
     lines += [f"- `{key}` (paper {x['paper_m'] * 1e3:.3g} mm): {x['sentence']}"
               for key, x in sens["experiments"].items()]
     lines.append("")
+    lines += sets_markdown(sens)
     return lines
 
 

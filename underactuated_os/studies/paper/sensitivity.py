@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,10 +32,11 @@ import numpy as np
 from ...exceptions import UnderactuatedError
 from ...model import Robot, load_robot
 from .budget import BUDGET_KEYS, kind_of, paper_number_m, run_hardware_like
-from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
+from .hardware_like import ASSUMPTION_SETS, ASSUMPTIONS, EFFECTS, HardwareAssumptions
 
-__all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SWEEPS", "SWEEP_SEEDS", "VELOCITY_FIELDS", "Sweep", "factor_band",
-           "run_sensitivity", "seed_distribution", "sensitivity_sentence", "with_value"]
+__all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SET_SEEDS", "SWEEPS", "SWEEP_SEEDS", "VELOCITY_FIELDS", "Sweep",
+           "factor_band", "measure_runs", "run_sensitivity", "seed_distribution", "sensitivity_sentence",
+           "sets_markdown", "with_value"]
 
 FACTOR = 3.0
 """An entry matches when its error is within this factor of the paper's number (either way)."""
@@ -73,8 +75,12 @@ class Sweep:
 VELOCITY_FIELDS = {"velocity_filter_time_constant_s": "filtered", "velocity_observer_time_constant_s": "observer"}
 """The velocity estimate's sweep fields and the estimate each selects when its value is > 0 (0: the difference)."""
 SWEEPS: tuple[Sweep, ...] = (
-    Sweep("active_coulomb_N_m", "joint 1's Coulomb friction", "N m", 1.0, (0.1, 0.3, 1.0, 2.0)),
-    Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 2000, 4000, 16384)),
+    Sweep("active_coulomb_N_m", "joint 1's sliding (Coulomb) friction, its breakaway kept", "N m", 1.0,
+          (0.1, 0.3, 0.4, 0.5, 0.6, 1.0)),
+    Sweep("active_static_N_m", "joint 1's breakaway friction", "N m", 1.0, (0.6, 0.8, 1.0, 1.2, 1.5), ("step",)),
+    Sweep("active_stribeck_rad_s", "joint 1's Stribeck velocity", "mrad/s", 1e3,
+          (0.001, 0.002, 0.003, 0.005, 0.008, 0.02), ("step",)),
+    Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (2000, 4000, 8192, 16384, 32768)),
     Sweep("brake_release_delay_s", "the brake's true release delay (the release commanded its nominal delay early)",
           "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
     Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (7.0, 10.0, 20.0, 30.0)),
@@ -83,44 +89,79 @@ SWEEPS: tuple[Sweep, ...] = (
     Sweep("velocity_observer_time_constant_s", "the velocity observer (0: the difference)", "ms", 1e3,
           (0.0, 0.002, 0.005, 0.01, 0.02), log_scale=False),
 )
-"""The assumptions that set the entries' levels and their plausible ranges: Coulomb friction of a small harmonic
-drive at its output (0.1-2 N m), a 250- to 4096-line quadrature encoder on the passive joint (1000-16384 counts),
+"""The assumptions that set the entries' levels and their plausible ranges: joint 1's harmonic drive, its sliding
+friction at speed (0.1-1 N m at the output) with its breakaway kept, its breakaway (0.6-1.5 N m) and the speed over
+which the one falls to the other (the Stribeck velocity, 1-20 mrad/s at the joint; these two only for the steps: a
+path's joint 1 turns far faster), a 500- to 8192-line quadrature encoder on the passive joint (2000-32768 counts),
 an electromagnetic brake's release (5-40 ms), a triple pole from slow (7 rad/s) to as fast as a 2 ms loop
 with differentiated encoder counts allows (30 rad/s), and the velocity estimate of both joints: the backward
 difference (0), a first-order low-pass on it or an alpha-beta observer of the readings, each with a time constant of
 1 to 10 periods (2-20 ms; at 20 ms the 10 rad/s loop's own time constant of 100 ms is 5 x slower still)."""
+SET_SEEDS = 6
+"""Torque-noise seeds per step entry of each :data:`~.hardware_like.ASSUMPTION_SETS` run (their median is shown)."""
 
 
 def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> HardwareAssumptions:
-    """``assumptions`` with ``field`` set to ``value`` (joint 1's static friction keeps its ratio to the Coulomb
-    level; counts are whole numbers; a velocity field of :data:`VELOCITY_FIELDS` selects its estimate when
+    """``assumptions`` with ``field`` set to ``value`` (joint 1's breakaway stays when its sliding level is set, and
+    the sliding level when the breakaway is, each moved only as far as breakaway >= sliding needs; counts are whole
+    numbers; a velocity field of :data:`VELOCITY_FIELDS` selects its estimate when
     ``value`` > 0 and the difference at 0, with the other velocity field at 0).
     """
     if field in VELOCITY_FIELDS:
         estimate = VELOCITY_FIELDS[field] if value > 0 else "difference"
         zeros = dict.fromkeys(VELOCITY_FIELDS, 0.0)
         return dataclasses.replace(assumptions, velocity_estimate=estimate, **{**zeros, field: float(value)})
-    if field == "active_coulomb_N_m":
-        ratio = assumptions.active_static_N_m / assumptions.active_coulomb_N_m
-        return dataclasses.replace(assumptions, active_coulomb_N_m=float(value), active_static_N_m=ratio * value)
+    if field == "active_coulomb_N_m":  # the breakaway kept, raised to the sliding level where that is above it
+        return dataclasses.replace(assumptions, active_coulomb_N_m=float(value),
+                                   active_static_N_m=max(assumptions.active_static_N_m, float(value)))
+    if field == "active_static_N_m":  # the sliding level kept, lowered to the breakaway where that is below it
+        return dataclasses.replace(assumptions, active_static_N_m=float(value),
+                                   active_coulomb_N_m=min(assumptions.active_coulomb_N_m, float(value)))
     if field.endswith("counts_per_rev"):
         return dataclasses.replace(assumptions, **{field: int(round(value))})
     return dataclasses.replace(assumptions, **{field: float(value)})
 
 
-def _measured(key: str, assumptions: HardwareAssumptions, seeds: int, model: Robot) -> list[float]:
-    """The measured error of each seed's run; NaN for a run the law cannot finish (it met a dynamic singularity:
-    a slow pole lets the arm wander far from the step's posture).
+_MODEL: list[Robot] = []
+
+
+def _one_run(job: tuple[str, HardwareAssumptions]) -> float:
+    """One all-effects run's measured error (a worker's task); NaN for a run the law cannot finish (it met a
+    dynamic singularity: a slow pole lets the arm wander far from the step's posture).
     """
-    n = seeds if kind_of(key) == "step" else 1  # a path's largest deviation is met in motion, not drawn at rest
-    out = []
-    for k in range(n):
-        try:
-            out.append(run_hardware_like(key, EFFECTS, model=model, assumptions=dataclasses.replace(
-                assumptions, seed=assumptions.seed + k))[0]["measured_m"])
-        except UnderactuatedError:
-            out.append(float("nan"))
-    return out
+    key, assumptions = job
+    if not _MODEL:
+        _MODEL.append(load_robot("arai2dof"))
+    try:
+        return float(run_hardware_like(key, EFFECTS, model=_MODEL[0], assumptions=assumptions)[0]["measured_m"])
+    except UnderactuatedError:
+        return float("nan")
+
+
+def measure_runs(requests: Sequence[tuple[str, HardwareAssumptions, int]], workers: int | None = None
+                 ) -> dict[tuple[str, HardwareAssumptions], list[float]]:
+    """The measured error of each request's seeds' runs: ``(key, assumptions, n)`` asks for the seeds
+    ``assumptions.seed`` to ``+ n - 1`` (a path runs once: its largest deviation is met in motion, not drawn at
+    rest). Runs asked for twice run once; ``workers`` > 1 runs them in that many processes (each dies with this one).
+
+    Returns:
+        ``{(key, assumptions): [measured_m per seed]}``, in seed order.
+    """
+    want: dict[tuple[str, HardwareAssumptions], int] = {}
+    for key, a, n in requests:
+        want[(key, a)] = max(want.get((key, a), 0), n if kind_of(key) == "step" else 1)
+    jobs = sorted({(key, dataclasses.replace(a, seed=a.seed + k)) for (key, a), n in want.items() for k in range(n)},
+                  key=lambda j: (kind_of(j[0]) != "path", repr(j)))  # the long path runs first
+    if workers is not None and workers > 1 and len(jobs) > 1:
+        from ..robustness.workers import process_pool
+
+        with process_pool(min(workers, len(jobs))) as pool:
+            values = list(pool.map(_one_run, jobs))
+    else:
+        values = [_one_run(j) for j in jobs]
+    done = dict(zip(jobs, values, strict=True))
+    return {(key, a): [done[(key, dataclasses.replace(a, seed=a.seed + k))] for k in range(n)]
+            for (key, a), n in want.items()}
 
 
 def _median(runs: Sequence[float]) -> float:
@@ -190,51 +231,89 @@ def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: flo
 def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareAssumptions = ASSUMPTIONS,
                     sweeps: Sequence[Sweep] = SWEEPS, sweep_seeds: int = SWEEP_SEEDS,
                     distribution_seeds: int = DISTRIBUTION_SEEDS,
-                    progress: Callable[[str], None] = print) -> dict:
-    """Every entry's sweeps and (steps) its error's seed distribution at the nominal assumptions.
+                    sets: Mapping[str, HardwareAssumptions] | None = None, set_seeds: int = SET_SEEDS,
+                    workers: int | None = None, progress: Callable[[str], None] = print) -> dict:
+    """Every entry's sweeps, (steps) its error's seed distribution at the nominal assumptions, and each named
+    assumption set's run (default :data:`~.hardware_like.ASSUMPTION_SETS`; ``{}`` for none).
+
+    ``workers``: processes for the runs (default: one per CPU; 1 runs them here).
 
     Returns:
-        ``{"factor", "sweep_seeds", "distribution_seeds", "experiments": {key: {"paper_m", "distribution"
-        (steps), "sweeps": {field: {"label", "unit", "scale", "nominal", "values", "measured_m" (the median over
-        the seeds), "spread_m" ([min, max] over them), "seeds", "ranges_m", "within_factor_3"}}, "sentence"}},
-        "wall_time_s"}``.
+        ``{"factor", "sweep_seeds", "distribution_seeds", "set_seeds", "experiments": {key: {"paper_m",
+        "distribution" (steps), "sweeps": {field: {"label", "unit", "scale", "nominal", "values", "measured_m" (the
+        median over the seeds), "spread_m" ([min, max] over them), "seeds", "ranges_m", "within_factor_3"}},
+        "sentence"}}, "sets": {name: {"assumptions", "measured_m": {key: median}, "within_factor_3": {key: bool},
+        "n_within"}}, "wall_time_s"}``.
     """
     t_all = time.perf_counter()
-    model = load_robot("arai2dof")
+    sets = ASSUMPTION_SETS if sets is None else sets
+    workers = (os.cpu_count() or 1) if workers is None else workers
     result: dict = {"factor": FACTOR, "sweep_seeds": sweep_seeds, "distribution_seeds": distribution_seeds,
-                    "experiments": {}}
+                    "set_seeds": set_seeds, "experiments": {}, "sets": {}}
+    requests: list[tuple[str, HardwareAssumptions, int]] = []
     for key in keys:
-        t0 = time.perf_counter()
+        kind = kind_of(key)
+        if kind == "step":
+            requests.append((key, assumptions, distribution_seeds))
+        requests += [(key, with_value(assumptions, sw.field, v), sweep_seeds)
+                     for sw in sweeps if kind in sw.kinds for v in sw.values]
+        requests += [(key, a, set_seeds) for a in sets.values()]
+    runs = measure_runs(requests, workers)
+    progress(f"sensitivity: {sum(len(r) for r in runs.values())} runs  [{time.perf_counter() - t_all:.1f} s]")
+
+    def measured(key: str, a: HardwareAssumptions, n: int) -> list[float]:
+        return runs[(key, a)][:n if kind_of(key) == "step" else 1]
+
+    for key in keys:
         kind, paper = kind_of(key), paper_number_m(key)
-        cache: dict[HardwareAssumptions, list[float]] = {}
-
-        def measured(a: HardwareAssumptions, n: int, key=key, cache=cache) -> list[float]:
-            n = n if kind_of(key) == "step" else 1
-            if len(cache.get(a, ())) < n:  # the nominal sweep point reuses the distribution's first seeds
-                cache[a] = _measured(key, a, n, model)
-            return cache[a][:n]
-
         entry: dict = {"paper_m": paper, "kind": kind, "sweeps": {}}
         if kind == "step":
-            entry["distribution"] = seed_distribution(measured(assumptions, distribution_seeds), paper)
+            entry["distribution"] = seed_distribution(measured(key, assumptions, distribution_seeds), paper)
         for sw in sweeps:
             if kind not in sw.kinds:
                 continue
-            runs = [measured(with_value(assumptions, sw.field, v), sweep_seeds) for v in sw.values]
-            errors = [_median(r) for r in runs]
+            samples = [measured(key, with_value(assumptions, sw.field, v), sweep_seeds) for v in sw.values]
+            errors = [_median(r) for r in samples]
             entry["sweeps"][sw.field] = {
                 "label": sw.label, "unit": sw.unit, "scale": sw.scale, "nominal": getattr(assumptions, sw.field),
-                "values": list(sw.values), "measured_m": errors, "seeds": len(runs[0]),
+                "values": list(sw.values), "measured_m": errors, "seeds": len(samples[0]),
                 "spread_m": [[float(np.nanmin(r)), float(np.nanmax(r))] if np.isfinite(r).any() else [math.nan] * 2
-                             for r in map(np.asarray, runs)],
-                "failed_runs": [int(np.count_nonzero(~np.isfinite(r))) for r in map(np.asarray, runs)],
+                             for r in map(np.asarray, samples)],
+                "failed_runs": [int(np.count_nonzero(~np.isfinite(r))) for r in map(np.asarray, samples)],
                 "log_scale": sw.log_scale, "ranges_m": factor_band(sw.values, errors, paper, log_scale=sw.log_scale),
                 "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
         entry["sentence"] = sensitivity_sentence(key, entry)
         result["experiments"][key] = entry
-        progress(f"{key:<10} sensitivity: {entry['sentence']}  [{time.perf_counter() - t0:.1f} s]")
+    for name, a in sets.items():
+        med = {key: _median(measured(key, a, set_seeds)) for key in keys}
+        inside = {key: bool(1 / FACTOR <= m / paper_number_m(key) <= FACTOR) for key, m in med.items()}
+        result["sets"][name] = {"assumptions": a.to_json(), "measured_m": med, "within_factor_3": inside,
+                                "n_within": sum(inside.values())}
     result["wall_time_s"] = time.perf_counter() - t_all
     return result
+
+
+def sets_markdown(sens: Mapping) -> list[str]:
+    """The assumption sets' table (``sens["sets"]`` of :func:`run_sensitivity`): each entry's median measured
+    error and its ratio to the paper's, and how many of the entries land within the factor.
+    """
+    if not sens.get("sets"):
+        return []
+    keys = list(next(iter(sens["sets"].values()))["measured_m"])
+    lines = [f"Which added feature moves which entry: the first set, each feature alone, and both (steps: median of "
+             f"{sens['set_seeds']} seeds; 'x': the ratio to the paper's number; bold: outside a factor "
+             f"{sens['factor']:g}).", "",
+             "| assumption set | " + " | ".join(f"`{k}`" for k in keys) + " | within |",
+             "|---|" + "---|" * len(keys) + "---|"]
+    for name, st in sens["sets"].items():
+        cells = []
+        for k in keys:
+            m = st["measured_m"][k]
+            text = f"{m * 1e3:.3g} mm (x {m / paper_number_m(k):.2g})" if math.isfinite(m) else "failed"
+            cells.append(text if st["within_factor_3"][k] else f"**{text}**")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {st['n_within']} of {len(keys)} |")
+    lines.append("")
+    return lines
 
 
 def _num(x: float) -> str:

@@ -13,8 +13,10 @@ import numpy as np
 
 from ...viz.figures.style import finish, pyplot
 
-__all__ = ["BAND_COLOUR", "plot_sensitivity", "sensitivity_figure"]
+__all__ = ["BAND_COLOUR", "PANELS_PER_ROW", "plot_sensitivity", "sensitivity_figure"]
 
+PANELS_PER_ROW = 4
+"""Panels per row of the figure (one per swept assumption)."""
 BAND_COLOUR = "0.55"
 """The factor-3 band's colour: a grey (the entries' lines take matplotlib's C0, C1, ..., C2 being green)."""
 
@@ -34,8 +36,13 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
     from matplotlib.ticker import FuncFormatter, NullFormatter
 
     colours = {key: f"C{i}" for i, key in enumerate(exps)}  # one colour per entry in every panel
-    fig, axes = plt.subplots(1, len(fields), figsize=(3.4 * len(fields), 3.6), squeeze=False, sharey=True)
-    for ax, (field, ref) in zip(axes[0], fields.items(), strict=True):
+    ncols = min(PANELS_PER_ROW, len(fields))
+    nrows = -(-len(fields) // ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(3.4 * ncols, 3.6 * nrows), squeeze=False, sharey=True)
+    axes = grid.ravel()[:len(fields)]
+    for ax in grid.ravel()[len(fields):]:
+        ax.set_visible(False)
+    for ax, (field, ref) in zip(axes, fields.items(), strict=True):
         # the band in grey: no entry's colour (C0, C1, ... in order) can be mistaken for it
         ax.axhspan(1 / factor, factor, color=BAND_COLOUR, alpha=0.18, label=f"within {factor:g}x of the paper")
         ax.axhline(1.0, color="k", lw=0.6)
@@ -57,12 +64,13 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(textwrap.fill(f"{ref['label']} [{ref['unit']}]", 34), fontsize=8)  # fits its panel
         ax.grid(True, which="major", alpha=0.3)
-    axes[0][0].set_ylabel("measured error / paper's number", fontsize=8)
+    for row in grid:
+        row[0].set_ylabel("measured error / paper's number", fontsize=8)
     handles: dict = {}
-    for ax in axes[0]:  # every entry once, whichever panels it is in
+    for ax in axes:  # every entry once, whichever panels it is in
         for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, h)
-    axes[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+    grid[0][-1].legend(handles.values(), handles.keys(), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0),
                        borderaxespad=0.0)
     fig.tight_layout()
     if title:
