@@ -123,7 +123,8 @@ def test_report_states_what_is_compared_and_the_sweeps():
 def test_sensitivity_of_fig6b_to_joint2s_encoder():
     """A coarser passive-joint encoder leaves a larger measured steady error (fig6b hunts across its cells)."""
     sweep = Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (1000, 16384))
-    r = run_sensitivity(["fig6b"], sweeps=[sweep], sweep_seeds=1, distribution_seeds=2, progress=lambda s: None)
+    r = run_sensitivity(["fig6b"], sweeps=[sweep], sweep_seeds=1, distribution_seeds=2, sets={}, workers=2,
+                        progress=lambda s: None)
     e = r["experiments"]["fig6b"]
     coarse, fine = e["sweeps"]["joint2_encoder_counts_per_rev"]["measured_m"]
     assert coarse > 2 * fine > 0

@@ -121,3 +121,12 @@ def test_match_sentence_of_a_hunting_step_names_the_drop_not_a_proportional_leve
     path = {**entry, "paper_m": 0.29e-3, "all": {"measured_m": 0.7e-3, "true_m": 0.66e-3},
             "budget": {"friction": {"measured_m": 0.75e-3}}}
     assert "sliding (Coulomb) friction would be about 0.193 N m (we assume 0.5)" in match_sentence("fig10a", path)
+
+
+def test_sensitivity_figure_labels_no_two_ticks_too_close():
+    from underactuated_os.studies.paper.sensitivity_figure import spaced_ticks
+
+    assert spaced_ticks([0.1, 0.3, 0.4, 0.5, 0.6, 1.0]) == [0.1, 0.3, 0.5, 1.0]  # 0.4 / 0.6 overlapped 0.5
+    assert spaced_ticks([1, 2, 3, 5, 8, 20]) == [1.0, 2.0, 5.0, 8.0, 20.0]
+    assert spaced_ticks([7, 10, 20, 30]) == [7.0, 10.0, 20.0, 30.0]  # already apart: all kept
+    assert spaced_ticks([5.0, 2.0]) == [2.0, 5.0]

@@ -13,12 +13,29 @@ import numpy as np
 
 from ...viz.figures.style import finish, pyplot
 
-__all__ = ["BAND_COLOUR", "PANELS_PER_ROW", "plot_sensitivity", "sensitivity_figure"]
+__all__ = ["BAND_COLOUR", "PANELS_PER_ROW", "plot_sensitivity", "sensitivity_figure", "spaced_ticks"]
 
 PANELS_PER_ROW = 4
 """Panels per row of the figure (one per swept assumption)."""
 BAND_COLOUR = "0.55"
 """The factor-3 band's colour: a grey (the entries' lines take matplotlib's C0, C1, ..., C2 being green)."""
+
+
+def spaced_ticks(values, *, min_gap: float = 0.15) -> list[float]:
+    """The sampled values (> 0) to label on a log axis, ascending: the first, then each one at least ``min_gap`` of
+    the axis's span in log10 past the last one kept and as far from the last sample, which is always kept; so no
+    two labels overlap (0.4, 0.5, 0.6 on one decade did).
+    """
+    xs = sorted(float(v) for v in values)
+    if len(xs) < 3:
+        return xs
+    pos = np.log10(xs)
+    gap = min_gap * (pos[-1] - pos[0])
+    kept = [0]
+    for i in range(1, len(xs) - 1):
+        if pos[i] - pos[kept[-1]] >= gap and pos[-1] - pos[i] >= gap:
+            kept.append(i)
+    return [xs[i] for i in kept] + [xs[-1]]
 
 
 def sensitivity_figure(sensitivity: dict, *, title: str = ""):
@@ -59,7 +76,8 @@ def sensitivity_figure(sensitivity: dict, *, title: str = ""):
         ax.axvline(ref["nominal"] * ref["scale"], color="grey", ls="--", lw=0.8, label="our assumption")
         ax.set_xscale("log" if ref.get("log_scale", True) else "linear")  # a velocity time constant starts at 0
         ax.set_yscale("log")
-        ax.set_xticks([v * ref["scale"] for v in ref["values"]])
+        ticks = [v * ref["scale"] for v in ref["values"]]
+        ax.set_xticks(spaced_ticks(ticks) if ref.get("log_scale", True) else ticks)
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(textwrap.fill(f"{ref['label']} [{ref['unit']}]", 34), fontsize=8)  # fits its panel
