@@ -83,16 +83,34 @@ def test_the_assumption_sets_separate_the_two_added_features(arai):
         assert getattr(ASSUMPTIONS, sw.field) in sw.values and list(sw.values) == sorted(sw.values)
 
 
-def test_measure_runs_in_processes_equals_here_and_runs_each_once():
+def test_measure_runs_asks_each_run_once_and_a_path_once(monkeypatch):
+    """Runs asked for twice (or for fewer seeds) run once; a path runs one seed whatever is asked; every request
+    gets its seeds' values in seed order."""
+    from underactuated_os.studies.paper import sensitivity
+
+    calls = []
+
+    def fake(job):
+        calls.append(job)
+        return 1e-3 * job[1].seed + (0.5 if job[0] == "fig10a" else 0.0)
+
+    monkeypatch.setattr(sensitivity, "_one_run", fake)
+    b = with_value(ASSUMPTIONS, "active_stribeck_rad_s", 0.003)
+    out = measure_runs([("fig6b", ASSUMPTIONS, 3), ("fig6b", ASSUMPTIONS, 1), ("fig6b", b, 2),
+                        ("fig10a", ASSUMPTIONS, 5)], workers=1)
+    assert len(calls) == 3 + 2 + 1 and len(set(calls)) == len(calls)
+    assert out[("fig6b", ASSUMPTIONS)] == [0.0, 1e-3, 2e-3] and out[("fig6b", b)] == [0.0, 1e-3]
+    assert out[("fig10a", ASSUMPTIONS)] == [0.5]
+    assert calls[0][0] == "fig10a"  # the long path runs first
+
+
+def test_measure_runs_in_processes_equals_here():
     a = dataclasses.replace(ASSUMPTIONS, torque_noise_std_N_m=0.0)
     b = with_value(a, "active_stribeck_rad_s", 0.003)
-    requests = [("fig6b", a, 2), ("fig6b", a, 1), ("fig6b", b, 1)]
+    requests = [("fig6b", a, 1), ("fig6b", b, 1)]
     here = measure_runs(requests, workers=1)
-    pool = measure_runs(requests, workers=2)
-    assert here == pool and set(here) == {("fig6b", a), ("fig6b", b)}
-    assert len(here[("fig6b", a)]) == 2 and len(here[("fig6b", b)]) == 1
-    assert here[("fig6b", a)][0] == here[("fig6b", a)][1]  # no torque noise: the seed changes nothing
-    assert here[("fig6b", a)][0] != here[("fig6b", b)][0]
+    assert measure_runs(requests, workers=2) == here
+    assert here[("fig6b", a)][0] != here[("fig6b", b)][0] > 0
 
 
 def test_sets_table_marks_entries_outside_the_factor():
