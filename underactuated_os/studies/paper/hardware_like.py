@@ -288,8 +288,9 @@ PAPER_FACTS: tuple[PaperFact, ...] = (
     PaperFact("final passive velocity", "the final velocity of the passive components is generally not zero; in the "
               "experiments the passive joints were forced to stop with the brake (the instant is not given)",
               "Sec. II-C", "steps run with the brake released (joint 2's friction stops it); stopping it with the "
-              "brake is measured (`release_and_stop.braked_step`, not in the main job): braked after the "
-              "convergence the error is the unbraked run's, braked during it the error of that instant"),
+              "brake is measured (`release_and_stop.braked_step`, not in the main job): braked during the "
+              "convergence the error of that instant stays, braked while joint 1 hunts it depends on the hunt's "
+              "phase at the brake's instant"),
 )
 """What the paper states about its arm and its measurements (each with its place), beside what our runs use: the
 paper gives no resolution, friction, delay or gain value, so those stay stated assumptions."""
