@@ -15,12 +15,17 @@ torque noise's seed), a step's error at each sampled value is the median over :d
 nominal assumptions its distribution over :data:`DISTRIBUTION_SEEDS` seeds is reported (:func:`seed_distribution`):
 the paper's single measurement is compared with that distribution (where it falls in it), not with one run.
 
-:func:`run_sensitivity` runs it (``uos reproduce --budget sweep``, several minutes: not the default job).
+The named assumption sets of :data:`~.hardware_like.ASSUMPTION_SETS` (the first set, each feature added later
+alone, both) run too, for :func:`sets_markdown`'s table of which feature moves which entry.
+
+:func:`run_sensitivity` runs it all, in one process per CPU (``uos reproduce --budget sweep``: about 15 min on 2
+cores, not the default job).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -122,7 +127,10 @@ def with_value(assumptions: HardwareAssumptions, field: str, value: float) -> Ha
     return dataclasses.replace(assumptions, **{field: float(value)})
 
 
-_MODEL: list[Robot] = []
+@functools.cache
+def _arm() -> Robot:
+    """The arai2dof model, loaded once per process."""
+    return load_robot("arai2dof")
 
 
 def _one_run(job: tuple[str, HardwareAssumptions]) -> float:
@@ -130,10 +138,8 @@ def _one_run(job: tuple[str, HardwareAssumptions]) -> float:
     dynamic singularity: a slow pole lets the arm wander far from the step's posture).
     """
     key, assumptions = job
-    if not _MODEL:
-        _MODEL.append(load_robot("arai2dof"))
     try:
-        return float(run_hardware_like(key, EFFECTS, model=_MODEL[0], assumptions=assumptions)[0]["measured_m"])
+        return float(run_hardware_like(key, EFFECTS, model=_arm(), assumptions=assumptions)[0]["measured_m"])
     except UnderactuatedError:
         return float("nan")
 
