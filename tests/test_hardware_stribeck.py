@@ -148,3 +148,20 @@ def test_sensitivity_figure_labels_no_two_ticks_too_close():
     assert spaced_ticks([1, 2, 3, 5, 8, 20]) == [1.0, 2.0, 5.0, 8.0, 20.0]
     assert spaced_ticks([7, 10, 20, 30]) == [7.0, 10.0, 20.0, 30.0]  # already apart: all kept
     assert spaced_ticks([5.0, 2.0]) == [2.0, 5.0]
+
+
+def test_summary_says_which_assumptions_were_picked_for_the_match():
+    from underactuated_os.studies.paper.budget_report import budget_markdown
+
+    def md(assumptions):
+        entry = {"paper_m": 0.14e-3, "metric": "steady error", "ratio_to_paper": 2.0, "match": "m.",
+                 "all": {"measured_m": 0.28e-3, "true_m": 0.26e-3}, "budget": {"friction": {"measured_m": 0.3e-3,
+                                                                                         "true_m": 0.3e-3}}}
+        budget = {"assumptions": assumptions.to_json(), "full_budget": False, "note": "n",
+                  "experiments": {"fig6a": entry}}
+        return "\n".join(budget_markdown(budget)).split("### What the paper says")[0]  # the facts: the main set
+
+    assert "were picked inside the region where every entry lands within a factor 3" in md(ASSUMPTIONS)
+    assert "Stribeck velocity of 5 mrad/s" in md(ASSUMPTIONS)
+    first = md(FIRST_ASSUMPTIONS)  # a set whose values were not picked for the match says nothing of the kind
+    assert "were picked" not in first and "Stribeck velocity of" not in first

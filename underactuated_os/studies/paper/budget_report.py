@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ...simulation import SimulationLog
 from .budget import run_budget
-from .hardware_like import EFFECTS, PAPER_FACTS
+from .hardware_like import ASSUMPTIONS, CHOSEN_FOR_THE_MATCH, EFFECTS, PAPER_FACTS
 from .sensitivity import run_sensitivity, sets_markdown
 
 __all__ = ["budget_markdown", "budget_progress_line", "run_main_job_budget"]
@@ -65,7 +65,7 @@ def budget_markdown(budget: dict) -> list[str]:
         f"commanded {a['brake_release_anticipation_s'] * 1e3:g} ms before the planned path start (the "
         "brake's nominal delay: an experimenter who knows it is slow anticipates it); torque noise "
         f"{a['torque_noise_std_N_m']:g} N m (std per period) and a {a['torque_time_constant_s'] * 1e3:g} ms torque "
-        f"lag on joint 1. {budget['note'].capitalize()}.", "",
+        f"lag on joint 1. {budget['note'].capitalize()}." + _chosen_text(a), "",
         "Errors as the arm's encoders measure them (the paper's measure; the true error, from the true joint angles, "
         "in brackets). Steps: max |x_d - x| over the last 1 s of the run (with friction and quantized readings the "
         "arm hunts in a slow stick-slip cycle); paths: the largest normal deviation after release. A step's "
@@ -101,6 +101,18 @@ def budget_markdown(budget: dict) -> list[str]:
     lines += _sensitivity_markdown(budget.get("sensitivity"))
     lines += _facts_markdown()
     return lines
+
+
+def _chosen_text(a: Mapping) -> str:
+    """The sentence that says which of the assumptions were picked for the match, when they are the main set's."""
+    main = ASSUMPTIONS.to_json()
+    if any(a.get(f) != main[f] for f in CHOSEN_FOR_THE_MATCH):
+        return ""
+    return (" Four of these, joint 1's breakaway and sliding levels and its Stribeck velocity and joint 2's encoder, "
+            "were picked inside the region where every entry lands within a factor 3 of the paper's number: they are "
+            "informed by the paper's numbers, not predictions of them; the first set, from the physics alone (no "
+            "Stribeck drop, 1 / 1.3 N m, 4000 counts/rev), left fig6a, payload6a and fig10a outside (`uos reproduce "
+            "--budget sweep` runs both sets and sweeps each assumption; `hardware_like.py` gives the region).")
 
 
 def _draw_text(x: dict) -> str:

@@ -49,8 +49,8 @@ from dataclasses import asdict, dataclass, replace
 from ...model import DryFriction, Robot
 from ...simulation import Encoder, Hardware, Motor
 
-__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "EFFECTS", "FIRST_ASSUMPTIONS", "PAPER_FACTS", "HardwareAssumptions",
-           "PaperFact", "RunEffects"]
+__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "CHOSEN_FOR_THE_MATCH", "EFFECTS", "FIRST_ASSUMPTIONS", "PAPER_FACTS",
+           "HardwareAssumptions", "PaperFact", "RunEffects"]
 
 EFFECTS = ("encoders", "friction", "brake_delay", "torque_noise", "torque_lag")
 """The effects of the error budget, each switched on alone and then all together."""
@@ -236,6 +236,10 @@ FIRST_ASSUMPTIONS = replace(ASSUMPTIONS, joint2_encoder_counts_per_rev=4000, act
                             active_static_N_m=1.3, active_stribeck_rad_s=0.0)
 """The first set, from the physics alone (see the module doc): joint 1's friction 1 / 1.3 N m dropping at breakaway,
 joint 2's encoder 4000 counts/rev; every other assumption as :data:`ASSUMPTIONS`."""
+CHOSEN_FOR_THE_MATCH = ("active_static_N_m", "active_coulomb_N_m", "active_stribeck_rad_s",
+                        "joint2_encoder_counts_per_rev")
+"""The fields of :data:`ASSUMPTIONS` whose values were picked inside the region where every entry lands within 3x
+of the paper's numbers (the module doc): informed by those numbers, not predictions of them."""
 ASSUMPTION_SETS: dict[str, HardwareAssumptions] = {
     "first set": FIRST_ASSUMPTIONS,
     "+ Stribeck friction": replace(FIRST_ASSUMPTIONS, active_coulomb_N_m=ASSUMPTIONS.active_coulomb_N_m,
