@@ -50,6 +50,6 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--quiet", action="store_true", help="no progress bar on stderr (it is drawn only on a terminal)")
     s.add_argument("--budget", choices=("fast", "full", "sweep", "off"), default="fast",
                    help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
-                        "every effect alone (full), full and the sensitivity sweeps of the assumptions (sweep, several "
-                        "minutes), or none (off)")
+                        "every effect alone (full), full and the sensitivity sweeps of the assumptions with the "
+                        "assumption sets' table (sweep, about 15 min on 2 cores), or none (off)")
     s.set_defaults(func=_cmd_reproduce)
