@@ -133,9 +133,13 @@ def test_match_sentence_of_a_hunting_step_names_the_drop_not_a_proportional_leve
     entry = {"paper_m": 0.14e-3, "all": {"measured_m": 0.28e-3, "true_m": 0.26e-3},
              "budget": {"encoders": {"measured_m": 0.04e-3}, "friction": {"measured_m": 0.32e-3}}}
     s = match_sentence("fig6a", entry)
-    assert "hunts" in s and "(1 - 0.5 = 0.5 N m)" in s and "5 mrad/s" in s and "would be about" not in s
+    assert "hunts" in s and "(1 - 0.5 = 0.5 N m over a Stribeck velocity of 5 mrad/s)" in s
+    assert "would be about" not in s and "run's length" in s
     first = match_sentence("fig6a", entry, FIRST_ASSUMPTIONS)  # no Stribeck drop: the proportional guess
-    assert "hunts" not in first and "would be about 0.438 N m" in first or "would be about 0.437 N m" in first
+    assert "hunts" not in first and "would be about 0.437 N m (we assume 1)" in first
+    # a Stribeck velocity with no drop (breakaway = sliding) is no hunt on a drop either
+    flat = dataclasses.replace(ASSUMPTIONS, active_coulomb_N_m=1.0, active_static_N_m=1.0)
+    assert "hunts" not in match_sentence("fig6a", entry, flat)
     path = {**entry, "paper_m": 0.29e-3, "all": {"measured_m": 0.7e-3, "true_m": 0.66e-3},
             "budget": {"friction": {"measured_m": 0.75e-3}}}
     assert "sliding (Coulomb) friction would be about 0.193 N m (we assume 0.5)" in match_sentence("fig10a", path)
@@ -161,7 +165,19 @@ def test_summary_says_which_assumptions_were_picked_for_the_match():
                   "experiments": {"fig6a": entry}}
         return "\n".join(budget_markdown(budget)).split("### What the paper says")[0]  # the facts: the main set
 
-    assert "were picked inside the region where every entry lands within a factor 3" in md(ASSUMPTIONS)
+    assert "were picked, after a search, inside the region where every entry lands within a factor 3" in md(ASSUMPTIONS)
     assert "Stribeck velocity of 5 mrad/s" in md(ASSUMPTIONS)
     first = md(FIRST_ASSUMPTIONS)  # a set whose values were not picked for the match says nothing of the kind
     assert "were picked" not in first and "Stribeck velocity of" not in first
+
+
+def test_the_step_run_length_is_an_assumption(arai):
+    """A step's run lasts ``step_duration_s`` and its error is taken over that run's last second."""
+    from underactuated_os.studies.paper.budget import run_hardware_like
+
+    a = dataclasses.replace(ASSUMPTIONS, step_duration_s=1.2)
+    numbers, log = run_hardware_like("fig6b", ("friction",), assumptions=a, model=arai)
+    assert log.t[-1] == pytest.approx(1.2, abs=1e-12) and len(log.t) == 601  # 0 to 1.2 s at 2 ms
+    window = log.t >= log.t[-1] - 1.0 - 1e-12
+    assert numbers["measured_m"] == float(np.abs(log.error[window, 0]).max())
+    assert any(sw.field == "step_duration_s" and sw.kinds == ("step",) and 3.0 in sw.values for sw in SWEEPS)

@@ -78,7 +78,7 @@ def test_reproduce_numbers(reproduction):
 
 def test_hardware_like_budget_beside_the_paper(reproduction):
     """The main job's hardware-like runs: each with its budget, within 3x of the paper's number or listed with why."""
-    from underactuated_os.studies.paper.budget import BUDGET_KEYS, OUTSIDE_FACTOR_3
+    from underactuated_os.studies.paper.budget import BUDGET_KEYS
     from underactuated_os.studies.paper.hardware_like import ASSUMPTIONS
 
     tmp_path, _, _ = reproduction
@@ -89,9 +89,9 @@ def test_hardware_like_budget_beside_the_paper(reproduction):
     for key, e in hw["experiments"].items():
         assert e["budget"] and "encoders" in e["budget"] and (tmp_path / e["plot"]).stat().st_size > 10_000
         assert e["all"]["measured_m"] > 1e-6  # far above the nominal runs' 1e-7 mm
-        inside = 1 / 3 <= e["all"]["measured_m"] / e["paper_m"] <= 3
-        assert inside == (key not in OUTSIDE_FACTOR_3), (key, e["ratio_to_paper"])
-        assert inside or e["why_outside_factor_3"] == OUTSIDE_FACTOR_3[key]
+        inside = 1 / 3 <= e["all"]["measured_m"] / e["paper_m"] <= 3  # every entry, under the 3 s step runs
+        assert inside and e["within_factor_3"], (key, e["ratio_to_paper"])
     md = (tmp_path / "summary.md").read_text()
     assert "Hardware-like runs and their error budget" in md and "0.14 mm" in md and "0.72 mm" in md
+    assert "were picked, after a search, inside the region" in md  # the match was chosen for, and it says so
     assert (tmp_path / hw["budget_plot"]).stat().st_size > 10_000

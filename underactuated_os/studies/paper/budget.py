@@ -37,7 +37,7 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "OUTSIDE_FACTOR_3", "kind_of", "match_sentence", "paper_number_m",
+__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "kind_of", "match_sentence", "paper_number_m",
            "run_budget", "run_hardware_like"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
@@ -52,16 +52,10 @@ HARDWARE_STEADY_WINDOW_S = 1.0
 runs' 0.2 s, because with dry friction and quantized readings the arm does not converge but hunts in a slow
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
-OUTSIDE_FACTOR_3: dict[str, str] = {}
-"""The entries that do not land within a factor 3 of the paper's numbers with the assumptions of
-:mod:`.hardware_like`, and why (no value is bent to make them): none with :data:`~.hardware_like.ASSUMPTIONS`
-(the first set's three, fig6a, payload6a and fig10a, and why they stayed out, are in that module's doc; ``uos
-reproduce --budget sweep`` runs :data:`~.hardware_like.ASSUMPTION_SETS`). A set of one's own that leaves an entry
-outside is reported as such, without a reason."""
 SEEDS = 3
-"""Torque-noise seeds of the all-effects run: where a frictional arm comes to rest within its encoders' cells is a
-draw (one run can stop at 0.003 mm where the next stops at 0.2 mm); the budget reports the median run and the
-range."""
+"""Torque-noise seeds of the all-effects run: where a frictional arm stands in its stick-slip hunt in the last
+second is a draw (with the first set one run stopped at 0.003 mm where the next stopped at 0.2 mm); the budget
+reports the median run and the range."""
 PATH_DURATION_S = 6.0
 """Longest path run [s], as the nominal runs': each stops at its path's end (lambda > 1)."""
 
@@ -82,7 +76,7 @@ def _step_run(key: str, effects, assumptions: HardwareAssumptions, model: Robot)
     s = setup_experiment(key, robot=model, pole_rad_s=assumptions.pole_rad_s)
     run = assumptions.effects(model, effects)
     s.plant = run.plant(s.plant)
-    log = s.simulate(hardware=run.hardware)
+    log = s.simulate(hardware=run.hardware, duration=assumptions.step_duration_s)
     return steady_errors(log, model, s.experiment.active), log
 
 
@@ -161,14 +155,15 @@ def match_sentence(key: str, entry: dict, assumptions: HardwareAssumptions = ASS
     alone = entry["budget"][dom]["measured_m"]
     head = f"{ours * 1e3:.3g} mm against the paper's {paper * 1e3:.3g} mm (x {ours / paper:.2g}); "
     a = assumptions
-    if dom == "friction" and kind_of(key) == "step" and a.active_stribeck_rad_s > 0:
-        drop = a.active_static_N_m - a.active_coulomb_N_m
+    drop = a.active_static_N_m - a.active_coulomb_N_m
+    if dom == "friction" and kind_of(key) == "step" and a.active_stribeck_rad_s > 0 and drop > 0:
         return (head + f"the level is set by friction ({alone * 1e3:.3g} mm alone): the integral loop hunts in a "
-                "stick-slip cycle whose amplitude grows with joint 1's drop from its breakaway to its sliding level "
-                f"({a.active_static_N_m:g} - {a.active_coulomb_N_m:g} = {drop:.3g} N m) and shrinks as a faster "
-                f"Stribeck velocity (we assume {a.active_stribeck_rad_s * 1e3:g} mrad/s) spreads the drop out, so it "
-                "does not scale with one level (`uos reproduce --budget sweep` measures the sliding level, the "
-                "breakaway and the Stribeck velocity with every effect on).")
+                "stick-slip cycle, slower than the 1 s window, on joint 1's drop from its breakaway to its sliding "
+                f"level ({a.active_static_N_m:g} - {a.active_coulomb_N_m:g} = {drop:.3g} N m over a Stribeck "
+                f"velocity of {a.active_stribeck_rad_s * 1e3:g} mrad/s), so the error is where the hunt stands in "
+                "that window: it scales with no one level, and it changes with the run's length (`uos reproduce "
+                "--budget sweep` measures the breakaway, the sliding level, the Stribeck velocity and the run's "
+                "length with every effect on).")
     if not alone > 0 or (alone > paper) != (ours > paper):
         side = "below" if ours < paper else "above"
         return (head + f"the largest effect alone is {dom.replace('_', ' ')} ({alone * 1e3:.3g} mm alone), "
@@ -247,8 +242,6 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
         entry["dominant_effect"] = _dominant(budget)
         entry["match"] = match_sentence(key, entry, assumptions)
         entry["within_factor_3"] = bool(1 / 3 <= entry["ratio_to_paper"] <= 3)
-        if not entry["within_factor_3"] and key in OUTSIDE_FACTOR_3:
-            entry["why_outside_factor_3"] = OUTSIDE_FACTOR_3[key]
         if out is not None:
             entry["plot"] = _plot(out, key, log, model, (nominal_logs or {}).get(key))
         result["experiments"][key] = entry

@@ -10,7 +10,14 @@ from pathlib import Path
 
 from ...simulation import SimulationLog
 from .budget import run_budget
-from .hardware_like import ASSUMPTIONS, CHOSEN_FOR_THE_MATCH, EFFECTS, PAPER_FACTS
+from .hardware_like import (
+    ASSUMPTIONS,
+    CHOSEN_FOR_THE_MATCH,
+    EFFECTS,
+    FIRST_ASSUMPTIONS,
+    FIRST_SET_OUTSIDE,
+    PAPER_FACTS,
+)
 from .sensitivity import run_sensitivity, sets_markdown
 
 __all__ = ["budget_markdown", "budget_progress_line", "run_main_job_budget"]
@@ -90,11 +97,11 @@ def budget_markdown(budget: dict) -> list[str]:
             + f" | {x['ratio_to_paper']:.2g} | " + " | ".join(cells)
             + (f" | [{x['plot']}]({x['plot']}) |" if x.get("plot") else " | - |"))
     lines += ["", "What is compared: the paper reports one run per entry. For a step we compare it with the median "
-              "of our seeds' runs (their range beside it): where a frictional arm stops inside an encoder cell is a "
-              "draw, and a single run of ours could sit anywhere in that range.", ""]
+              "of our seeds' runs (their range beside it): where a frictional arm stands in its stick-slip hunt "
+              "inside the window is a draw, and a single run of ours could sit anywhere in that range.", ""]
     lines += [f"- `{key}`: {x['match']}" + _draw_text(x)
-              + (f" Outside a factor 3 of the paper: {x['why_outside_factor_3']}." if x.get("why_outside_factor_3")
-                 else "") for key, x in budget["experiments"].items()]
+              + ("" if x.get("within_factor_3", True) else " Outside a factor 3 of the paper.")
+              for key, x in budget["experiments"].items()]
     if budget.get("budget_plot"):
         lines += ["", f"The budget as bars: [{budget['budget_plot']}]({budget['budget_plot']})."]
     lines.append("")
@@ -108,11 +115,14 @@ def _chosen_text(a: Mapping) -> str:
     main = ASSUMPTIONS.to_json()
     if any(a.get(f) != main[f] for f in CHOSEN_FOR_THE_MATCH):
         return ""
+    f = FIRST_ASSUMPTIONS
     return (" Four of these, joint 1's breakaway and sliding levels and its Stribeck velocity and joint 2's encoder, "
-            "were picked inside the region where every entry lands within a factor 3 of the paper's number: they are "
-            "informed by the paper's numbers, not predictions of them; the first set, from the physics alone (no "
-            "Stribeck drop, 1 / 1.3 N m, 4000 counts/rev), left fig6a, payload6a and fig10a outside (`uos reproduce "
-            "--budget sweep` runs both sets and sweeps each assumption; `hardware_like.py` gives the region).")
+            "were picked, after a search, inside the region where every entry lands within a factor 3 of the "
+            "paper's number: they are informed by the paper's numbers, not predictions of them, and the region is "
+            "narrow (`hardware_like.py` says how narrow); the first set, from the physics alone (joint 1's "
+            f"{f.active_static_N_m:g} / {f.active_coulomb_N_m:g} N m with no Stribeck drop, joint 2's "
+            f"{f.joint2_encoder_counts_per_rev} counts/rev), left {', '.join(FIRST_SET_OUTSIDE)} outside (`uos "
+            "reproduce --budget sweep` runs the assumption sets and sweeps each assumption).")
 
 
 def _draw_text(x: dict) -> str:

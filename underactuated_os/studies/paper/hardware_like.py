@@ -49,8 +49,8 @@ from dataclasses import asdict, dataclass, replace
 from ...model import DryFriction, Robot
 from ...simulation import Encoder, Hardware, Motor
 
-__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "CHOSEN_FOR_THE_MATCH", "EFFECTS", "FIRST_ASSUMPTIONS", "PAPER_FACTS",
-           "HardwareAssumptions", "PaperFact", "RunEffects"]
+__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "CHOSEN_FOR_THE_MATCH", "EFFECTS", "FIRST_ASSUMPTIONS",
+           "FIRST_SET_OUTSIDE", "PAPER_FACTS", "HardwareAssumptions", "PaperFact", "RunEffects"]
 
 EFFECTS = ("encoders", "friction", "brake_delay", "torque_noise", "torque_lag")
 """The effects of the error budget, each switched on alone and then all together."""
@@ -68,9 +68,10 @@ class HardwareAssumptions:
             motor, so joint 1 reads 4000 x 100 counts per revolution, 16 urad).
         joint2_encoder_counts_per_rev: counts per revolution of joint 2's encoder [counts]: directly on the passive
             joint's shaft (no gear there: it has no motor), so its resolution is the encoder's own; the passive
-            angle enters every row of the law, and an experimenter would fit there the finest encoder of the period,
-            a 4096-line one read in quadrature: 16384 counts per revolution (0.38 mrad, 0.12 mm at the 0.3 m link's
-            end). (The first set had the motor's 1000-line encoder there: 4000 counts, 0.47 mm.)
+            angle enters every row of the law, and an experimenter would fit there a common high-resolution
+            encoder of the period, a 4096-line one read in quadrature: 16384 counts per revolution (0.38 mrad,
+            0.12 mm at the 0.3 m link's end); picked for the match. (The first set had the motor's 1000-line encoder
+            there: 4000 counts, 0.47 mm.)
         velocity_estimate: the joint velocities are the backward differences of the readings over one period (the
             1993 controllers differentiated encoder counts; no observer is reported): ``"difference"``; or
             ``"filtered"`` / ``"observer"`` (:class:`~underactuated_os.simulation.Encoder`'s estimates), with the
@@ -79,15 +80,17 @@ class HardwareAssumptions:
             with that estimate only; 0 with the difference).
         velocity_observer_time_constant_s: the time constant of the double pole of ``"observer"`` (an alpha-beta
             tracker of the readings) [s] (used with that estimate only; 0 with the difference).
-        active_coulomb_N_m: joint 1's sliding friction at speed, at the joint [N m]: a 100:1 harmonic drive of
-            this size starts at about 1 N m at the output (a few N cm at its input, catalogue order) and, once it
-            turns faster than its Stribeck velocity, its dry part falls to about half (the rest of its running
-            torque rises with speed: the viscous D1 of Table I): 0.5 N m.
-        active_static_N_m: joint 1's breakaway friction [N m]: the drive's starting torque, 1 N m at the output.
+        active_coulomb_N_m: joint 1's sliding friction at speed, at the joint [N m]: 0.5 N m, half the
+            breakaway. Picked for the match (the module doc), not derived: a drive's friction falling from its
+            breakaway as it speeds up is the Stribeck curve it is known for, but the paper gives no level, and the
+            first set's guess (sliding 1 N m, breakaway 30 % above) left three entries outside.
+        active_static_N_m: joint 1's breakaway friction [N m]: the drive's starting torque at the output, 1 N m
+            (of the order of 1 N cm at the input of a 100:1 drive of this size); picked for the match too.
         active_stribeck_rad_s: joint 1's Stribeck velocity at the joint [rad/s]: the speed over which the friction
             falls from its breakaway to its sliding level (:class:`~underactuated_os.model.DryFriction`), 5 mrad/s
-            at the joint, 0.5 rad/s (5 rpm) at the motor: the mixed-lubrication range of a greased gear mesh; 0
-            is the first set's abrupt drop at breakaway.
+            at the joint, 0.5 rad/s (5 rpm) at the motor, an order credible for a greased gear mesh's mixed
+            lubrication; picked for the match (3 and 8 mrad/s each leave fig6a outside). 0 is the first set's
+            abrupt drop at breakaway.
         passive_coulomb_N_m: joint 2's sliding friction [N m]: its bearings and the released brake's drag; the
             paper calls the passive joint's friction negligibly small and Table I gives none, so a small level:
             0.01 N m (a pair of preloaded ball bearings of this size: a few mN m; a released brake's residual
@@ -112,6 +115,10 @@ class HardwareAssumptions:
             says only that the gains give a triple root (Sec. V-B) and gives no gain for the path law (eq. (22)); the
             nominal runs' 10 rad/s (a 5 cm step settles in about 1 s with a peak torque of about 30 N m, within what
             a 100:1 harmonic drive of this size delivers).
+        step_duration_s: the length of a step's run [s], over whose last second its steady error is taken: the
+            nominal runs' 3 s. The paper gives the instant of its "error after the convergence" no more than its
+            run length, and with dry friction the arm hunts in a stick-slip cycle slower than that second, so the
+            number depends on it (:mod:`.sensitivity` sweeps it, 3-10 s).
         seed: the torque noise's seed.
     """
 
@@ -132,6 +139,7 @@ class HardwareAssumptions:
     torque_noise_std_N_m: float = 0.05
     torque_time_constant_s: float = 0.001
     pole_rad_s: float = 10.0
+    step_duration_s: float = 3.0
     seed: int = 0
 
     def to_json(self) -> dict:
@@ -236,6 +244,8 @@ FIRST_ASSUMPTIONS = replace(ASSUMPTIONS, joint2_encoder_counts_per_rev=4000, act
                             active_static_N_m=1.3, active_stribeck_rad_s=0.0)
 """The first set, from the physics alone (see the module doc): joint 1's friction 1 / 1.3 N m dropping at breakaway,
 joint 2's encoder 4000 counts/rev; every other assumption as :data:`ASSUMPTIONS`."""
+FIRST_SET_OUTSIDE = ("fig6a", "payload6a", "fig10a")
+"""The entries the first set left outside a factor 3 of the paper's numbers (``--budget sweep``'s sets table)."""
 CHOSEN_FOR_THE_MATCH = ("active_static_N_m", "active_coulomb_N_m", "active_stribeck_rad_s",
                         "joint2_encoder_counts_per_rev")
 """The fields of :data:`ASSUMPTIONS` whose values were picked inside the region where every entry lands within 3x

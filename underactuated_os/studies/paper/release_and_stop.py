@@ -12,8 +12,8 @@ steps' stop with the brake (Sec. II-C), measured on the hardware-like plant of :
   (:class:`BrakeWhenSettled`); after it locks the active joint holds where it was. Its steady error is measured as
   the budget's (over the last second, from the encoders).
 
-Neither is part of the main job: they measure what the assumptions of :mod:`.hardware_like` would change, and their
-numbers are quoted in :data:`~.budget.OUTSIDE_FACTOR_3`'s reasons.
+Neither is part of the main job: they measure what the assumptions of :mod:`.hardware_like` would change (the
+issue's notes quote their numbers).
 """
 
 from __future__ import annotations

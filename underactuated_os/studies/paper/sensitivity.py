@@ -1,11 +1,12 @@
 r"""What would have to be true of the hardware for each hardware-like entry to match the paper, as numbers.
 
 For every entry of :data:`~.budget.BUDGET_KEYS`, each assumption that sets its level (:data:`SWEEPS`: joint 1's
-Coulomb friction, joint 2's encoder resolution, the brake's true release delay (against the fixed
-anticipation of its nominal one), the pole the paper does not give, and
-the velocity estimate, which the paper does not give either: a low-pass on the differences or an observer, by
+sliding and breakaway friction and its Stribeck velocity, joint 2's encoder resolution, a step's run length, the
+brake's true release delay (against the fixed anticipation of its nominal one), the pole the paper does not give,
+and the velocity estimate, which the paper does not give either: a low-pass on the differences or an observer, by
 their time constant, 0 being the plain difference) is swept over its plausible range with every other assumption
-at :data:`~.hardware_like.ASSUMPTIONS`, all effects on.
+at :data:`~.hardware_like.ASSUMPTIONS`, all effects on: one-dimensional slices through that set, not a map of
+where the assumptions could lie together.
 Each sweep gives the measured error at each sampled value and the range of the assumption for which the entry lands
 within a factor 3 of the paper's number (:func:`factor_band`, interpolated log-log between samples; linear in
 the value for an axis that starts at 0, :attr:`Sweep.log_scale`).
@@ -86,6 +87,8 @@ SWEEPS: tuple[Sweep, ...] = (
     Sweep("active_stribeck_rad_s", "joint 1's Stribeck velocity", "mrad/s", 1e3,
           (0.001, 0.002, 0.003, 0.005, 0.008, 0.02), ("step",)),
     Sweep("joint2_encoder_counts_per_rev", "joint 2's encoder", "counts/rev", 1.0, (2000, 4000, 8192, 16384, 32768)),
+    Sweep("step_duration_s", "the step's run length (its error over the last second)", "s", 1.0,
+          (3.0, 4.0, 6.0, 10.0), ("step",)),
     Sweep("brake_release_delay_s", "the brake's true release delay (the release commanded its nominal delay early)",
           "ms", 1e3, (0.005, 0.01, 0.02, 0.04), ("path",)),
     Sweep("pole_rad_s", "the triple pole", "rad/s", 1.0, (7.0, 10.0, 20.0, 30.0)),
@@ -98,6 +101,7 @@ SWEEPS: tuple[Sweep, ...] = (
 friction at speed (0.1-1 N m at the output) with its breakaway kept, its breakaway (0.6-1.5 N m) and the speed over
 which the one falls to the other (the Stribeck velocity, 1-20 mrad/s at the joint; these two only for the steps: a
 path's joint 1 turns far faster), a 500- to 8192-line quadrature encoder on the passive joint (2000-32768 counts),
+the step's run length, over whose last second its error is taken (3-10 s: the paper gives no instant),
 an electromagnetic brake's release (5-40 ms), a triple pole from slow (7 rad/s) to as fast as a 2 ms loop
 with differentiated encoder counts allows (30 rad/s), and the velocity estimate of both joints: the backward
 difference (0), a first-order low-pass on it or an alpha-beta observer of the readings, each with a time constant of
@@ -253,7 +257,8 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
     """
     t_all = time.perf_counter()
     sets = ASSUMPTION_SETS if sets is None else sets
-    workers = (os.cpu_count() or 1) if workers is None else workers
+    if workers is None:  # the CPUs this process may run on
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     result: dict = {"factor": FACTOR, "sweep_seeds": sweep_seeds, "distribution_seeds": distribution_seeds,
                     "set_seeds": set_seeds, "experiments": {}, "sets": {}}
     requests: list[tuple[str, HardwareAssumptions, int]] = []
