@@ -155,7 +155,8 @@ class SpecError(UnderactuatedError, ValueError):
         self.path = path
         self.reason = reason
         super().__init__(f"Sidecar spec {path!r}: {reason}. Fix the file (keys: description, passive = [...], tip, "
-                         "plane, lock, [armature], [damping]).")
+                         "plane, lock, gravity = [gx, gy, gz], and per joint [armature], [damping], [friction], "
+                         "[static_friction], [stribeck_velocity], [friction_smoothing]).")
 
 
 class NonPhysicalModel(UnderactuatedError, ValueError):

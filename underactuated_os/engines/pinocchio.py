@@ -149,7 +149,8 @@ def _compiled_plant(robot: Robot, control_dt: float, substeps: int | None) -> Pi
     if robot.dry_friction is not None:
         joints = [robot.joint_names[i] for i in robot.dry_friction.joints]
         raise EngineError(f"the compiled engine has no dry friction, and {robot.name} has some on {joints}: use "
-                          "engine='pinocchio' (its stick-slip scheme), or load the robot with friction=0")
+                          "engine='pinocchio' (its stick-slip scheme), or load the robot with friction=0, "
+                          "static_friction=0 (and stribeck_velocity=0 if the sidecar sets one)")
     from .compiled import compile_plant
 
     return PinocchioPlant(robot, control_dt, substeps,

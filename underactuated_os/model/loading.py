@@ -149,6 +149,9 @@ def _read_spec(path: Path) -> dict:
                 raise SpecError(str(path), f"{key}.{j} = {val!r} is not a number")
             if not (np.isfinite(val) and val >= 0):
                 raise SpecError(str(path), f"{key}.{j} = {val!r} must be a finite number >= 0")
+            if key == "friction_smoothing" and val == 0:  # the smooth model divides by it
+                raise SpecError(str(path), f"{key}.{j} = {val!r} must be > 0 [rad/s] (the smooth friction model's "
+                                "velocity; default 0.01)")
     spec["_path"] = str(path)
     return spec
 

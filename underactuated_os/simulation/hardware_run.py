@@ -115,6 +115,7 @@ class HardwareRun:
         self.estimate: np.ndarray | None = None  # the observer's angles
         self.measurements.reset()
         self.commands.reset()
+        self.saturated_holds = np.zeros(self.plant.n_active, dtype=int)  # holds each motor's limit clipped
 
     # ------------------------------------------------------------------ measurements
     def read_encoders(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -162,7 +163,10 @@ class HardwareRun:
             applied = mean + noise
             if self.perturbation is not None:
                 applied = applied + np.asarray(self.perturbation(t + j * self.hold_dt), dtype=float)
-            applied = np.clip(applied, -self.limit, self.limit)
+            clipped = np.clip(applied, -self.limit, self.limit)
+            if clipped is not applied and np.any(clipped != applied):
+                self.saturated_holds += clipped != applied
+            applied = clipped
             physics.advance(applied, engaged)
             total += applied
         return total / self.holds
@@ -170,7 +174,8 @@ class HardwareRun:
     def meta(self) -> dict:
         """``log.meta["hardware"]``: the settings per joint, the holds per period and the reflected inertia."""
         return {**self.hardware.to_json(self.plant), "holds_per_period": int(self.holds),
-                "hold_dt_s": self.hold_dt}
+                "hold_dt_s": self.hold_dt, "ideal": False,
+                "motor_limit_saturated_holds": [int(n) for n in self.saturated_holds]}
 
 
 def hardware_plant(hw: HardwareRun | None, engine, plant: Robot, control_dt: float, substeps: int | None):

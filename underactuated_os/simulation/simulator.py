@@ -247,12 +247,15 @@ def simulate(
     log = SimulationLog.empty(plant, sup, N, {
         "control_dt_s": control_dt, "substeps": substeps, "duration_s": duration, "engine": physics.engine,
         "closed_loop_pole_rad_s": max(poles) if poles else None,
+        "gravity_m_s2": [float(g) for g in plant.model.gravity.linear],
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
         **physics.meta, **({} if pushed is None else {"disturbance": "held over each control period"})})
     if hw is not None:
         log.meta["hardware"] = hw.meta()
         log.tau_applied = np.full((N, plant.n_active), np.nan)
+    elif hardware is not None:  # ideal as given: recorded all the same, and said so
+        log.meta["hardware"] = {**hardware.to_json(plant), "ideal": True}
     monitor = LimitMonitor(plant)
     clip = None if limit is None else TorqueLimit(limit)
     engaged = bool(brakes.engaged)
@@ -341,20 +344,22 @@ def simulate(
                 raise SimulationError(f"The run diverged at t = {t + control_dt:.4f} s: {e}; "
                                       f"{divergence_cause(plant, sup, tau, out, control_dt)}") from e
     except (DynamicSingularityError, SimulationError) as e:
-        _finish_meta(log, monitor, count, physics)
+        _finish_meta(log, monitor, count, physics, hw)
         log.attach_to(e, float(i * control_dt), count)
         raise
-    _finish_meta(log, monitor, count, physics)
+    _finish_meta(log, monitor, count, physics, hw)
     return log.truncated(count) if count < N else log
 
 
-def _finish_meta(log: SimulationLog, monitor: LimitMonitor, count: int, physics: Plant) -> None:
-    """The engine's settings (the substeps it chose), the counts of saturated samples and of samples beyond a
-    velocity or position limit, into ``log.meta``.
+def _finish_meta(log: SimulationLog, monitor: LimitMonitor, count: int, physics: Plant, hw) -> None:
+    """The engine's settings (the substeps it chose), the counts of saturated samples (the command's limit) and of
+    samples beyond a velocity or position limit, and the holds each motor's own limit clipped, into ``log.meta``.
     """
     log.meta.update(physics.meta)
     log.meta["saturated_samples"] = int(np.count_nonzero(log.saturated[:count]))
     log.meta.update(monitor.meta())
+    if hw is not None:
+        log.meta["hardware"] = hw.meta()
 
 
 def _controllers(sup) -> list:

@@ -258,6 +258,12 @@ class StickSlip:
 
     @property
     def meta(self) -> dict:
-        """The events met, for ``log.meta``."""
+        """The frictional joints with their levels (Coulomb and static [N m], Stribeck velocity [rad/s]) and the
+        events met, for ``log.meta``.
+        """
+        f = self.friction
         return {"dry_friction_joints": [self.robot.joint_names[i] for i in self.joints],
+                "dry_friction": {self.robot.joint_names[i]: {
+                    "coulomb_N_m": float(f.coulomb_N_m[i]), "static_N_m": float(f.static_N_m[i]),
+                    "stribeck_rad_s": float(f.stribeck_rad_s[i])} for i in self.joints},
                 "stop_events": self.stop_events, "breakaway_events": self.breakaway_events}

@@ -74,6 +74,7 @@ def plot_scores(scores: dict, path: str | os.PathLike) -> Path:
         ax = AXES[c["axis"]]
         sev = np.array([ax.severity(s) for s in c["sizes"]])
         rel = sev / sev.max() if sev.max() > 0 else sev
+        rel = np.where(rel > 0, rel, np.nan)  # a size of 0 (the nominal) has no place on the log axis
         ok = [r if r is not None else np.nan for r in c["success_rate"]]
         d = [x * 1e3 if x is not None and x > 0 else np.nan for x in c["median_deviation_m"]]
         style = "-" if c["controller"] == "nominal" else "--"
@@ -81,8 +82,9 @@ def plot_scores(scores: dict, path: str | os.PathLike) -> Path:
         kw = {"color": colors[c["axis"]], "lw": 1.6, "ms": 4, "marker": mk, "linestyle": style}
         over.plot(rel, ok, label=f"{name} ({c['unit']})", **kw)
         dev.plot(rel, d, **kw)
+    any_positive = any(np.isfinite(line.get_xdata()).any() for line in over.get_lines())
     for a in (over, dev):
-        a.set_xscale("log")
+        a.set_xscale("log" if any_positive else "linear")  # every size 0: nothing to place on a log axis
         a.set_xlabel("size relative to the largest of its axis (1 / size for counts and torque limit)", fontsize=8)
         a.grid(alpha=0.3)
     over.set_ylabel("success rate")
@@ -104,7 +106,11 @@ def plot_scores(scores: dict, path: str | os.PathLike) -> Path:
             pane.plot(c["sizes"], ok, style, color=colors[a], lw=1.6, ms=4, label=c["controller"])
         sizes = sorted({s for c in curves.values() if c["axis"] == a for s in c["sizes"]})
         if AXES[a].worse_when == "smaller" or a in ("position_noise", "velocity_noise", "passive_friction"):
-            pane.set_xscale("log")
+            positive = [x for x in sizes if x > 0]
+            if len(positive) == len(sizes):
+                pane.set_xscale("log")
+            elif positive:  # a size of 0 among them: linear up to the smallest positive one
+                pane.set_xscale("symlog", linthresh=min(positive))
             pane.minorticks_off()
         pane.set_xticks(sizes, [format(s, "g") for s in sizes])
         if AXES[a].worse_when == "smaller":

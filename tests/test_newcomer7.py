@@ -1,0 +1,92 @@
+"""What a newcomer trying the hardware side hit (session 7): each test failed before its fix. A motor's own torque
+limit clipped without a word; a Hardware judged ideal left no trace in the log; a log did not say its gravity or
+friction levels; a robustness axis whose only size is 0 crashed the figure; a sidecar's zero friction smoothing
+failed far from the file, and its error listed half the keys; the compiled engine's fix did not remove the
+breakaway friction.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import underactuated_os as uos
+
+
+@pytest.fixture(scope="module")
+def step_case():
+    r = uos.load_robot("arai2dof")
+    c = uos.Cartesian(r, axes="xy")
+    ctrl = uos.OperationalSpaceController(r, c, ["y"], uos.PIDGains.triple_pole(10.0))
+    q0 = uos.inverse_kinematics(c, [0.4, 0.0], np.array([-0.84, 1.68]))
+    return r, ctrl, q0
+
+
+def test_a_motor_limit_that_clips_is_counted(step_case):
+    r, ctrl, q0 = step_case
+    log = uos.simulate(r, ctrl, q0, duration=0.5, reference=uos.Step([0.05]),
+                       hardware=uos.Hardware(motors=uos.Motor(torque_limit_N_m=1.0)))
+    hw = log.meta["hardware"]
+    assert hw["motors"]["joint1"]["torque_limit_N_m"] == 1.0 and not hw["ideal"]
+    clipped = int(np.count_nonzero(np.abs(log.tau[:-1, 0]) > 1.0))  # the command beyond the motor's limit
+    assert hw["motor_limit_saturated_holds"] == [clipped] and clipped > 200
+    assert np.nanmax(np.abs(log.tau_applied)) == 1.0
+    loose = uos.simulate(r, ctrl, q0, duration=0.5, reference=uos.Step([0.05]),
+                         hardware=uos.Hardware(motors=uos.Motor(torque_limit_N_m=1e3)))
+    assert loose.meta["hardware"]["motor_limit_saturated_holds"] == [0]
+
+
+def test_an_ideal_hardware_is_recorded_as_such(step_case):
+    r, ctrl, q0 = step_case
+    hw = uos.Hardware(motors=uos.Motor(gear_ratio=100), encoders=uos.Encoder(gear_ratio=100))
+    log = uos.simulate(r, ctrl, q0, duration=0.1, reference=uos.Step([0.05]), hardware=hw)
+    bare = uos.simulate(r, ctrl, q0, duration=0.1, reference=uos.Step([0.05]))
+    assert log.meta["hardware"]["ideal"] is True and log.meta["hardware"]["motors"]["joint1"]["gear_ratio"] == 100
+    np.testing.assert_array_equal(log.q, bare.q)  # the run is the run without hardware, bit for bit
+    assert "hardware" not in bare.meta
+
+
+def test_the_log_says_its_gravity_and_friction_levels(step_case):
+    _, _, q0 = step_case
+    r = uos.load_robot("arai2dof", gravity=[0.0, -1.62, 0.0], friction={"joint1": 0.3},
+                       static_friction={"joint1": 0.4}, stribeck_velocity={"joint1": 0.02})
+    c = uos.Cartesian(r, axes="xy")
+    ctrl = uos.OperationalSpaceController(r, c, ["y"], uos.PIDGains.triple_pole(10.0))
+    log = uos.simulate(r, ctrl, q0, duration=0.1, reference=uos.Step([0.05]))
+    assert log.meta["gravity_m_s2"] == [0.0, -1.62, 0.0]
+    assert log.meta["dry_friction"] == {"joint1": {"coulomb_N_m": 0.3, "static_N_m": 0.4, "stribeck_rad_s": 0.02}}
+
+
+def test_a_robustness_axis_of_size_zero_only_writes_its_figure(tmp_path):
+    out = tmp_path / "r"
+    run = subprocess.run([sys.executable, "-m", "underactuated_os", "robustness", "arai2dof", "--axes", "torque_noise",
+                          "--size", "torque_noise=0", "--n", "1", "--workers", "1", "--out", str(out)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert (out / "robustness.png").stat().st_size > 10_000 and "unexpected error" not in run.stderr
+
+
+def test_a_sidecar_zero_smoothing_is_refused_at_the_file(tmp_path):
+    src = uos.load_robot("arai2dof").urdf_path
+    p = tmp_path / "arm.urdf"
+    p.write_text(open(src).read())
+    (tmp_path / "arm.toml").write_text('passive = ["joint2"]\n[friction]\njoint1 = 0.1\n[friction_smoothing]\n'
+                                       'joint1 = 0\n')
+    with pytest.raises(uos.SpecError, match=r"friction_smoothing.joint1 = 0 must be > 0") as e:
+        uos.load_robot(p)
+    for key in ("[friction]", "[static_friction]", "[stribeck_velocity]", "[friction_smoothing]", "gravity"):
+        assert key in str(e.value)  # the fix lists every key the file may hold
+
+
+def test_the_compiled_engines_fix_names_the_breakaway_too(step_case):
+    _, _, q0 = step_case
+    r = uos.load_robot("arai2dof", friction={"joint1": 0.1}, static_friction={"joint1": 0.2})
+    c = uos.Cartesian(r, axes="xy")
+    ctrl = uos.OperationalSpaceController(r, c, ["y"], uos.PIDGains.triple_pole(10.0))
+    with pytest.raises(uos.UnderactuatedError, match="friction=0, static_friction=0"):
+        uos.simulate(r, ctrl, q0, duration=0.1, reference=uos.Step([0.05]), engine="compiled")
+    bare = uos.load_robot("arai2dof", friction=0, static_friction=0)  # what it says removes the dry friction
+    assert bare.dry_friction is None
