@@ -90,3 +90,20 @@ def test_the_compiled_engines_fix_names_the_breakaway_too(step_case):
         uos.simulate(r, ctrl, q0, duration=0.1, reference=uos.Step([0.05]), engine="compiled")
     bare = uos.load_robot("arai2dof", friction=0, static_friction=0)  # what it says removes the dry friction
     assert bare.dry_friction is None
+
+
+def test_a_perturbation_that_turns_nan_midway_is_named_with_its_time(step_case):
+    r, ctrl, q0 = step_case
+    hw = uos.Hardware(torque_perturbation=lambda t: np.array([np.nan if t > 0.1 else 0.0]))
+    with pytest.raises(uos.InvalidArgument, match=r"Hardware.torque_perturbation.*f\(0\.102\)"):
+        uos.simulate(r, ctrl, q0, duration=0.3, reference=uos.Step([0.05]), hardware=hw)
+
+
+def test_a_diverging_run_names_the_disturbance_before_the_gains(step_case):
+    r, ctrl, q0 = step_case
+    with pytest.raises(uos.SimulationError) as e:
+        uos.simulate(r, ctrl, q0, duration=0.3, reference=uos.Step([0.05]),
+                     disturbance=uos.Wrench("tip", force_N=[0.0, 1e12, 0.0]))
+    text = str(e.value)
+    assert "Fix: check the disturbance: they act on the plant beside the controller's torque" in text
+    assert "(error.log)" not in text

@@ -83,12 +83,7 @@ class HardwareRun:
         self.limit = np.array([np.inf if m.torque_limit_N_m is None else m.torque_limit_N_m for m in motors])
         self.perturbation = hardware.torque_perturbation
         if self.perturbation is not None:
-            first = np.asarray(self.perturbation(0.0), dtype=float)
-            if first.shape != (plant.n_active,) or not np.isfinite(first).all():
-                raise InvalidArgument("Hardware.torque_perturbation", f"f(0) = {first!r}", f"it must return "
-                                      f"{plant.n_active} finite torques [N m] (one per active joint "
-                                      f"{list(plant.active_joints)})", "Build the profile with n_joints = "
-                                      f"{plant.n_active}.")
+            self._perturbation_at(0.0)
         self.quantized = np.array([c is not None for c in counts])
         self.steps = encoder_steps(np.array([1.0 if c is None else c for c in counts]), plant.prismatic)
         modes = [e.velocity_estimate for e in encoders]
@@ -162,7 +157,7 @@ class HardwareRun:
             mean, self.tau = lag_hold(self.tau, cmd, self.time_constant, self.hold_dt)
             applied = mean + noise
             if self.perturbation is not None:
-                applied = applied + np.asarray(self.perturbation(t + j * self.hold_dt), dtype=float)
+                applied = applied + self._perturbation_at(t + j * self.hold_dt)
             clipped = np.clip(applied, -self.limit, self.limit)
             if clipped is not applied and np.any(clipped != applied):
                 self.saturated_holds += clipped != applied
@@ -170,6 +165,17 @@ class HardwareRun:
             physics.advance(applied, engaged)
             total += applied
         return total / self.holds
+
+    def _perturbation_at(self, t: float) -> np.ndarray:
+        """The torque perturbation's value at t [N m], checked: (r,) finite torques."""
+        value = np.asarray(self.perturbation(t), dtype=float)
+        r = self.plant.n_active
+        if value.shape != (r,) or not np.isfinite(value).all():
+            raise InvalidArgument("Hardware.torque_perturbation", f"f({t:.6g}) = {value!r}", f"it must return {r} "
+                                  f"finite torques [N m] at every instant (one per active joint "
+                                  f"{list(self.plant.active_joints)})", f"Build the profile with n_joints = {r}, "
+                                  "finite for every t of the run.")
+        return value
 
     def meta(self) -> dict:
         """``log.meta["hardware"]``: the settings per joint, the holds per period and the reflected inertia."""

@@ -342,7 +342,8 @@ def simulate(
                 raise e.at(t + control_dt) from e
             except SimulationError as e:
                 raise SimulationError(f"The run diverged at t = {t + control_dt:.4f} s: {e}; "
-                                      f"{divergence_cause(plant, sup, tau, out, control_dt)}") from e
+                                      f"{divergence_cause(plant, sup, tau, out, control_dt, _pushes(hw, pushed))}"
+                                      ) from e
     except (DynamicSingularityError, SimulationError) as e:
         _finish_meta(log, monitor, count, physics, hw)
         log.attach_to(e, float(i * control_dt), count)
@@ -366,10 +367,23 @@ def _controllers(sup) -> list:
     return list(sup.controllers()) if hasattr(sup, "controllers") else []
 
 
-def divergence_cause(plant: Robot, sup, tau, out, control_dt: float) -> str:
+def _pushes(hw, pushed) -> list[str]:
+    """The inputs of a run that act on the plant beside the controller's torque, named for a divergence's fix."""
+    out = []
+    if hw is not None and hw.noise_std.any():
+        out.append(f"the motors' torque noise (std {float(hw.noise_std.max()):.4g} N m)")
+    if hw is not None and hw.perturbation is not None:
+        out.append("the hardware's torque_perturbation")
+    if pushed is not None:
+        out.append("the disturbance")
+    return out
+
+
+def divergence_cause(plant: Robot, sup, tau, out, control_dt: float, pushes: list[str] | None = None) -> str:
     """What a diverging run's last period says of its cause, with the fix: the torque applied (against the URDF
     effort limits), the coupling measure (against the threshold), the closed loop's fastest pole (against the
-    control period).
+    control period), and the run's inputs that push the plant beside the controller (``pushes``: a torque noise,
+    a perturbation, a disturbance), named first.
     """
     tau = np.asarray(tau, dtype=float)
     parts = []
@@ -400,8 +414,10 @@ def divergence_cause(plant: Robot, sup, tau, out, control_dt: float) -> str:
         parts.append(f"the closed loop's fastest pole {max(poles):.4g} rad/s is fast for the control period "
                      f"(pole * control_dt = {max(poles) * control_dt:.3g} > 0.5)")
         fix.append("lower the gains or the control period")
+    if pushes:
+        fix.insert(0, f"check {' and '.join(pushes)}: they act on the plant beside the controller's torque")
     if not fix:
-        fix.append("check the reference and the gains; the run's log (error.log) holds the states up to here")
+        fix.append("check the reference and the gains; the error's .log attribute holds the run up to here")
     return "; ".join(parts) + ". Fix: " + "; or ".join(fix) + "."
 
 
