@@ -74,8 +74,10 @@ def budget_markdown(budget: dict) -> list[str]:
         f"{a['torque_noise_std_N_m']:g} N m (std per period) and a {a['torque_time_constant_s'] * 1e3:g} ms torque "
         f"lag on joint 1. {budget['note'].capitalize()}." + _chosen_text(a), "",
         "Errors as the arm's encoders measure them (the paper's measure; the true error, from the true joint angles, "
-        "in brackets). Steps: max |x_d - x| over the last 1 s of the run (with friction and quantized readings the "
-        "arm hunts in a slow stick-slip cycle); paths: the largest normal deviation after release. A step's "
+        f"in brackets). Steps: max |x_d - x| over the last 1 s of the {a.get('step_duration_s', 3.0):g} s run (with "
+        "friction and quantized readings the arm hunts in a stick-slip cycle slower than that second, so the number "
+        "is where the hunt stands then, and it changes with the run's length: `--budget sweep` sweeps it); paths: "
+        "the largest normal deviation after release. A step's "
         f"all-effects run is the median of {max(x['all'].get('seeds', 1) for x in budget['experiments'].values())} "
         "torque-noise seeds (range beside it). "
         + ("Every effect alone." if budget["full_budget"] else

@@ -10,29 +10,38 @@ paper gives about its arm and its measurements, with its section, beside what ou
 sensor resolution, friction level, brake delay or gain value, so none of those is the paper's (:mod:`.sensitivity`
 sweeps each over its plausible range).
 
-How the set was chosen, honestly: the first set (:data:`FIRST_ASSUMPTIONS`: joint 1's dry friction 1 / 1.3 N m with
+How the set was chosen, honestly. The first set (:data:`FIRST_ASSUMPTIONS`: joint 1's dry friction 1 / 1.3 N m with
 no Stribeck drop, joint 2's encoder 4000 counts/rev) came from the physics alone and left Fig. 6(a), the payload's
-6(a) and Fig. 10(a) outside a factor 3 of the paper's numbers: fig6a 0.031 mm (x 0.22) and payload6a 0.034 mm (x
-0.14), where with an abrupt drop at breakaway the integral drives the measured error down until the arm sticks at a
-point of joint 2's 0.47 mm cell that is a draw (12 seeds: median 0.010 mm, range 0.003-0.19 mm); fig10a 1.34 mm (x
-4.6), joint 1's 1 N m of sliding friction acting as a step disturbance on the path law from the release on (the
-launch and the brake were ruled out: :mod:`.release_and_stop`). Its sweeps showed that no single assumption over its
-plausible range moved all three: fig10a came within 3x only for a sliding friction of 0.1-0.54 N m, where fig6b
-needed 0.83-1.15 N m. Two physical features that first set lacked were then added, each plausible on its own: a
-harmonic drive's friction that falls from its breakaway level as the joint speeds up (the Stribeck curve: the
-drive's known low-speed behaviour, which makes an integral loop hunt), and a finer encoder on the passive joint.
-Their values were then picked inside the region where all six entries land within 3x (``uos reproduce --budget
-sweep``, each assumption varied alone, the others as here, a step's sample the median of 3 seeds): the breakaway 1 N
-m at the centre of its 0.89-1.12 N m, where the region is narrowest (the hunting's amplitude grows steeply with the
-drop: 1.2 N m leaves fig6a at 0.53 mm); the sliding level 0.5 N m near the centre of its 0.41-0.66 N m (fig6a below,
-fig10a above); the Stribeck velocity 5 mrad/s near the centre of its 3.2-7.1 mrad/s (8 mrad/s lets fig6a stick at
-0.025 mm again); the encoder 16384 counts, a standard size inside its >= 6900 counts (fig6b). The pole, not picked,
-leaves 9.6-13.6 rad/s. :data:`ASSUMPTION_SETS` gives each feature's share: with the Stribeck drop alone five
-entries are within 3x (fig6b goes out, to 3.8x: the encoder brings it back), with the finer encoder alone the same
-three as the first set's. So joint 1's breakaway and sliding
-levels, its Stribeck velocity and joint 2's resolution are informed by the paper's numbers, the rest is not; and
-over 12 seeds fig6a's and fig6b's errors (0.22-0.35 and 0.19-0.23 mm) all lie above the paper's single 0.14 and 0.08
-mm (payload6a's and payload6b's ranges hold the paper's).
+6(a) and Fig. 10(a) outside a factor 3 of the paper's numbers (the main job's 3 seeds: fig6a 0.031 mm, x 0.22;
+payload6a 0.034 mm, x 0.14; fig10a 1.34 mm, x 4.6). In the steps, with an abrupt drop at breakaway, the integral
+drove the measured error down until the arm stuck at a point of joint 2's 0.47 mm cell that was a draw (12 seeds:
+median 0.010 mm, range 0.003-0.19 mm); in fig10a joint 1's 1 N m of sliding friction acted as a step disturbance on
+the path law from the release on (the launch and the brake were ruled out: :mod:`.release_and_stop`). Session 6's
+sweeps (then keeping the breakaway at 1.3 x the sliding level) found no single assumption over its plausible range
+that moved all three: fig10a came within 3x only for a sliding friction of 0.1-0.54 N m, where fig6b needed
+0.83-1.15 N m. Two physical features the first set lacked were then added, each plausible on its own but with values
+the paper does not give: a harmonic drive's friction that falls from its breakaway level as the joint speeds up (the
+Stribeck curve, which makes an integral loop hunt), and a finer encoder on the passive joint. Their four values were
+found by a search, 44 points over the sliding level, the breakaway, the Stribeck velocity and the encoder (3 seeds
+each), of which one landed all six: the set below. The region around it was measured afterwards (``uos reproduce
+--budget sweep``: each assumption varied alone, the others as here, a step's sample the median of 3 seeds;
+one-dimensional slices, not a map of where the four could lie together: the hunt depends on the drop, breakaway
+minus sliding, so the true region is a diagonal band these slices cut across). Where all six land: the breakaway
+0.89-1.12 N m, where the region is narrowest (0.8 and 1.2 N m, the neighbouring samples, each leave fig6a outside:
+0.038 and 0.53 mm; a drive whose friction drifts by tens of percent with temperature or run-in would leave it); the
+sliding level 0.41-0.66 N m; the Stribeck velocity <= 1.9 or 3.2-7.1 mrad/s (3 and 8 mrad/s, the neighbours, leave
+fig6a out); the encoder >= 6900 counts (fig6b); the breakaway's and the Stribeck velocity's ranges are interpolated
+between the one sample inside and its two outside. The pole, not picked, leaves 9.6-13.6 rad/s.
+:data:`ASSUMPTION_SETS` gives each feature's share: with the Stribeck drop alone five entries are within 3x (fig6b
+goes out, to 3.8x: the encoder brings it back), with the finer encoder alone the same three as the first set's. So
+joint 1's breakaway and sliding levels, its Stribeck velocity and joint 2's resolution are informed by the paper's
+numbers, the rest is not. Over 12 seeds fig6a's and fig6b's errors (0.22-0.35 and 0.19-0.23 mm) all lie above the
+paper's single 0.14 and 0.08 mm (payload6a's and payload6b's ranges hold the paper's). And the steps' error is where
+a slow hunt stands in the last second of the 3 s run: over run lengths of 3, 4, 6 and 10 s (``--budget sweep``, 3
+seeds) the medians go fig6a 0.28 / 0.28 / 0.43 / 0.32 mm, fig6b 0.21 / 0.053 / 0.053 / 0.053 mm, payload6a 0.40 /
+0.45 / 0.46 / 0.48 mm and payload6b 0.19 / 0.085 / 0.12 / 0.48 mm: 15 of the 16 within 3x (fig6a at 6 s is at
+3.04x), but each a sample of a hunt, not a steady level; the paper gives the instant of its 'error after the
+convergence' no more than we know its run length.
 
 The runs have **no friction compensation** (the paper reports none): the controller is the nominal one, with the
 viscous model of Table I only.
