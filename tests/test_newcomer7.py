@@ -107,3 +107,19 @@ def test_a_diverging_run_names_the_disturbance_before_the_gains(step_case):
     text = str(e.value)
     assert "Fix: check the disturbance: they act on the plant beside the controller's torque" in text
     assert "(error.log)" not in text
+
+
+def test_errors_name_the_field_at_fault():
+    f = uos.DryFriction.from_levels(2, coulomb=0.1, static=0.2)
+    with pytest.raises(uos.InvalidArgument, match=r"^stribeck_velocity = 0.05 is invalid"):
+        uos.load_robot("arai2dof", friction=f, stribeck_velocity=0.05)
+    with pytest.raises(uos.InvalidArgument, match=r"^gravity = .* is beyond 10000 m/s\^2"):
+        uos.load_robot("arai2dof", gravity=[1e308, 0.0, 0.0])
+    assert uos.load_robot("arai2dof", gravity=[0.0, 0.0, -1e3]).model.gravity.linear[2] == -1e3  # 100 g is taken
+    with pytest.raises(uos.InvalidArgument, match=r"^Encoder.counts_per_rev = .*\(2\^53"):
+        uos.Encoder(counts_per_rev=10**400)
+    with pytest.raises(uos.InvalidArgument, match=r"^Encoder.gear_ratio = 1e\+308 is invalid"):
+        uos.Encoder(counts_per_rev=10**10, gear_ratio=1e308)
+    with pytest.raises(uos.InvalidArgument, match=r"^Motor.gear_ratio = 1e\+200 is invalid.*overflows"):
+        uos.Motor(gear_ratio=1e200, rotor_inertia_kg_m2=1.0)
+    assert uos.Encoder(counts_per_rev=4000, gear_ratio=100).counts_per_joint_rev() == 4e5

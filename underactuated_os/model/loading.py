@@ -86,6 +86,8 @@ def _build_model(path: Path) -> tuple[pin.Model, UrdfTree, str | None]:
 
 
 
+MAX_GRAVITY_M_S2 = 1e4
+"""The largest gravity component ``load_robot`` takes [m/s^2] (about 1000 g)."""
 _SPEC_KEYS = {"description", "passive", "tip", "plane", "armature", "damping", "lock", "friction", "static_friction",
               "stribeck_velocity", "friction_smoothing", "gravity"}
 _PER_JOINT_KEYS = ("armature", "damping", "friction", "static_friction", "stribeck_velocity", "friction_smoothing")
@@ -282,9 +284,11 @@ def _dry_friction(model: pin.Model, spec_tables: Mapping[str, dict], friction, s
     """
     if isinstance(friction, DryFriction):
         if static_friction is not None or stribeck_velocity is not None:
-            raise InvalidArgument("static_friction", static_friction, "a DryFriction passed as friction= holds "
-                                  "every level already", "Pass the levels in the DryFriction, or friction per "
-                                  "joint name with static_friction=... beside it.")
+            field, value = (("static_friction", static_friction) if static_friction is not None
+                            else ("stribeck_velocity", stribeck_velocity))
+            raise InvalidArgument(field, value, "a DryFriction passed as friction= holds every level already",
+                                  f"Pass the levels in the DryFriction, or friction per joint name with {field}=... "
+                                  "beside it.")
         check_vector("friction", friction.coulomb_N_m, (model.nv,),
                      fix=f"Pass a DryFriction of the {model.nv} movable joints (in model order).")
         return friction
@@ -446,8 +450,13 @@ def load_robot(
                         stribeck_velocity)
     g = spec.get("gravity") if gravity is None else gravity
     if g is not None:
-        model.gravity.linear = check_vector("gravity", g, (3,), unit="m/s^2",
-                                            fix="Pass gravity=[gx, gy, gz] in the world frame, e.g. [0, 0, -9.81].")
+        g = check_vector("gravity", g, (3,), unit="m/s^2",
+                         fix="Pass gravity=[gx, gy, gz] in the world frame, e.g. [0, 0, -9.81].")
+        if np.abs(g).max() > MAX_GRAVITY_M_S2:
+            raise InvalidArgument("gravity", g.tolist(), f"a component of {np.abs(g).max():.4g} m/s^2 is beyond "
+                                  f"{MAX_GRAVITY_M_S2:g} m/s^2 (about 1000 g): the dynamics overflow long before",
+                                  "Pass gravity in m/s^2, e.g. [0, 0, -9.81] (Earth) or [0, 0, -1.62] (Moon).")
+        model.gravity.linear = g
 
     # Payloads.
     payloads = [] if payload is None else payload_list(payload)

@@ -70,6 +70,8 @@ __all__ = ["VELOCITY_ESTIMATES", "Encoder", "Hardware", "Motor"]
 VELOCITY_ESTIMATES = ("exact", "difference", "filtered", "observer")
 """How an encoder's joint velocity is estimated (see the module doc)."""
 
+MAX_COUNTS_PER_REV = 2**53
+"""The most counts per joint revolution an encoder may read (a finer step is below a double's resolution)."""
 MAX_TORQUE_SUBSTEPS = 16
 """The most holds per control period the automatic choice takes."""
 
@@ -104,6 +106,11 @@ class Motor:
                       fix="Pass the motor revolutions per joint revolution (1 for a direct drive).")
         check_number("Motor.rotor_inertia_kg_m2", self.rotor_inertia_kg_m2, low=0.0, unit="kg m^2",
                      fix="Pass the rotor's inertia about its shaft (0 for none).")
+        n = float(self.gear_ratio)
+        if not math.isfinite(float(self.rotor_inertia_kg_m2) * n * n):  # a float product overflows to inf
+            raise InvalidArgument("Motor.gear_ratio", self.gear_ratio, f"the rotor's reflected inertia J n^2 = "
+                                  f"{self.rotor_inertia_kg_m2:g} x {self.gear_ratio:g}^2 overflows",
+                                  "Pass a gear ratio of a real drive (e.g. 100).")
 
     @property
     def ideal(self) -> bool:
@@ -141,8 +148,18 @@ class Encoder:
         if self.counts_per_rev is not None:
             check_int("Encoder.counts_per_rev", self.counts_per_rev, low=1,
                       fix="Pass the encoder's counts per revolution (>= 1), or None for exact positions.")
+            if self.counts_per_rev > MAX_COUNTS_PER_REV:
+                raise InvalidArgument("Encoder.counts_per_rev", self.counts_per_rev, f"it is beyond "
+                                      f"{MAX_COUNTS_PER_REV:.3g} counts (2^53: the step would fall below a double's "
+                                      "resolution of an angle)", "Pass the encoder's counts per revolution, or None "
+                                      "for exact positions.")
         check_number("Encoder.gear_ratio", self.gear_ratio, low=0.0, low_open=True,
                      fix="Pass the encoder revolutions per joint revolution (1 for an encoder on the joint).")
+        if self.counts_per_rev is not None and float(self.counts_per_rev) * float(self.gear_ratio) > MAX_COUNTS_PER_REV:
+            raise InvalidArgument("Encoder.gear_ratio", self.gear_ratio, f"with {self.counts_per_rev} counts per "
+                                  f"revolution the joint reads more than {MAX_COUNTS_PER_REV:.3g} counts per "
+                                  "revolution (2^53: a step below a double's resolution of an angle)",
+                                  "Pass the drive's ratio (e.g. 100), or None counts for exact positions.")
         if self.velocity is not None:
             check_choice("Encoder.velocity", self.velocity, VELOCITY_ESTIMATES,
                          "Pass 'exact', 'difference', 'filtered' or 'observer' (or None for the default).")
