@@ -38,6 +38,7 @@ def plant_log(plant, run: dict, step, monitor, dt: float, meta0: dict, rows: dic
     lim = run["limit"]
     log = SimulationLog.empty(plant, sup, 0, {
         **meta0, "engine": "pinocchio", "closed_loop_pole_rad_s": run["pole"],
+        "gravity_m_s2": [float(g) for g in plant.model.gravity.linear],
         "torque_limit_source": run["source"],
         "torque_limit_N_m": None if lim is None else [float(x) if np.isfinite(x) else None for x in lim],
         **step.meta})

@@ -103,6 +103,16 @@ class FrictionCompensation:
         if breakaway and not active:
             raise InvalidArgument("breakaway", breakaway, "the breakaway level is for the active joints, and "
                                   "active=False", "Pass active=True with breakaway=True, or breakaway=False.")
+        chosen = [i for i in (list(robot.active_idx) if active else []) + (list(robot.passive_idx) if passive else [])
+                  if friction.static_N_m[i] > 0]
+        if not chosen:
+            which = "active and passive" if active and passive else "active" if active else "passive"
+            raise InvalidArgument("friction", friction, f"the robot {robot.name!r} has no dry friction on its {which} "
+                                  "joints: this compensation would compensate nothing",
+                                  "Compensate the joints that have friction (active=... / passive=...), or none.")
+        if breakaway and not any(friction.static_N_m[i] > 0 for i in robot.active_idx):
+            raise InvalidArgument("breakaway", breakaway, f"the robot {robot.name!r} has no dry friction on its active "
+                                  "joints, whose breakaway it would add", "Pass breakaway=False.")
         nv = robot.nv
         self.robot = robot
         self.friction = friction
