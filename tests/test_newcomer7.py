@@ -123,3 +123,10 @@ def test_errors_name_the_field_at_fault():
     with pytest.raises(uos.InvalidArgument, match=r"^Motor.gear_ratio = 1e\+200 is invalid.*overflows"):
         uos.Motor(gear_ratio=1e200, rotor_inertia_kg_m2=1.0)
     assert uos.Encoder(counts_per_rev=4000, gear_ratio=100).counts_per_joint_rev() == 4e5
+
+
+def test_simulates_advice_line_points_to_the_same_passive_joints(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "underactuated_os", "simulate", "arai2dof", "--duration", "0.2",
+                          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "see `uos advise arai2dof --passive joint2`" in run.stdout

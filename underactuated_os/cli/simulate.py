@@ -30,7 +30,7 @@ def _cmd_simulate(args) -> int:
                              pole_rad_s=args.pole, policy=args.policy, engine=args.engine, substeps=args.substeps,
                              limits=limits_from_args(args), orientation=args.orientation,
                              compensation=args.friction_compensation,
-                             on_advice=lambda a: print(a.describe(args.robot)))
+                             on_advice=lambda a: print(a.describe(args.robot, robot.passive_joints)))
     log = move.log
     # --out DIR: one stable name, DIR/simulate.*; by default every run its own name (never overwritten)
     stem = out / ("simulate" if args.out is not None else run_name("simulate", robot.name, robot.passive_joints))

@@ -86,8 +86,10 @@ class AdvisedChoice:
     """Whether the move ends with the passive brakes engaged (:class:`~underactuated_os.controllers.settle.
     SettlingSupervisor`): no choice's run settled with the brakes released (the passive joints keep swinging)."""
 
-    def describe(self, robot_name: str) -> str:
-        """The line ``uos simulate`` prints about the choice."""
+    def describe(self, robot_name: str, passive: Sequence[str] = ()) -> str:
+        """The line ``uos simulate`` prints about the choice (``passive``: the run's passive joints, for the
+        ``uos advise`` command it points to).
+        """
         c = self.choice
         how = ("no choice's run was predicted regular on the model: this is the best-ranked" if not self.verified
                else "its run predicted regular on the model" + ("" if self.converges else
@@ -98,7 +100,8 @@ class AdvisedChoice:
                   "passive joints keep swinging)" if self.settle else "")
         return (f"advisor's choice #{self.rank} (no --active/--q0): active {list(c.components)} at q0 = "
                 f"[{', '.join(f'{a:.4f}' for a in c.angles)}] rad (coupling measure {c.measure:.3f}, margin "
-                f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}{settle}; see `uos advise {robot_name}`)")
+                f"{c.margin:.3f} over a {self.radius_rad:g} rad ball; {how}{settle}; see `uos advise {robot_name}"
+                f"{' --passive ' + ' '.join(passive) if passive else ''}`)")
 
 
 @dataclass(frozen=True)
