@@ -130,3 +130,15 @@ def test_simulates_advice_line_points_to_the_same_passive_joints(tmp_path):
                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert "see `uos advise arai2dof --passive joint2`" in run.stdout
+
+
+@pytest.mark.parametrize(("size", "message"), [
+    ("torque_noise=", "--size 'torque_noise=' gives no size"),
+    ("mass=0.1", "--size gives sizes for ['mass'], which --axes ['torque_noise'] does not run"),
+])
+def test_robustness_refuses_a_size_it_would_not_use(tmp_path, capsys, size, message):
+    from underactuated_os.cli.main import main
+
+    code = main(["robustness", "arai2dof", "--axes", "torque_noise", "--size", size, "--n", "1", "--workers", "1",
+                 "--out", str(tmp_path)])
+    assert code == 2 and message in capsys.readouterr().err

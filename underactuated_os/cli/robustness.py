@@ -40,6 +40,8 @@ def _parse_sizes(items: Sequence[str] | None) -> dict[str, list[float]]:
             out[name] = [float(v) for v in values.split(",") if v.strip()]
         except ValueError:
             raise PerturbationError(f"--size {item!r}: the sizes must be numbers") from None
+        if not out[name]:
+            raise PerturbationError(f"--size {item!r} gives no size: pass AXIS=V1,V2,..., e.g. --size {name}=0.1,0.3")
     return out
 
 
@@ -62,6 +64,10 @@ def _connect(client_class, address: str, timeout_s: float = 10.0):
 def _cmd_robustness(args: argparse.Namespace) -> int:
     sizes = _parse_sizes(args.size)
     axes = args.axes or list(AXES)
+    unused = sorted(set(sizes) - set(axes))
+    if unused:
+        raise PerturbationError(f"--size gives sizes for {unused}, which --axes {axes} does not run: add them to "
+                                "--axes, or drop their --size")
     perts = default_perturbations(axes, adaptive=not args.no_adaptive, sizes=sizes)
     payload = Payload(args.payload_kg, frame="tip") if args.payload_kg else None
     robot = load_robot(args.robot, passive=args.passive, payload=payload, **physics_from_args(args))
