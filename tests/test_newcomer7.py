@@ -142,3 +142,15 @@ def test_robustness_refuses_a_size_it_would_not_use(tmp_path, capsys, size, mess
     code = main(["robustness", "arai2dof", "--axes", "torque_noise", "--size", size, "--n", "1", "--workers", "1",
                  "--out", str(tmp_path)])
     assert code == 2 and message in capsys.readouterr().err
+
+
+def test_the_cli_takes_a_stribeck_velocity_and_refuses_a_joint_given_twice(capsys):
+    from underactuated_os.cli.main import main
+
+    assert main(["info", "arai2dof", "--friction", "joint1=0.1", "--static-friction", "joint1=0.2",
+                 "--stribeck-velocity", "joint1=0.01"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    table = out[next(i for i, line in enumerate(out) if "dry friction:" in line) + 1]
+    assert table.split() == ["joint1", "0.1", "0.2", "0.01", "0.01"]  # Coulomb, static, Stribeck, smoothing
+    assert main(["info", "arai2dof", "--friction", "joint1=0.1", "joint1=0.2"]) == 2
+    assert "it gives joint1 twice" in capsys.readouterr().err

@@ -126,6 +126,10 @@ def add_physics_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--static-friction", nargs="+", metavar="N_M|JOINT=N_M", default=None,
                    help="breakaway friction [N m (N)], >= the Coulomb level: one number or JOINT=VALUE ... (default: "
                         "the Coulomb level)")
+    p.add_argument("--stribeck-velocity", nargs="+", metavar="RAD_S|JOINT=RAD_S", default=None,
+                   help="Stribeck velocity [rad/s (m/s)]: the speed over which the friction falls from its breakaway "
+                        "to its Coulomb level, one number or JOINT=VALUE ... (default: the sidecar's, else 0: the "
+                        "level drops at breakaway)")
 
 
 def add_limits_arg(p: argparse.ArgumentParser) -> None:
@@ -160,14 +164,16 @@ def physics_from_args(args) -> dict:
     """
     return {"gravity": _gravity(getattr(args, "gravity", None)),
             "friction": _per_joint_option(getattr(args, "friction", None), "--friction"),
-            "static_friction": _per_joint_option(getattr(args, "static_friction", None), "--static-friction")}
+            "static_friction": _per_joint_option(getattr(args, "static_friction", None), "--static-friction"),
+            "stribeck_velocity": _per_joint_option(getattr(args, "stribeck_velocity", None), "--stribeck-velocity",
+                                                   unit="rad/s (m/s)")}
 
 
 def robot_options(args) -> dict:
     """The robot options of ``args`` other than the robot and ``--passive``, as ``{option name: value}`` for a child
     ``uos`` command (``VirtualArmProcess(**options)``): the child loads the same arm.
     """
-    names = ("tip", "payload_kg", "gravity", "friction", "static_friction")
+    names = ("tip", "payload_kg", "gravity", "friction", "static_friction", "stribeck_velocity")
     return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
 
 
@@ -189,13 +195,14 @@ def _gravity(tokens) -> np.ndarray | None:
     return np.array(values)
 
 
-def _per_joint_option(tokens, option: str) -> float | dict[str, float] | None:
+def _per_joint_option(tokens, option: str, unit: str = "N m (N)") -> float | dict[str, float] | None:
     """``OPTION VALUE`` (every joint) or ``OPTION JOINT=VALUE ...`` as a number or ``{joint: number}`` (None when not
-    given); the joint names and the values' signs are checked by :func:`~underactuated_os.model.load_robot`.
+    given; a joint given twice is refused); the joint names are checked by
+    :func:`~underactuated_os.model.load_robot`.
     """
     if tokens is None:
         return None
-    fix = f"Pass {option} VALUE (every joint) or {option} JOINT=VALUE ... [N m (N)], finite and >= 0."
+    fix = f"Pass {option} VALUE (every joint) or {option} JOINT=VALUE ... [{unit}], finite and >= 0."
 
     def number(text: str, field: str) -> float:
         try:
@@ -203,9 +210,9 @@ def _per_joint_option(tokens, option: str) -> float | dict[str, float] | None:
         except ValueError:
             raise InvalidArgument(field, text, "it is not a number", fix) from None
         if not np.isfinite(x):
-            raise InvalidArgument(field, text, "it must be finite [N m (N)]", fix)
+            raise InvalidArgument(field, text, f"it must be finite [{unit}]", fix)
         if x < 0:  # here, so that the message names the option (load_robot's names its keyword friction=)
-            raise InvalidArgument(field, x, "a friction level must be >= 0 [N m (N)]", fix)
+            raise InvalidArgument(field, x, f"it must be >= 0 [{unit}]", fix)
         return x
 
     if len(tokens) == 1 and "=" not in tokens[0]:
@@ -215,6 +222,8 @@ def _per_joint_option(tokens, option: str) -> float | dict[str, float] | None:
         joint, eq, value = t.partition("=")
         if not eq or not joint:
             raise InvalidArgument(option, " ".join(tokens), f"{t!r} is not JOINT=VALUE", fix)
+        if joint in table:
+            raise InvalidArgument(option, " ".join(tokens), f"it gives {joint} twice", f"Give each joint once. {fix}")
         table[joint] = number(value, f"{option} {joint}")
     return table
 
