@@ -243,7 +243,7 @@ def test_ideal_hardware_reproduces_the_run_without_hardware_bitwise(arai, q_star
         log = run(hw)
         for name in ("q", "v", "tau", "error"):
             np.testing.assert_array_equal(getattr(log, name), getattr(base, name))
-        assert "hardware" not in log.meta and log.tau_applied.shape == (0, 1)
+        assert log.meta["hardware"]["ideal"] is True and log.tau_applied.shape == (0, 1)  # recorded, not run
     # through the hardware's path with nothing that acts: the same numbers
     log = run(uos.Hardware(motors=uos.Motor(torque_limit_N_m=1e9)))
     np.testing.assert_array_equal(log.q, base.q)

@@ -154,3 +154,10 @@ def test_the_cli_takes_a_stribeck_velocity_and_refuses_a_joint_given_twice(capsy
     assert table.split() == ["joint1", "0.1", "0.2", "0.01", "0.01"]  # Coulomb, static, Stribeck, smoothing
     assert main(["info", "arai2dof", "--friction", "joint1=0.1", "joint1=0.2"]) == 2
     assert "it gives joint1 twice" in capsys.readouterr().err
+
+
+def test_an_encoder_time_constant_without_a_filter_is_refused():
+    with pytest.raises(uos.InvalidArgument, match=r"^Encoder.filter_time_constant_s = 0.05 is invalid: the velocity "
+                                                  r"estimate 'difference' has no filter"):
+        uos.Encoder(counts_per_rev=4000, velocity="difference", filter_time_constant_s=0.05)
+    assert uos.Encoder(counts_per_rev=4000, velocity="filtered", filter_time_constant_s=0.05).filter_time_constant_s

@@ -167,6 +167,11 @@ class Encoder:
         check_number("Encoder.filter_time_constant_s", self.filter_time_constant_s, low=0.0, low_open=low_open,
                      unit="s", fix="Pass the velocity filter's time constant in seconds (> 0 with "
                                    "velocity='filtered' or 'observer').")
+        if not low_open and self.filter_time_constant_s > 0:
+            raise InvalidArgument("Encoder.filter_time_constant_s", self.filter_time_constant_s, f"the velocity "
+                                  f"estimate {self.velocity_estimate!r} has no filter: the time constant would be "
+                                  "ignored", "Pass velocity='filtered' (a low-pass on the differences) or "
+                                  "'observer' with it, or no time constant.")
 
     @property
     def velocity_estimate(self) -> str:
