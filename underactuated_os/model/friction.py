@@ -161,7 +161,8 @@ class DryFriction:
         for i in self.joints:
             lines.append(f"  {'':<14}{joint_names[i]:<24}{self.coulomb_N_m[i]:>10.4g}{self.static_N_m[i]:>10.4g}"
                          f"{self.stribeck_rad_s[i]:>10.4g}{self.smoothing_rad_s[i]:>11.4g}")
-        lines.append("  units: Coulomb and static [N m], Stribeck and smoothing velocities [rad/s] (0: no Stribeck)")
+        lines.append("  units: Coulomb and static [N m] ([N] on a prismatic joint), Stribeck and smoothing velocities "
+                     "[rad/s] ([m/s]) (0: no Stribeck)")
         return lines
 
     def __repr__(self) -> str:

@@ -513,7 +513,7 @@ class Robot:
                 f"  {jname:<24}{kind:<9}{jtype:<12}{self.model.armature[iv]:>12.4g}{self.damping[iv]:>12.4g}"
                 f"{self.model.inertias[i].mass:>12.4g}"
             )
-        lines.append("  units: armature [kg m^2], damping [N m s/rad], mass [kg]")
+        lines.append("  units: armature [kg m^2] ([kg] on a prismatic joint), damping [N m s/rad] ([N s/m]), mass [kg]")
         lines += ["  dry friction: none"] if self.dry_friction is None else self.dry_friction.summary_lines(
             self.joint_names)
         for p in self.payloads:
