@@ -181,3 +181,12 @@ def test_the_step_run_length_is_an_assumption(arai):
     window = log.t >= log.t[-1] - 1.0 - 1e-12
     assert numbers["measured_m"] == float(np.abs(log.error[window, 0]).max())
     assert any(sw.field == "step_duration_s" and sw.kinds == ("step",) and 3.0 in sw.values for sw in SWEEPS)
+
+
+def test_measure_runs_reports_its_progress(monkeypatch):
+    from underactuated_os.studies.paper import sensitivity
+
+    monkeypatch.setattr(sensitivity, "_one_run", lambda job: 1.0)
+    lines: list[str] = []
+    measure_runs([("fig6b", ASSUMPTIONS, 20)], workers=1, progress=lines.append)
+    assert len(lines) == 10 and lines[0].startswith("sensitivity: 2 of 20 runs") and "20 of 20" in lines[-1]

@@ -148,11 +148,12 @@ def _one_run(job: tuple[str, HardwareAssumptions]) -> float:
         return float("nan")
 
 
-def measure_runs(requests: Sequence[tuple[str, HardwareAssumptions, int]], workers: int | None = None
-                 ) -> dict[tuple[str, HardwareAssumptions], list[float]]:
+def measure_runs(requests: Sequence[tuple[str, HardwareAssumptions, int]], workers: int | None = None,
+                 progress: Callable[[str], None] | None = None) -> dict[tuple[str, HardwareAssumptions], list[float]]:
     """The measured error of each request's seeds' runs: ``(key, assumptions, n)`` asks for the seeds
     ``assumptions.seed`` to ``+ n - 1`` (a path runs once: its largest deviation is met in motion, not drawn at
-    rest). Runs asked for twice run once; ``workers`` > 1 runs them in that many processes (each dies with this one).
+    rest). Runs asked for twice run once; ``workers`` > 1 runs them in that many processes (each dies with this one);
+    ``progress`` gets a line at every tenth of the runs done.
 
     Returns:
         ``{(key, assumptions): [measured_m per seed]}``, in seed order.
@@ -162,13 +163,20 @@ def measure_runs(requests: Sequence[tuple[str, HardwareAssumptions, int]], worke
         want[(key, a)] = max(want.get((key, a), 0), n if kind_of(key) == "step" else 1)
     jobs = sorted({(key, dataclasses.replace(a, seed=a.seed + k)) for (key, a), n in want.items() for k in range(n)},
                   key=lambda j: (kind_of(j[0]) != "path", repr(j)))  # the long path runs first
+    t0, step = time.perf_counter(), max(1, len(jobs) // 10)
+
+    def told(k: int, value: float) -> float:
+        if progress is not None and (k + 1) % step == 0:
+            progress(f"sensitivity: {k + 1} of {len(jobs)} runs  [{time.perf_counter() - t0:.0f} s]")
+        return value
+
     if workers is not None and workers > 1 and len(jobs) > 1:
         from ..robustness.workers import process_pool
 
         with process_pool(min(workers, len(jobs))) as pool:
-            values = list(pool.map(_one_run, jobs))
+            values = [told(k, v) for k, v in enumerate(pool.map(_one_run, jobs))]
     else:
-        values = [_one_run(j) for j in jobs]
+        values = [told(k, _one_run(j)) for k, j in enumerate(jobs)]
     done = dict(zip(jobs, values, strict=True))
     return {(key, a): [done[(key, dataclasses.replace(a, seed=a.seed + k))] for k in range(n)]
             for (key, a), n in want.items()}
@@ -269,8 +277,7 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
         requests += [(key, with_value(assumptions, sw.field, v), sweep_seeds)
                      for sw in sweeps if kind in sw.kinds for v in sw.values]
         requests += [(key, a, set_seeds) for a in sets.values()]
-    runs = measure_runs(requests, workers)
-    progress(f"sensitivity: {sum(len(r) for r in runs.values())} runs  [{time.perf_counter() - t_all:.1f} s]")
+    runs = measure_runs(requests, workers, progress)
 
     def measured(key: str, a: HardwareAssumptions, n: int) -> list[float]:
         return runs[(key, a)][:n if kind_of(key) == "step" else 1]
