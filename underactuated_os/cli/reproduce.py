@@ -51,5 +51,5 @@ def add_reproduce_command(sub) -> None:
     s.add_argument("--budget", choices=("fast", "full", "sweep", "off"), default="fast",
                    help="the hardware-like runs' error budget: the effects that set the level alone (fast, default), "
                         "every effect alone (full), full and the sensitivity sweeps of the assumptions with the "
-                        "assumption sets' table (sweep, about 15 min on 2 cores), or none (off)")
+                        "assumption sets' table (sweep, about 20 min on 2 cores), or none (off)")
     s.set_defaults(func=_cmd_reproduce)

@@ -121,8 +121,8 @@ def _chosen_text(a: Mapping) -> str:
     return (" Four of these, joint 1's breakaway and sliding levels and its Stribeck velocity and joint 2's encoder, "
             "were picked, after a search, inside the region where every entry lands within a factor 3 of the "
             "paper's number: they are informed by the paper's numbers, not predictions of them, and the region is "
-            "narrow (`hardware_like.py` says how narrow); the first set, from the physics alone (joint 1's "
-            f"{f.active_static_N_m:g} / {f.active_coulomb_N_m:g} N m with no Stribeck drop, joint 2's "
+            "narrow (`hardware_like.py` says how narrow); the first set, from the physics alone (joint 1's Coulomb "
+            f"/ static {f.active_coulomb_N_m:g} / {f.active_static_N_m:g} N m with no Stribeck drop, joint 2's "
             f"{f.joint2_encoder_counts_per_rev} counts/rev), left {', '.join(FIRST_SET_OUTSIDE)} outside (`uos "
             "reproduce --budget sweep` runs the assumption sets and sweeps each assumption).")
 

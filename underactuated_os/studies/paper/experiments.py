@@ -177,7 +177,7 @@ def reproduce(out: str | os.PathLike, *, pole_rad_s: float = POLE_RAD_S, progres
 
     ``budget`` is the hardware-like runs' error budget (key ``"hardware_like"``, :mod:`.budget`): ``"fast"`` (the
     effects that set the level alone, and all together), ``"full"`` (every effect alone), ``"sweep"`` (full, and
-    the sensitivity sweeps of :mod:`.sensitivity`: about 15 min on 2 cores) or ``"off"``; it is written to
+    the sensitivity sweeps of :mod:`.sensitivity`: about 20 min on 2 cores) or ``"off"``; it is written to
     ``summary.json``'s ``"hardware_like"`` and a table of ``summary.md``.
 
     Returns:
