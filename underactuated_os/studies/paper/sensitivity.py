@@ -19,7 +19,7 @@ the paper's single measurement is compared with that distribution (where it fall
 The named assumption sets of :data:`~.hardware_like.ASSUMPTION_SETS` (the first set, each feature added later
 alone, both) run too, for :func:`sets_markdown`'s table of which feature moves which entry.
 
-:func:`run_sensitivity` runs it all, in one process per CPU (``uos reproduce --budget sweep``: about 15 min on 2
+:func:`run_sensitivity` runs it all, in one process per CPU (``uos reproduce --budget sweep``: about 20 min on 2
 cores, not the default job).
 """
 
