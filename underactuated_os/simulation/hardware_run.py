@@ -81,6 +81,7 @@ class HardwareRun:
         self.time_constant = np.array([m.time_constant_s for m in motors], dtype=float)
         self.noise_std = np.array([m.noise_std_N_m for m in motors], dtype=float)
         self.limit = np.array([np.inf if m.torque_limit_N_m is None else m.torque_limit_N_m for m in motors])
+        self.limited = bool(np.isfinite(self.limit).any())
         self.perturbation = hardware.torque_perturbation
         if self.perturbation is not None:
             self._perturbation_at(0.0)
@@ -158,10 +159,10 @@ class HardwareRun:
             applied = mean + noise
             if self.perturbation is not None:
                 applied = applied + self._perturbation_at(t + j * self.hold_dt)
-            clipped = np.clip(applied, -self.limit, self.limit)
-            if clipped is not applied and np.any(clipped != applied):
+            if self.limited:  # (an infinite limit clips nothing: skipped)
+                clipped = np.clip(applied, -self.limit, self.limit)
                 self.saturated_holds += clipped != applied
-            applied = clipped
+                applied = clipped
             physics.advance(applied, engaged)
             total += applied
         return total / self.holds
