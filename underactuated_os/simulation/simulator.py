@@ -251,8 +251,7 @@ def simulate(
         "torque_limit_source": limit_source,
         "torque_limit_N_m": None if limit is None else [float(x) if np.isfinite(x) else None for x in limit],
         **physics.meta, **({} if pushed is None else {"disturbance": "held over each control period"})})
-    if hw is not None:
-        log.meta["hardware"] = hw.meta()
+    if hw is not None:  # its log.meta["hardware"] is written at the end, with the holds its motor limits clipped
         log.tau_applied = np.full((N, plant.n_active), np.nan)
     elif hardware is not None:  # ideal as given: recorded all the same, and said so
         log.meta["hardware"] = {**hardware.to_json(plant), "ideal": True}

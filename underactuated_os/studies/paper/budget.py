@@ -37,8 +37,8 @@ from .hardware_like import ASSUMPTIONS, EFFECTS, HardwareAssumptions
 from .paths import LAUNCH_S, PATH_EXPERIMENTS, SPEED_M_S, path_paths, run_path_experiment
 from .setups import EXPERIMENTS, setup_experiment
 
-__all__ = ["BUDGET_KEYS", "FAST_EFFECTS", "kind_of", "match_sentence", "paper_number_m",
-           "run_budget", "run_hardware_like"]
+__all__ = ["BUDGET_KEYS", "FACTOR", "FAST_EFFECTS", "kind_of", "match_sentence", "paper_number_m",
+           "run_budget", "run_hardware_like", "within_factor"]
 
 BUDGET_KEYS = ("fig6a", "fig6b", "payload6a", "payload6b", "fig10a", "fig10b")
 """The experiments the paper gives hardware numbers for."""
@@ -52,12 +52,19 @@ HARDWARE_STEADY_WINDOW_S = 1.0
 runs' 0.2 s, because with dry friction and quantized readings the arm does not converge but hunts in a slow
 stick-slip cycle (stuck for hundreds of ms while the integral winds up): a 0.2 s window samples one stick, a 1 s
 window the cycle's amplitude."""
+FACTOR = 3.0
+"""An entry matches when its error is within this factor of the paper's number (either way)."""
 SEEDS = 3
 """Torque-noise seeds of the all-effects run: where a frictional arm stands in its stick-slip hunt in the last
 second is a draw (with the first set one run stopped at 0.003 mm where the next stopped at 0.2 mm); the budget
 reports the median run and the range."""
 PATH_DURATION_S = 6.0
 """Longest path run [s], as the nominal runs': each stops at its path's end (lambda > 1)."""
+
+
+def within_factor(error_m: float, paper_m: float, factor: float = FACTOR) -> bool:
+    """Whether ``error_m`` lies within ``factor`` of ``paper_m`` either way (False for NaN)."""
+    return bool(1 / factor <= error_m / paper_m <= factor)
 
 
 def paper_number_m(key: str) -> float:
@@ -241,7 +248,7 @@ def run_budget(out: str | Path | None = None, *, keys=BUDGET_KEYS, full: bool = 
                  "ratio_to_paper": all_numbers["measured_m"] / paper_number_m(key)}
         entry["dominant_effect"] = _dominant(budget)
         entry["match"] = match_sentence(key, entry, assumptions)
-        entry["within_factor_3"] = bool(1 / 3 <= entry["ratio_to_paper"] <= 3)
+        entry["within_factor_3"] = within_factor(all_numbers["measured_m"], paper_number_m(key))
         if out is not None:
             entry["plot"] = _plot(out, key, log, model, (nominal_logs or {}).get(key))
         result["experiments"][key] = entry

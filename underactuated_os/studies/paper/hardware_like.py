@@ -58,8 +58,8 @@ from dataclasses import asdict, dataclass, replace
 from ...model import DryFriction, Robot
 from ...simulation import Encoder, Hardware, Motor
 
-__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "CHOSEN_FOR_THE_MATCH", "EFFECTS", "FIRST_ASSUMPTIONS",
-           "FIRST_SET_OUTSIDE", "PAPER_FACTS", "HardwareAssumptions", "PaperFact", "RunEffects"]
+__all__ = ["ASSUMPTIONS", "ASSUMPTION_SETS", "CHOSEN_FOR_THE_MATCH", "EFFECTS", "ENCODER_FIELDS", "FIRST_ASSUMPTIONS",
+           "FIRST_SET_OUTSIDE", "PAPER_FACTS", "STRIBECK_FIELDS", "HardwareAssumptions", "PaperFact", "RunEffects"]
 
 EFFECTS = ("encoders", "friction", "brake_delay", "torque_noise", "torque_lag")
 """The effects of the error budget, each switched on alone and then all together."""
@@ -255,18 +255,25 @@ FIRST_ASSUMPTIONS = replace(ASSUMPTIONS, joint2_encoder_counts_per_rev=4000, act
 joint 2's encoder 4000 counts/rev; every other assumption as :data:`ASSUMPTIONS`."""
 FIRST_SET_OUTSIDE = ("fig6a", "payload6a", "fig10a")
 """The entries the first set left outside a factor 3 of the paper's numbers (``--budget sweep``'s sets table)."""
-CHOSEN_FOR_THE_MATCH = ("active_static_N_m", "active_coulomb_N_m", "active_stribeck_rad_s",
-                        "joint2_encoder_counts_per_rev")
+STRIBECK_FIELDS = ("active_static_N_m", "active_coulomb_N_m", "active_stribeck_rad_s")
+"""Joint 1's Stribeck friction: the first of the two features added to the first set."""
+ENCODER_FIELDS = ("joint2_encoder_counts_per_rev",)
+"""Joint 2's finer encoder: the second."""
+CHOSEN_FOR_THE_MATCH = STRIBECK_FIELDS + ENCODER_FIELDS
 """The fields of :data:`ASSUMPTIONS` whose values were picked inside the region where every entry lands within 3x
 of the paper's numbers (the module doc): informed by those numbers, not predictions of them."""
+
+
+def _first_with(fields: tuple[str, ...]) -> HardwareAssumptions:
+    """The first set with ``fields`` as in :data:`ASSUMPTIONS`."""
+    return replace(FIRST_ASSUMPTIONS, **{f: getattr(ASSUMPTIONS, f) for f in fields})
+
+
 ASSUMPTION_SETS: dict[str, HardwareAssumptions] = {
     "first set": FIRST_ASSUMPTIONS,
-    "+ Stribeck friction": replace(FIRST_ASSUMPTIONS, active_coulomb_N_m=ASSUMPTIONS.active_coulomb_N_m,
-                                   active_static_N_m=ASSUMPTIONS.active_static_N_m,
-                                   active_stribeck_rad_s=ASSUMPTIONS.active_stribeck_rad_s),
-    "+ joint 2's finer encoder": replace(FIRST_ASSUMPTIONS,
-                                         joint2_encoder_counts_per_rev=ASSUMPTIONS.joint2_encoder_counts_per_rev),
-    "both (the main job's)": ASSUMPTIONS,
+    "+ Stribeck friction": _first_with(STRIBECK_FIELDS),
+    "+ joint 2's finer encoder": _first_with(ENCODER_FIELDS),
+    "both (the main job's)": _first_with(CHOSEN_FOR_THE_MATCH),
 }
 """The first set, each of the two added features alone, and both: which feature moves which entry
 (``uos reproduce --budget sweep`` runs them)."""

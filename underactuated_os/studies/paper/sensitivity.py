@@ -37,15 +37,13 @@ import numpy as np
 
 from ...exceptions import UnderactuatedError
 from ...model import Robot, load_robot
-from .budget import BUDGET_KEYS, kind_of, paper_number_m, run_hardware_like
+from .budget import BUDGET_KEYS, FACTOR, kind_of, paper_number_m, run_hardware_like, within_factor
 from .hardware_like import ASSUMPTION_SETS, ASSUMPTIONS, EFFECTS, HardwareAssumptions
 
 __all__ = ["DISTRIBUTION_SEEDS", "FACTOR", "SET_SEEDS", "SWEEPS", "SWEEP_SEEDS", "VELOCITY_FIELDS", "Sweep",
            "factor_band", "measure_runs", "run_sensitivity", "seed_distribution", "sensitivity_sentence",
            "sets_markdown", "with_value"]
 
-FACTOR = 3.0
-"""An entry matches when its error is within this factor of the paper's number (either way)."""
 SWEEP_SEEDS = 3
 """Torque-noise seeds per sampled value of a step's sweep (their median is the sample)."""
 DISTRIBUTION_SEEDS = 12
@@ -200,7 +198,7 @@ def seed_distribution(values_m: Sequence[float], paper_m: float) -> dict:
             "mean_m": float(v.mean()), "values_m": v.tolist(), "paper_m": float(paper_m),
             "runs_at_or_below_paper": int(np.count_nonzero(v <= paper_m)),
             "paper_inside_range": bool(v[0] <= paper_m <= v[-1]),
-            "median_within_factor_3": bool(1 / FACTOR <= median / paper_m <= FACTOR)}
+            "median_within_factor_3": within_factor(median, paper_m)}
 
 
 def factor_band(values: Sequence[float], errors_m: Sequence[float], paper_m: float,
@@ -299,12 +297,12 @@ def run_sensitivity(keys: Sequence[str] = BUDGET_KEYS, *, assumptions: HardwareA
                              for r in map(np.asarray, samples)],
                 "failed_runs": [int(np.count_nonzero(~np.isfinite(r))) for r in map(np.asarray, samples)],
                 "log_scale": sw.log_scale, "ranges_m": factor_band(sw.values, errors, paper, log_scale=sw.log_scale),
-                "within_factor_3": [bool(1 / FACTOR <= e / paper <= FACTOR) for e in errors]}
+                "within_factor_3": [within_factor(e, paper) for e in errors]}
         entry["sentence"] = sensitivity_sentence(key, entry)
         result["experiments"][key] = entry
     for name, a in sets.items():
         med = {key: _median(measured(key, a, set_seeds)) for key in keys}
-        inside = {key: bool(1 / FACTOR <= m / paper_number_m(key) <= FACTOR) for key, m in med.items()}
+        inside = {key: within_factor(m, paper_number_m(key)) for key, m in med.items()}
         result["sets"][name] = {"assumptions": a.to_json(), "measured_m": med, "within_factor_3": inside,
                                 "n_within": sum(inside.values())}
     result["wall_time_s"] = time.perf_counter() - t_all
